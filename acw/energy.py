@@ -1,0 +1,246 @@
+"""The battery model shared by planner, companion and stub (thesis §3.2, DESIGN §4).
+
+Battery levels are fractions of a full battery (0..1). The stub simulates exactly this
+model by default (its SIM_BAT_* parameters start from these numbers), the planner uses it
+to check a queue is feasible, and the companion uses it for "is battery enough": so all
+three agree on what a task costs. `DrainEstimator` learns a vehicle's real drain from
+telemetry (the thesis's future work) and yields a corrected model.
+
+Pure: no clocks, no I/O.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING, Iterable, Sequence
+
+from acw.formations import slot_position
+from acw.geometry import Vec3, distance
+
+if TYPE_CHECKING:
+    from acw.config import World
+    from acw.tasks import Assignment
+
+
+@dataclass(frozen=True)
+class EnergyModel:
+    hover_per_s: float = 0.001  # drained per sim second in the air (1000 s of hover)
+    per_metre: float = 0.0005  # extra drain per metre flown
+    per_kg_s: float = 0.0004  # extra drain per second in the air per kg carried
+    charge_per_s: float = 0.01  # gained per second landed and disarmed on a pad
+    reserve: float = 0.15  # never planned below this level
+    cruise_speed: float = 2.0  # m/s horizontal, the stub's default speed limit
+    climb_speed: float = 1.0  # m/s vertical
+    work_time: float = 10.0  # a faked low-level controller (take image, pick, deliver)
+    monitor_horizon: float = 60.0  # monitoring never ends: budget this much of it
+
+    def check(self) -> None:
+        if self.cruise_speed <= 0 or self.climb_speed <= 0:
+            raise ValueError("cruise_speed and climb_speed must be > 0")
+        if self.charge_per_s <= 0:
+            raise ValueError("charge_per_s must be > 0")
+        if not 0 <= self.reserve < 1:
+            raise ValueError("reserve must be in [0, 1)")
+
+    # -- primitives ---------------------------------------------------------------
+
+    def flight_time(self, a: Vec3, b: Vec3) -> float:
+        horiz = math.hypot(b[0] - a[0], b[1] - a[1])
+        vert = abs(b[2] - a[2])
+        return max(horiz / self.cruise_speed, vert / self.climb_speed)
+
+    def hover(self, seconds: float, payload_kg: float = 0.0) -> float:
+        return seconds * (self.hover_per_s + self.per_kg_s * payload_kg)
+
+    def flight(self, a: Vec3, b: Vec3, payload_kg: float = 0.0) -> tuple[float, float]:
+        """(energy, seconds) to fly from a to b in a straight line."""
+        t = self.flight_time(a, b)
+        return self.per_metre * distance(a, b) + self.hover(t, payload_kg), t
+
+    def charge_time(self, level: float, target: float) -> float:
+        return max(0.0, target - level) / self.charge_per_s
+
+    def scaled(self, factor: float) -> "EnergyModel":
+        """The same model with every drain multiplied by `factor` (learned correction)."""
+        return replace(
+            self,
+            hover_per_s=self.hover_per_s * factor,
+            per_metre=self.per_metre * factor,
+            per_kg_s=self.per_kg_s * factor,
+        )
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """What executing one queue entry costs, from a start point."""
+
+    energy: float  # negative for a recharge
+    duration: float
+    end: Vec3
+    holding: str = ""  # tool held at the end
+
+
+def _route(model: EnergyModel, start: Vec3, points: Iterable[Vec3], payload: float = 0.0) -> tuple[float, float, Vec3]:
+    e = t = 0.0
+    here = start
+    for p in points:
+        de, dt = model.flight(here, p, payload)
+        e, t, here = e + de, t + dt, p
+    return e, t, here
+
+
+def estimate(
+    model: EnergyModel,
+    entry: "Assignment",
+    start: Vec3,
+    world: "World",
+    *,
+    holding: str = "",
+    battery: float = 1.0,
+    humans: dict[str, Vec3] | None = None,
+) -> Estimate:
+    """Energy and time of one queue entry, starting at `start` holding tool `holding`.
+
+    Follows the companion's trees (DESIGN §5): inspections visit the assigned waypoints
+    in order with one image each; deliveries drop a foreign tool, pick the tool, fly
+    to the human and hand it over; monitoring flies to the slot and holds it for the
+    horizon; recharges fly to the pad, land and charge to the target.
+    """
+    from acw.tasks import TaskType  # local: tasks imports nothing from here
+
+    humans = humans if humans is not None else world.humans
+    task = entry.task
+    payload = world.tools[holding].mass if holding in world.tools else 0.0
+    if task.type is TaskType.INSPECT:
+        wps = entry.waypoints or task.waypoints
+        e = t = 0.0
+        here = start
+        for w in wps:
+            de, dt = model.flight(here, w, payload)
+            e += de + model.hover(model.work_time, payload)
+            t += dt + model.work_time
+            here = w
+        return Estimate(e, t, here, holding)
+    if task.type is TaskType.MONITOR:
+        human = humans[task.human]
+        count = max(1, len(entry.agents) or task.number)
+        slot = slot_position(human, entry.formation or "line", count, entry.slot, task.distance)
+        e, t = model.flight(start, slot, payload)
+        return Estimate(e + model.hover(model.monitor_horizon, payload), t + model.monitor_horizon, slot, holding)
+    if task.type is TaskType.DELIVER:
+        e = t = 0.0
+        here = start
+        if holding and holding != task.tool:  # DropToolTree: return the foreign tool first
+            de, dt, here = _route(model, here, [world.tool_position(holding)], payload)
+            e, t = e + de + model.hover(model.work_time, payload), t + dt + model.work_time
+            payload = 0.0
+        if holding != task.tool:
+            de, dt, here = _route(model, here, [world.tool_position(task.tool)], 0.0)
+            e, t = e + de + model.hover(model.work_time), t + dt + model.work_time
+        payload = world.tools[task.tool].mass
+        de, dt, here = _route(model, here, [humans[task.human]], payload)
+        e, t = e + de + model.hover(model.work_time, payload), t + dt + model.work_time
+        return Estimate(e, t, here, "")
+    # Recharge: fly (with whatever is held), land, charge to the target.
+    pad = world.charging_pads[task.pad]
+    e, t = model.flight(start, pad, payload)
+    level_on_pad = battery - e
+    charge = model.charge_time(level_on_pad, task.target_level)
+    return Estimate(e - max(0.0, task.target_level - level_on_pad), t + charge, pad, holding)
+
+
+def trip_to_pad(model: EnergyModel, start: Vec3, pad: Vec3, payload_kg: float = 0.0) -> float:
+    return model.flight(start, pad, payload_kg)[0]
+
+
+def nearest_pad(world: "World", start: Vec3, free: Iterable[str] | None = None) -> tuple[str, Vec3] | None:
+    """The nearest charging pad among `free` (all pads when None); None if there is none."""
+    names = list(world.charging_pads) if free is None else [p for p in free if p in world.charging_pads]
+    if not names:
+        return None
+    best = min(names, key=lambda n: (distance(start, world.charging_pads[n]), n))
+    return best, world.charging_pads[best]
+
+
+def queue_levels(
+    model: EnergyModel,
+    queue: Sequence["Assignment"],
+    start: Vec3,
+    battery: float,
+    world: "World",
+    *,
+    holding: str = "",
+    humans: dict[str, Vec3] | None = None,
+) -> list[tuple[Estimate, float]]:
+    """Each entry's estimate and the battery level after it, in queue order."""
+    out = []
+    here, level = start, battery
+    for entry in queue:
+        est = estimate(model, entry, here, world, holding=holding, battery=level, humans=humans)
+        level -= est.energy
+        out.append((est, level))
+        here, holding = est.end, est.holding
+    return out
+
+
+def battery_enough(
+    model: EnergyModel,
+    entry: "Assignment | None",
+    start: Vec3,
+    battery: float,
+    world: "World",
+    *,
+    holding: str = "",
+    free_pads: Iterable[str] | None = None,
+    humans: dict[str, Vec3] | None = None,
+) -> bool:
+    """The companion's check (thesis §4.3.1): can it finish `entry` and still reach a pad
+    with the reserve left? With no entry, only the trip to the pad counts."""
+    here, held = start, holding
+    need = 0.0
+    if entry is not None:
+        from acw.tasks import TaskType
+
+        if entry.type is TaskType.RECHARGE:
+            pad = world.charging_pads[entry.task.pad]
+            payload = world.tools[held].mass if held in world.tools else 0.0
+            return battery - trip_to_pad(model, here, pad, payload) >= 0.0
+        est = estimate(model, entry, here, world, holding=held, battery=battery, humans=humans)
+        need, here, held = est.energy, est.end, est.holding
+    found = nearest_pad(world, here, free_pads)
+    if found is None:
+        return False
+    payload = world.tools[held].mass if held in world.tools else 0.0
+    return battery - need - trip_to_pad(model, here, found[1], payload) >= model.reserve
+
+
+class DrainEstimator:
+    """Learns how much faster (or slower) a vehicle really drains than the model says.
+
+    Fed with (predicted drain, observed drain) pairs over in-air intervals, it keeps an
+    exponentially weighted ratio; `model()` returns the configured model scaled by it.
+    Pure: the caller supplies the numbers from telemetry.
+    """
+
+    def __init__(self, base: EnergyModel, smoothing: float = 0.2, min_drain: float = 0.002) -> None:
+        self.base = base
+        self.smoothing = smoothing
+        self.min_drain = min_drain  # ignore intervals too short to measure
+        self.ratio = 1.0
+        self._pred = 0.0
+        self._obs = 0.0
+
+    def observe(self, predicted: float, observed: float) -> None:
+        """Accumulate one interval; once enough drain is seen, update the ratio."""
+        if predicted <= 0 or observed < 0:
+            return
+        self._pred += predicted
+        self._obs += observed
+        if self._pred >= self.min_drain:
+            sample = self._obs / self._pred
+            self.ratio = (1 - self.smoothing) * self.ratio + self.smoothing * sample
+            self._pred = self._obs = 0.0
+
+    def model(self) -> EnergyModel:
+        return self.base.scaled(self.ratio)

@@ -1,0 +1,34 @@
+# Planner, energy model and protocol timings. Durations are sim seconds (scaled by
+# --speedup). The stub simulates the same energy numbers by default.
+policy: default            # thesis | default
+
+energy:
+  hover_per_s: 0.001       # battery fraction per second in the air
+  per_metre: 0.0005        # extra per metre flown
+  per_kg_s: 0.0004         # extra per second per kg carried
+  charge_per_s: 0.01       # gained per second landed on a charging pad
+  reserve: 0.15            # never plan below this level
+  cruise_speed: 2.0        # m/s
+  climb_speed: 1.0         # m/s
+  work_time: 10.0          # faked low-level controllers (thesis §4.4)
+  monitor_horizon: 60.0    # monitoring never ends; budget this much of it
+
+# Code 4.7 cost = type × 20 + travel × 1 + interruption × 3.
+weights: {type: 20.0, distance: 1.0, interruption: 3.0}
+
+timing:
+  beacon_period: 1.0
+  beacon_timeout: 5.0
+  faked_controller: 10.0
+  delivery_permission_timeout: 60.0
+  auto_permit_after: null  # seconds; campaigns set it to grant permission automatically
+
+thresholds:
+  near_waypoint: 2.0
+  near_human_extra: 1.0
+  near_pad: 0.5
+  takeoff_altitude: 3.0
+
+max_monitor_number: 8
+max_inspectors: 3
+recharge_target: 0.95

@@ -1,0 +1,1 @@
+"""The ground control station: the planner (pure), the GCS service, the dashboard."""

@@ -1,0 +1,1 @@
+"""The onboard companion: autopilot adapter, behaviour tree, emergency protocol."""

@@ -1,0 +1,1 @@
+"""A PX4-style MAVLink SITL simulator of N vehicles in one process."""
