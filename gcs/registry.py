@@ -1,0 +1,167 @@
+"""Who is out there: connected agents (Code 4.3, 4.6), vehicle telemetry, human targets.
+
+Why a module of its own: the service decides *when* to replan; this only keeps the
+facts the planner's snapshot is built from, fed by beacons and autopilot telemetry,
+and says which agents are new or lost. No sockets, no clocks: callers pass `now`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Iterable
+
+from acw.config import Fleet, World
+from acw.energy import DrainEstimator, EnergyModel
+from acw.geometry import Vec3, distance
+from acw.tasks import AcwType, Assignment
+
+UNKNOWN_QUEUE: tuple[Assignment, ...] | None = None  # a new connection: what it holds is unknown
+
+
+@dataclass
+class Telemetry:
+    """The latest autopilot state of one vehicle (sysid), from the stub or a real PX4."""
+
+    sysid: int
+    position: Vec3 | None = None  # local ENU metres from the world origin
+    battery: float | None = None  # 0..1
+    landed: int = 0  # MAV_LANDED_STATE (0 undefined, 1 on ground, 2 in air, 3 takeoff, 4 landing)
+    armed: bool = False
+    last_seen: float = 0.0
+    drain: DrainEstimator | None = None
+    _sample: tuple[float, Vec3, float] | None = None  # (t, pos, battery) of the last drain sample
+
+    @property
+    def in_air(self) -> bool:
+        return self.landed in (2, 3, 4)
+
+    def learn(self, now: float, model: EnergyModel) -> None:
+        """Feed the drain estimator with the interval since the last sample (in the air only)."""
+        if self.position is None or self.battery is None:
+            return
+        if self.drain is None:
+            self.drain = DrainEstimator(model)
+        prev = self._sample
+        self._sample = (now, self.position, self.battery)
+        if prev is None or not self.in_air:
+            return
+        t0, p0, b0 = prev
+        dt = now - t0
+        if dt <= 0 or self.battery > b0:  # charging or clock jump: not a drain sample
+            return
+        predicted = model.hover(dt) + model.per_metre * distance(p0, self.position)
+        self.drain.observe(predicted, b0 - self.battery)
+
+    @property
+    def drain_ratio(self) -> float:
+        return self.drain.ratio if self.drain else 1.0
+
+
+@dataclass
+class Agent:
+    """One connected companion. A returning agent is a new Agent (Code 5.22)."""
+
+    id: str
+    type: AcwType
+    sysid: int
+    compid: int
+    connected_at: float
+    last_beacon: float
+    battery_enough: bool = True
+    holding: str = ""
+    held_version: int = 0  # queue version the companion says it holds
+    # What the GCS last decided this agent must hold (None until the first plan for it).
+    queue: tuple[Assignment, ...] | None = UNKNOWN_QUEUE
+    queue_version: int = 0  # version of `queue` as sent
+    acked_version: int = 0  # last version the companion acknowledged as held whole
+    bt: dict = field(default_factory=dict)  # last BT status (dashboard)
+    mismatch_beacons: int = 0
+
+
+class Registry:
+    def __init__(self, world: World, fleet: Fleet | None = None, energy: EnergyModel | None = None) -> None:
+        self.world = world
+        self.fleet = fleet
+        self.energy = energy or EnergyModel()
+        self.agents: dict[str, Agent] = {}
+        self.telemetry: dict[int, Telemetry] = {}
+        self.humans: dict[str, Vec3] = dict(world.humans)
+
+    # -- agents (Code 4.3, 4.6) -------------------------------------------------------
+
+    def beacon(self, agent_id: str, atype: AcwType, sysid: int, compid: int, now: float, *,
+               battery_enough: bool = True, held_version: int = 0, holding: str = "") -> tuple[Agent, bool]:
+        """Register a new agent or refresh a known one; returns (agent, is_new)."""
+        a = self.agents.get(agent_id)
+        if a is None or a.sysid != sysid:
+            a = Agent(agent_id, atype, sysid, compid, now, now, battery_enough, holding, held_version)
+            self.agents[agent_id] = a
+            return a, True
+        a.last_beacon = now
+        a.held_version = held_version
+        a.holding = holding
+        return a, False
+
+    def timed_out(self, now: float, timeout: float) -> list[Agent]:
+        """Code 4.6: remove (and return) every agent silent for longer than `timeout`."""
+        lost = [a for a in self.agents.values() if now - a.last_beacon > timeout]
+        for a in lost:
+            del self.agents[a.id]
+        return lost
+
+    def by_sysid(self, sysid: int) -> Agent | None:
+        for a in self.agents.values():
+            if a.sysid == sysid:
+                return a
+        return None
+
+    def connected(self) -> list[Agent]:
+        return sorted(self.agents.values(), key=_agent_order)
+
+    # -- vehicles ------------------------------------------------------------------
+
+    def vehicle(self, sysid: int) -> Telemetry:
+        t = self.telemetry.get(sysid)
+        if t is None:
+            t = self.telemetry[sysid] = Telemetry(sysid)
+        return t
+
+    def position(self, agent: Agent) -> Vec3:
+        """Telemetry position, else the fleet's start place, else the first pad."""
+        t = self.telemetry.get(agent.sysid)
+        if t and t.position is not None:
+            return t.position
+        if self.fleet:
+            for v in self.fleet.vehicles:
+                if v.id == agent.id:
+                    return v.start
+        return next(iter(self.world.charging_pads.values()))
+
+    def battery(self, agent: Agent) -> float:
+        t = self.telemetry.get(agent.sysid)
+        return t.battery if t and t.battery is not None else 1.0
+
+    def learned_model(self, agent: Agent) -> EnergyModel:
+        t = self.telemetry.get(agent.sysid)
+        return t.drain.model() if t and t.drain else self.energy
+
+    # -- humans --------------------------------------------------------------------
+
+    def move_human(self, hid: str, pos: Vec3) -> None:
+        if hid not in self.humans:
+            raise KeyError(hid)
+        self.humans[hid] = pos
+
+    def load_humans(self, saved: dict[str, Vec3]) -> None:
+        for hid, pos in saved.items():
+            if hid in self.humans:
+                self.humans[hid] = pos
+
+    def fleet_ids(self) -> Iterable[str]:
+        return self.fleet.ids() if self.fleet else ()
+
+
+def _agent_order(a: Agent) -> tuple:
+    """uav_2 before uav_10: numeric suffixes sort as numbers."""
+    head, _, tail = a.id.rpartition("_")
+    return (head, int(tail), a.id) if tail.isdigit() else (a.id, 0, a.id)

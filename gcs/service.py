@@ -1,0 +1,570 @@
+"""The High-Level Planner as an event machine (thesis §3.4, §4.2, Codes 4.1–4.6).
+
+Why socket-free: every decision (intake, replan, what to send to whom, Code 4.5's
+result handling, mission over) is made here from plain method calls, and the effects go
+to an `Outbox`; the network wiring (gcs/server.py) only decodes frames into these calls
+and the outbox into frames. Tests drive this class directly, with a recording outbox.
+
+Replans are coalesced: events call `request_replan(reason)` and the runtime calls
+`flush()` once the current burst of datagrams is handled (Code 5.19 shows two
+battery-enough notices followed by one allocation).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any, Callable, Mapping, Protocol, Sequence
+
+from acw.config import Fleet, PlannerConfig, World
+from acw.energy import battery_enough as energy_battery_enough, queue_levels
+from acw.geometry import Vec3
+from acw.tasks import (
+    AcwType, Assignment, IntakeResult, Task, TaskError, TaskOutcome, TaskState, TaskType, check_id, task_from_dict,
+)
+from gcs.journal import Journal, allocation_lines, console, describe_task
+from gcs.planning import AgentView, Planner, PlanView, core_planner
+from gcs.registry import Agent, Registry
+from gcs.store import Store
+
+
+class Outbox(Protocol):
+    """What the service asks the link to do. Each call returns at once (fire and forget:
+    the link layer retries acknowledged messages by itself)."""
+
+    def send_queue(self, agent: Agent, version: int, queue: Sequence[Assignment]) -> None: ...
+    def send_permission(self, agent: Agent, task_id: str) -> None: ...
+    def send_mission_over(self) -> None: ...
+    def send_humans(self, humans: Mapping[str, Vec3]) -> None: ...
+    def forget(self, agent: Agent) -> None: ...
+
+
+class NullOutbox:
+    def send_queue(self, agent: Agent, version: int, queue: Sequence[Assignment]) -> None: ...
+    def send_permission(self, agent: Agent, task_id: str) -> None: ...
+    def send_mission_over(self) -> None: ...
+    def send_humans(self, humans: Mapping[str, Vec3]) -> None: ...
+    def forget(self, agent: Agent) -> None: ...
+
+
+@dataclass
+class Answer:
+    """The result of an operator command: what the acknowledgement carries."""
+
+    result: IntakeResult
+    reason: str = ""
+
+    @property
+    def ok(self) -> bool:
+        return self.result is not IntakeResult.REJECTED
+
+
+# Task-result causes (the link layer's cause text/enum, normalised to these words).
+CAUSE_BATTERY = "battery"
+CAUSE_REPLAN = "replan"
+
+
+class GcsService:
+    def __init__(
+        self,
+        world: World,
+        config: PlannerConfig,
+        store: Store,
+        *,
+        fleet: Fleet | None = None,
+        policy: str | None = None,
+        planner: Planner = core_planner,
+        outbox: Outbox | None = None,
+        journal: Journal | None = None,
+        now: Callable[[], float] = time.monotonic,
+        auto_permit_after: float | None = None,
+        quiet: bool = False,
+    ) -> None:
+        self.world, self.config, self.store, self.fleet = world, config, store, fleet
+        self.policy = policy or config.policy
+        self.planner = planner
+        self.outbox: Outbox = outbox or NullOutbox()
+        self.now = now
+        self.journal = journal or Journal(None, store, now)
+        self.registry = Registry(world, fleet, config.energy)
+        self.registry.load_humans(store.humans())
+        self.auto_permit_after = auto_permit_after if auto_permit_after is not None else config.timing.auto_permit_after
+        self.quiet = quiet
+        self.plan_version = int(store.get_meta("plan_version", "0") or 0)
+        self.last_plan: PlanView = PlanView({})
+        self.mission_over = store.get_meta("mission_over") == "1"
+        self.ended = False
+        self.permissions: dict[str, tuple[str, float]] = {}  # agent -> (task id, requested at)
+        self._replan_reasons: list[str] = []
+        self._energy_flagged: dict[str, int] = {}  # agent -> queue version already reported infeasible
+        self.replans = 0
+        self.sent_queues = 0
+        self.on_flush_needed: Callable[[], None] = lambda: None
+
+    # -- logging -----------------------------------------------------------------------
+
+    def log(self, level: str, text: str) -> None:
+        if not self.quiet:
+            console(level, text)
+
+    def start(self) -> None:
+        """Code 4.1 steps 1-4 are the constructor; this reports what was recovered."""
+        live = self.store.tasks()
+        self.journal.event("gcs_started", policy=self.policy, recovered=[t.id for t in live],
+                           plan_version=self.plan_version, mission_over=self.mission_over)
+        if live:
+            self.log("INFO", f"[Planner] Recovered {len(live)} unfinished tasks from the database: "
+                             + ", ".join(t.id for t in live))
+        self.log("INFO", "[Planner] Initialization complete")
+
+    # -- task intake (Code 4.2) --------------------------------------------------------
+
+    def intake(self, data: Mapping[str, Any] | Task) -> Answer:
+        """Validate, store durably, then (coalesced) replan. The caller acknowledges after."""
+        if self.mission_over:
+            return self._reject(data, "the mission is over: no new tasks are accepted")
+        try:
+            task = data if isinstance(data, Task) else task_from_dict(
+                data, self.world, max_monitor_number=self.config.max_monitor_number)
+            if isinstance(data, Task):
+                from acw.tasks import validate_task
+                if task.type is TaskType.RECHARGE:
+                    raise TaskError("recharge tasks are created by the planner only")
+                validate_task(task, self.world, max_monitor_number=self.config.max_monitor_number)
+        except TaskError as e:
+            return self._reject(data, str(e))
+        with self.store.transaction():
+            result, old = self.store.intake(task)
+            self.journal.event("task_received", task=task.to_dict(), result=result.name.lower(),
+                               replaced=old.task.type.value if old and result is IntakeResult.REPLACED else None)
+        humans, tools = self.registry.humans, self.world.tools
+        if result is IntakeResult.REPLACED and old:
+            self.log("WARN", f"[incomingTask] Duplicated ID. An unfinished task is going to be deleted: "
+                             f"{old.id}({old.task.type.thesis_name})")
+        if result is IntakeResult.UPDATED:
+            self.log("INFO", "[incomingTask] Task Params Updated. Allocating tasks...")
+        else:
+            self.log("INFO", "[incomingTask] Received a New Task:\n"
+                             + describe_task(task, humans, tools, self.world.tool_position))
+            self.log("INFO", "[incomingTask] Allocating tasks...")
+        self.request_replan("task_changed" if result is not IntakeResult.ACCEPTED else "task_new")
+        reason = {IntakeResult.ACCEPTED: "accepted", IntakeResult.UPDATED: "parameters updated",
+                  IntakeResult.REPLACED: f"replaced the unfinished {old.task.type.value if old else ''} task {task.id}"}[result]
+        return Answer(result, reason)
+
+    def _reject(self, data: Any, reason: str) -> Answer:
+        tid = data.id if isinstance(data, Task) else (data.get("id") if isinstance(data, Mapping) else None)
+        self.journal.event("task_rejected", id=str(tid) if tid is not None else None, reason=reason)
+        self.log("WARN", f"[incomingTask] Task rejected: {reason}")
+        return Answer(IntakeResult.REJECTED, reason)
+
+    def cancel(self, task_id: str) -> Answer:
+        st = self.store.get(task_id) if isinstance(task_id, str) else None
+        if st is None or st.state.final:
+            reason = f"no unfinished task with id {task_id!r}"
+            self.journal.event("cancel_rejected", id=task_id, reason=reason)
+            return Answer(IntakeResult.REJECTED, reason)
+        with self.store.transaction():
+            self.store.set_state(task_id, TaskState.CANCELLED, "cancelled by the operator")
+            self.journal.event("task_cancelled", id=task_id)
+        self.log("WARN", f"[incomingTask] Task cancelled by the operator: {task_id}({st.task.type.thesis_name})")
+        self.request_replan("task_cancelled")
+        return Answer(IntakeResult.CANCELLED, "cancelled")
+
+    # -- humans ------------------------------------------------------------------------
+
+    def move_human(self, hid: str, pos: Sequence[float]) -> Answer:
+        if hid not in self.registry.humans:
+            return Answer(IntakeResult.REJECTED, f"unknown human {hid!r} (known: {', '.join(sorted(self.registry.humans))})")
+        try:
+            p = tuple(float(c) for c in pos)
+        except (TypeError, ValueError):
+            return Answer(IntakeResult.REJECTED, "position must be three numbers")
+        if len(p) != 3 or not all(math.isfinite(c) for c in p):
+            return Answer(IntakeResult.REJECTED, "position must be three finite numbers")
+        if not self.world.in_bounds(p):  # type: ignore[arg-type]
+            return Answer(IntakeResult.REJECTED, f"position {list(p)} is outside the world's bounds")
+        with self.store.transaction():
+            self.store.set_human(hid, p)  # type: ignore[arg-type]
+            self.journal.event("human_moved", id=hid, position=list(p))
+        self.registry.move_human(hid, p)  # type: ignore[arg-type]
+        self.log("INFO", f"[humanTracker] {hid} moved to {p[0]:g}, {p[1]:g}, {p[2]:g}")
+        self.outbox.send_humans(self.registry.humans)
+        self.request_replan("human_moved")
+        return Answer(IntakeResult.UPDATED, "moved")
+
+    # -- agents (Codes 4.3, 4.6) ---------------------------------------------------------
+
+    def on_beacon(self, agent_id: str, atype: AcwType, sysid: int, compid: int, *,
+                  battery_enough: bool = True, held_version: int = 0, holding: str = "") -> Agent | None:
+        try:
+            check_id(agent_id, "agent id")
+        except TaskError:
+            return None
+        now = self.now()
+        existing = self.registry.agents.get(agent_id)
+        if existing is not None and existing.sysid != sysid:
+            # Another vehicle claims the same agent id: keep the first (never let it steal the queue).
+            self.journal.event("agent_id_conflict", id=agent_id, sysid=sysid, owner=existing.sysid)
+            return None
+        agent, new = self.registry.beacon(agent_id, atype, sysid, compid, now, battery_enough=battery_enough,
+                                          held_version=held_version, holding=holding)
+        if new:
+            self.log("INFO", f"[beaconCallback] New Agent connected: {agent_id}")
+            self.journal.event("agent_connected", id=agent_id, type=atype.value, sysid=sysid,
+                               battery_enough=battery_enough)
+            if self.mission_over:
+                self.outbox.send_mission_over()
+            else:
+                self.request_replan("agent_connected")
+            return agent
+        if agent.battery_enough != battery_enough:
+            # The acknowledged change message may still be on its way; the beacon says it too.
+            self.on_battery_enough(agent_id, battery_enough)
+        return agent
+
+    def check_timeouts(self) -> list[str]:
+        """Code 4.6, run from the main loop at the beacon rate."""
+        lost = self.registry.timed_out(self.now(), self.config.timing.beacon_timeout)
+        for a in lost:
+            self.log("WARN", f"[checkBeaconsTimeout] Beacon Timeout. {a.id} disconnected.")
+            self.journal.event("agent_lost", id=a.id, sysid=a.sysid)
+            self.permissions.pop(a.id, None)
+            self._energy_flagged.pop(a.id, None)
+            self.outbox.forget(a)
+        if lost and not self.mission_over:
+            self.log("INFO", f"[checkBeaconsTimeout] Connected Agents: {len(self.registry.agents)}. Perform Task Allocation:")
+            self.request_replan("agent_lost")
+        return [a.id for a in lost]
+
+    # -- feedback from companions (Codes 4.4, 4.5) ---------------------------------------
+
+    def on_battery_enough(self, agent_id: str, enough: bool) -> None:
+        agent = self.registry.agents.get(agent_id)
+        if agent is None:
+            return
+        if agent.battery_enough == enough:
+            return  # a retry or the beacon repeating what we know
+        agent.battery_enough = enough
+        self.log("WARN", f"[batteryEnoughCB] ({agent_id}) Noticed that battery_enough_ = {str(enough).lower()}")
+        self.journal.event("battery_enough", id=agent_id, enough=enough)
+        self.request_replan("battery_enough_true" if enough else "battery_enough_false")
+
+    def on_task_result(self, agent_id: str, task_id: str, outcome: TaskOutcome, cause: str = "") -> None:
+        agent = self.registry.agents.get(agent_id)
+        st = self.store.get(task_id)
+        tname = st.task.type.thesis_name if st else "?"
+        self.journal.event("task_result", agent=agent_id, id=task_id, outcome=outcome.name.lower(), cause=cause)
+        if st is None or st.state.final:
+            self.journal.event("task_result_ignored", agent=agent_id, id=task_id, reason="no unfinished task with this id")
+            return
+        queue = agent.queue or () if agent else ()
+        mine = next((e for e in queue if e.id == task_id), None)
+        if outcome is TaskOutcome.SUCCESS:
+            self.log("INFO", f"[taskResultCB] ({agent_id}) {task_id}({tname}) SUCCEEDED. Reallocating just in case...")
+            if st.task.type is TaskType.INSPECT and mine is not None and mine.waypoints and len(mine.agents) > 1:
+                # A multi-agent inspection ends when every waypoint is done, not at the first inspector.
+                st = self.store.mark_done_waypoints(task_id, mine.waypoints) or st
+                left = [w for w in st.task.waypoints if w not in set(st.done)]
+                if left:
+                    self.journal.event("task_progress", id=task_id, agent=agent_id, remaining=len(left))
+                    self._drop_from_queue(agent, task_id)
+                    self.request_replan("task_succeeded")
+                    return
+            with self.store.transaction():
+                self.store.set_state(task_id, TaskState.SUCCEEDED)
+                self.journal.event("task_succeeded", id=task_id, agent=agent_id)
+            self._drop_from_queue(agent, task_id)  # the companion pops it itself (Code 4.5)
+            self.request_replan("task_succeeded")
+            return
+        # FAILURE or HALTED (Code 4.5 step 3)
+        if cause == CAUSE_BATTERY:
+            self.log("INFO", f"[taskResultCB] {task_id} ({tname}) in {agent_id} FAILED due to low battery.")
+            self.journal.event("task_halted", id=task_id, agent=agent_id, cause=cause)
+            return  # planned, or handled by the battery-enough callback (Code 4.4)
+        front = bool(queue) and queue[0].id == task_id
+        if outcome is TaskOutcome.HALTED or cause == CAUSE_REPLAN or not front:
+            self.log("INFO", f"[taskResultCB] {task_id} ({tname}) in {agent_id} FAILED but seems to be planned")
+            self.journal.event("task_halted", id=task_id, agent=agent_id, cause=cause or "replan")
+            return
+        self.log("WARN", f"[taskResultCB] ({agent_id}) {task_id}({tname}) FAILED. The task is deleted.")
+        with self.store.transaction():
+            self.store.set_state(task_id, TaskState.FAILED, cause or f"failed on {agent_id}")
+            self.journal.event("task_failed", id=task_id, agent=agent_id, cause=cause)
+        self._drop_from_queue(agent, task_id)
+        self.request_replan("task_failed")
+
+    def _drop_from_queue(self, agent: Agent | None, task_id: str) -> None:
+        """The companion removes a succeeded task itself; mirror it so the diff stays true."""
+        if agent is not None and agent.queue is not None:
+            agent.queue = tuple(e for e in agent.queue if e.id != task_id)
+
+    def on_queue_held(self, agent_id: str, version: int) -> None:
+        """The reliable transfer finished: the companion holds `version` whole."""
+        agent = self.registry.agents.get(agent_id)
+        if agent is None:
+            return
+        agent.acked_version = max(agent.acked_version, version)
+        self.journal.event("queue_held", id=agent_id, version=version)
+
+    def on_bt_status(self, agent_id: str, status: dict[str, Any]) -> None:
+        agent = self.registry.agents.get(agent_id)
+        if agent is not None:
+            agent.bt = status
+
+    # -- telemetry and the learned energy model ----------------------------------------------
+
+    def on_telemetry(self, sysid: int, *, position: Vec3 | None = None, battery: float | None = None,
+                     landed: int | None = None, armed: bool | None = None) -> None:
+        t = self.registry.vehicle(sysid)
+        now = self.now()
+        if position is not None:
+            t.position = position
+        if battery is not None:
+            t.battery = battery
+        if landed is not None:
+            t.landed = landed
+        if armed is not None:
+            t.armed = armed
+        t.last_seen = now
+        if battery is not None:
+            t.learn(now, self.config.energy)
+
+    def check_energy(self) -> list[str]:
+        """Thesis §3.4 "battery drain faster than expected": with each vehicle's learned drain,
+        can it still finish its queue and reach a pad with the reserve? Replan once per queue."""
+        flagged = []
+        for a in self.registry.connected():
+            if not a.queue or not a.battery_enough or self._energy_flagged.get(a.id) == a.queue_version:
+                continue
+            t = self.registry.telemetry.get(a.sysid)
+            if t is None or t.drain is None or t.battery is None or t.drain_ratio <= 1.05:
+                continue
+            model = t.drain.model()
+            if self._feasible(a, model):
+                continue
+            self._energy_flagged[a.id] = a.queue_version
+            flagged.append(a.id)
+            self.log("WARN", f"[energyModel] ({a.id}) drains {t.drain_ratio:.2f}x faster than planned: "
+                             "its queue is no longer feasible")
+            self.journal.event("energy_infeasible", id=a.id, drain_ratio=round(t.drain_ratio, 3),
+                               battery=t.battery)
+        if flagged:
+            self.request_replan("energy_infeasible")
+        return flagged
+
+    def _feasible(self, a: Agent, model: Any) -> bool:
+        queue = [e for e in (a.queue or ()) if e.type is not TaskType.RECHARGE]
+        if any(e.type is TaskType.RECHARGE for e in (a.queue or ())):
+            return True  # the planner already sends it to a pad
+        pos, battery = self.registry.position(a), self.registry.battery(a)
+        try:
+            levels = queue_levels(model, queue, pos, battery, self.world, holding=a.holding,
+                                  humans=self.registry.humans)
+        except (KeyError, ValueError):
+            return True
+        if not levels:
+            return True
+        if any(level < model.reserve for _, level in levels):
+            return False
+        end, last = levels[-1][0], levels[-1][1]
+        return energy_battery_enough(model, None, end.end, last, self.world, holding=end.holding)
+
+    # -- delivery permission ----------------------------------------------------------
+
+    def on_permission_request(self, agent_id: str, task_id: str) -> None:
+        if agent_id not in self.registry.agents:
+            return
+        if self.permissions.get(agent_id, ("", 0.0))[0] == task_id:
+            return  # a retry
+        self.permissions[agent_id] = (task_id, self.now())
+        self.log("INFO", f"[deliverTool] ({agent_id}) {task_id} is waiting for the operator's permission "
+                         f"(acw permit {agent_id})")
+        self.journal.event("permission_requested", agent=agent_id, id=task_id)
+
+    def permit(self, agent_id: str, *, auto: bool = False) -> Answer:
+        agent = self.registry.agents.get(agent_id)
+        if agent is None:
+            return Answer(IntakeResult.REJECTED, f"agent {agent_id!r} is not connected")
+        req = self.permissions.pop(agent_id, None)
+        if req is None:
+            front = (agent.queue or ())[:1]
+            if not front or front[0].type is not TaskType.DELIVER:
+                return Answer(IntakeResult.REJECTED, f"{agent_id} has no tool delivery waiting for permission")
+            task_id = front[0].id  # granted ahead of the request
+        else:
+            task_id = req[0]
+        self.outbox.send_permission(agent, task_id)
+        self.log("INFO", f"[deliverTool] ({agent_id}) permission granted for {task_id}{' (auto)' if auto else ''}")
+        self.journal.event("permission_granted", agent=agent_id, id=task_id, auto=auto)
+        return Answer(IntakeResult.ACCEPTED, f"permission sent to {agent_id} for {task_id}")
+
+    def check_permissions(self) -> None:
+        if self.auto_permit_after is None:
+            return
+        now = self.now()
+        for aid, (_, t0) in list(self.permissions.items()):
+            if now - t0 >= self.auto_permit_after:
+                self.permit(aid, auto=True)
+
+    # -- mission over (Codes 5.9, 5.23) -------------------------------------------------
+
+    def set_mission_over(self) -> Answer:
+        if not self.mission_over:
+            self.mission_over = True
+            self.store.set_meta("mission_over", "1")
+            self.log("INFO", "[Planner] Mission Over. Waiting for the agents to finish")
+            self.journal.event("mission_over", agents=[a.id for a in self.registry.connected()])
+        self.outbox.send_mission_over()
+        return Answer(IntakeResult.ACCEPTED, f"mission over: waiting for {len(self.registry.agents)} agents")
+
+    def check_end(self) -> bool:
+        """Code 4.1 step 6: once the mission is over and every agent is gone, end."""
+        if self.mission_over and not self.registry.agents and not self.ended:
+            self.ended = True
+            with self.store.transaction():
+                for st in self.store.tasks():
+                    self.store.set_state(st.id, TaskState.CANCELLED, "mission over")
+                self.store.set_meta("mission_over", "ended")
+                self.journal.event("gcs_exit", code=0)
+            self.log("INFO", "[main] Ending...")
+        return self.ended
+
+    def tick(self) -> None:
+        """The main loop's once-per-beacon work (Code 4.1 step 5.1)."""
+        self.check_timeouts()
+        if not self.mission_over:
+            self.check_energy()
+            self.check_permissions()
+        self.check_end()
+
+    # -- planning (Code 4.7) ------------------------------------------------------------
+
+    def request_replan(self, reason: str) -> None:
+        first = not self._replan_reasons
+        self._replan_reasons.append(reason)
+        if first:
+            self.on_flush_needed()
+
+    def flush(self) -> PlanView | None:
+        if not self._replan_reasons:
+            return None
+        reasons, self._replan_reasons = self._replan_reasons, []
+        if self.mission_over:
+            return None
+        return self.replan(reasons)
+
+    def replan(self, reasons: Sequence[str] = ("manual",)) -> PlanView | None:
+        agents = self.registry.connected()
+        live = self.store.tasks()
+        if not agents:
+            self.log("WARN", f"[performTaskAllocation] No Agents connected yet. {len(live)} pending tasks")
+            self.journal.event("plan", reasons=list(reasons), version=self.plan_version, changed=[], queues={},
+                               pending={t.id: "no agents connected" for t in live}, no_agents=True)
+            with self.store.transaction():
+                self.store.set_assignment({t.id: (TaskState.PENDING, (), "no agents connected") for t in live})
+            return None
+        t0 = time.perf_counter()
+        views = [AgentView(a.id, a.type, self.registry.position(a), self.registry.battery(a), a.battery_enough,
+                           a.queue or (), a.holding, self.registry.telemetry[a.sysid].drain_ratio
+                           if a.sysid in self.registry.telemetry else 1.0) for a in agents]
+        plan = self.planner(views, [t.remaining() for t in live], self.world, self.registry.humans,
+                            self.config, self.policy)
+        self.replans += 1
+        changed: list[Agent] = []
+        for a in agents:
+            q = tuple(plan.queues.get(a.id, ()))
+            if a.queue is None or q != a.queue:
+                a.queue = q
+                a.queue_version = self.store.next_counter("queue_version")
+                changed.append(a)
+        holders: dict[str, list[str]] = {}
+        running: set[str] = set()
+        for a in agents:
+            for i, e in enumerate(a.queue or ()):
+                holders.setdefault(e.id, []).append(a.id)
+                if i == 0:
+                    running.add(e.id)
+        states = {}
+        for t in live:
+            if t.id in holders:
+                states[t.id] = (TaskState.RUNNING if t.id in running else TaskState.ASSIGNED, tuple(holders[t.id]), "")
+            else:
+                states[t.id] = (TaskState.PENDING, (), plan.pending.get(t.id, "not allocated"))
+        if changed:
+            self.plan_version = self.store.next_counter("plan_version")
+        queues = {a.id: [e.id for e in a.queue or ()] for a in agents}
+        ms = (time.perf_counter() - t0) * 1000
+        with self.store.transaction():
+            self.store.set_assignment(states)
+            self.store.save_plan(self.plan_version, {
+                "queues": {a.id: [e.to_dict() for e in a.queue or ()] for a in agents},
+                "versions": {a.id: a.queue_version for a in agents},
+                "pending": plan.pending, "objective": plan.objective, "timeline": plan.timeline,
+            })
+            self.store.set_meta("plan_version", self.plan_version)
+            self.journal.event("plan", reasons=list(reasons), version=self.plan_version,
+                               changed=[a.id for a in changed], queues=queues,
+                               pending={k: v for k, v in plan.pending.items()}, objective=plan.objective,
+                               ms=round(ms, 3))
+        self.last_plan = plan
+        for line in allocation_lines([(a.id, a.type, a.queue or ()) for a in agents]):
+            self.log("INFO", line)
+        for a in changed:
+            self.sent_queues += 1
+            self.journal.event("queue_sent", id=a.id, version=a.queue_version, queue=queues[a.id])
+            self.outbox.send_queue(a, a.queue_version, a.queue or ())
+        return plan
+
+    # -- status --------------------------------------------------------------------------
+
+    def status(self) -> dict[str, Any]:
+        """The `acw status --json` document (docs/gcs.md)."""
+        now = self.now()
+        agents_out = []
+        connected = {a.id: a for a in self.registry.connected()}
+        ids = list(self.registry.fleet_ids()) + [i for i in connected if i not in set(self.registry.fleet_ids())]
+        types = {v.id: v.type for v in self.fleet.vehicles} if self.fleet else {}
+        sysids = {v.id: v.sysid for v in self.fleet.vehicles} if self.fleet else {}
+        for aid in ids:
+            a = connected.get(aid)
+            sysid = a.sysid if a else sysids.get(aid, 0)
+            t = self.registry.telemetry.get(sysid)
+            agents_out.append({
+                "id": aid,
+                "type": (a.type if a else types.get(aid, AcwType.SAFETY)).value,
+                "connected": a is not None,
+                "sysid": sysid,
+                "battery": round(t.battery, 4) if t and t.battery is not None else None,
+                "battery_enough": a.battery_enough if a else None,
+                "queue": [e.id for e in (a.queue or ())] if a else [],
+                "queue_version": a.queue_version if a else 0,
+                "held_version": a.acked_version if a else 0,
+                "position": [round(c, 3) for c in t.position] if t and t.position else None,
+                "landed_state": t.landed if t else 0,
+                "armed": t.armed if t else False,
+                "holding": a.holding if a else "",
+                "last_beacon_age": round(now - a.last_beacon, 3) if a else None,
+                "drain_ratio": round(t.drain_ratio, 3) if t else 1.0,
+                "permission_waiting": self.permissions.get(aid, ("",))[0] if a else "",
+                "bt": a.bt if a else {},
+            })
+        tasks_out = []
+        for st in self.store.tasks(live_only=False):
+            tasks_out.append({
+                "id": st.id, "type": st.task.type.value, "state": st.state.value, "agents": list(st.agents),
+                "arrival": st.arrival, "reason": st.reason, "params": st.task.to_dict(),
+                "done_waypoints": len(st.done),
+            })
+        return {
+            "gcs": {"policy": self.policy, "plan_version": self.plan_version, "mission_over": self.mission_over,
+                    "time": round(now, 3), "replans": self.replans, "queues_sent": self.sent_queues},
+            "agents": agents_out,
+            "tasks": tasks_out,
+            "pending": [{"id": t["id"], "reason": t["reason"]} for t in tasks_out if t["state"] == "pending"],
+            "humans": {k: list(v) for k, v in self.registry.humans.items()},
+            "permissions": [{"agent": k, "task": v[0]} for k, v in self.permissions.items()],
+            "plan": {"objective": self.last_plan.objective, "timeline": self.last_plan.timeline,
+                     "pending": self.last_plan.pending},
+        }
