@@ -1,0 +1,1 @@
+"""Modal screens: task form, confirmations, prompts and help."""
