@@ -1,0 +1,64 @@
+"""The High-Level Planner (thesis §4.2, DESIGN §4): a pure function snapshot → plan.
+
+    from gcs.planner import AgentState, Snapshot, plan
+    p = plan(Snapshot(agents, tasks, world, config), policy="default")
+    p.queues["uav_1"]        # tuple of acw.tasks.Assignment, in execution order
+    p.pending                # ((task id, reason), ...)
+    p.objective              # the same documented objective for every policy
+
+Deterministic, no I/O, never raises on odd fleets (no agents, no battery, too few agents
+for a monitoring task) and never blocks: what cannot be served is pending, with the reason.
+See docs/planner.md.
+"""
+
+from __future__ import annotations
+
+from typing import Mapping, Sequence
+
+from acw.tasks import Assignment, TaskType
+
+from gcs.planner.model import AgentState, Plan, Snapshot, Step
+from gcs.planner.objective import objective
+from gcs.planner.sim import Context, make_context, replay
+
+POLICIES = ("thesis", "default")
+
+__all__ = ["AgentState", "Plan", "Snapshot", "Step", "POLICIES", "plan", "evaluate"]
+
+
+def plan(snapshot: Snapshot, policy: str = "default") -> Plan:
+    """Queues for every agent of `snapshot` under `policy` ("thesis" or "default")."""
+    if policy not in POLICIES:
+        raise ValueError(f"unknown policy {policy!r} (choose from {', '.join(POLICIES)})")
+    ctx = make_context(snapshot)
+    if policy == "thesis":
+        from gcs.planner.thesis import plan_thesis
+
+        cursors, pending, notes = plan_thesis(snapshot, ctx)
+    else:
+        from gcs.planner.default import plan_default
+
+        cursors, pending, notes = plan_default(snapshot, ctx)
+    queues = {a.id: cursors[a.id].entries for a in snapshot.agents}
+    return finish(snapshot, ctx, policy, queues, pending, notes)
+
+
+def evaluate(snapshot: Snapshot, queues: Mapping[str, Sequence[Assignment]], policy: str = "given") -> Plan:
+    """Judge any queues (another planner's, an operator's) with the planner's objective."""
+    ctx = make_context(snapshot)
+    qs = {a.id: tuple(queues.get(a.id, ())) for a in snapshot.agents}
+    queued = {e.id for q in qs.values() for e in q}
+    pending = [(t.id, "not in any queue") for t in snapshot.tasks if t.id not in queued]
+    return finish(snapshot, ctx, policy, qs, pending, [])
+
+
+def finish(snapshot: Snapshot, ctx: Context, policy: str, queues: dict[str, tuple[Assignment, ...]],
+           pending: list[tuple[str, str]], notes: list[tuple[str, str]]) -> Plan:
+    steps = replay(ctx, snapshot, queues)
+    total, parts = objective(snapshot, queues, steps)
+    dropped = {s.task_id for s in steps if s.dropped and s.type is not TaskType.RECHARGE}
+    notes = list(notes) + [(t, "an agent's battery cannot reach it (emergency recharge first)") for t in sorted(dropped)]
+    order = {t.id: i for i, t in enumerate(snapshot.tasks)}
+    pending = sorted(pending, key=lambda p: order.get(p[0], len(order)))
+    return Plan(policy, queues, tuple(pending), tuple(steps), total, parts, tuple(notes),
+                {a.id: a.type for a in snapshot.agents})

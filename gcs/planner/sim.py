@@ -1,0 +1,169 @@
+"""Estimating queues: where each agent is, when, with how much battery (the timeline).
+
+One `Cursor` per agent walks its queue entry by entry with the shared energy model
+(acw.energy.estimate, the numbers the companion and the stub use too). Policies build
+queues by trying entries on cursors; `evaluate` replays any finished set of queues, so
+every policy's plan is judged by the same code (gcs.planner.objective).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import Mapping, Sequence
+
+from acw.config import World
+from acw.energy import EnergyModel, estimate
+from acw.geometry import Vec3
+from acw.tasks import Assignment, Task, TaskType
+
+from gcs.planner.model import AgentState, Snapshot, Step
+
+
+@dataclass(frozen=True, slots=True)
+class Cursor:
+    """An agent's state after the entries planned so far (immutable: trials are cheap)."""
+
+    agent: str
+    pos: Vec3
+    time: float
+    battery: float
+    holding: str
+    energy: float  # drained so far
+    entries: tuple[Assignment, ...] = ()
+    steps: tuple[Step, ...] = ()
+    monitoring: bool = False  # a Monitor entry is queued: it never ends, nothing can follow
+
+
+@dataclass(frozen=True)
+class Context:
+    """Per-replan constants shared by every trial."""
+
+    world: World
+    humans: dict[str, Vec3]
+    models: dict[str, EnergyModel]  # per agent, scaled by its learned drain ratio
+    home_pads: dict[str, str]
+    recharge_target: float
+
+
+def make_context(snap: Snapshot) -> Context:
+    base = snap.config.energy
+    models = {a.id: (base if a.drain_ratio == 1.0 else base.scaled(max(0.05, a.drain_ratio))) for a in snap.agents}
+    return Context(snap.world, snap.human_positions(), models, home_pads(snap), snap.config.recharge_target)
+
+
+def home_pads(snap: Snapshot) -> dict[str, str]:
+    """One pad per vehicle: in connection order each agent takes the nearest pad nobody has.
+
+    With more agents than pads, pads are handed out again from the start (shared pads).
+    """
+    pads = snap.world.charging_pads
+    taken: set[str] = set()
+    out: dict[str, str] = {}
+    for a in snap.agents:
+        if len(taken) == len(pads):
+            taken = set()
+        name = min((p for p in pads if p not in taken), key=lambda p: (_d2(a.position, pads[p]), p))
+        taken.add(name)
+        out[a.id] = name
+    return out
+
+
+def _d2(a: Vec3, b: Vec3) -> float:
+    return (a[0] - b[0]) ** 2 + (a[1] - b[1]) ** 2 + (a[2] - b[2]) ** 2
+
+
+def start_cursor(agent: AgentState) -> Cursor:
+    return Cursor(agent.id, tuple(agent.position), 0.0, float(agent.battery), agent.holding, 0.0)  # type: ignore[arg-type]
+
+
+def recharge_task(index: int, pad: str, target: float) -> Task:
+    """Recharge entries are numbered per queue (recharge_1, recharge_2, ...)."""
+    return Task(f"recharge_{index}", TaskType.RECHARGE, pad=pad, target_level=target)
+
+
+def payload(ctx: Context, holding: str) -> float:
+    tool = ctx.world.tools.get(holding)
+    return tool.mass if tool else 0.0
+
+
+def step(ctx: Context, cur: Cursor, entry: Assignment, *, pad_check: str | None = "home") -> tuple[Cursor, Step] | None:
+    """Advance `cur` by one entry. None when the battery cannot do it safely.
+
+    Safe (DESIGN §4) = after the entry the agent still reaches a pad with the reserve left;
+    a recharge only needs to reach its pad. `pad_check`: "home" (planning: the agent's own
+    pad), "nearest" (judging any queue: the nearest pad, like the companion), None (no check).
+    """
+    model = ctx.models[cur.agent]
+    task = entry.task
+    est = estimate(model, entry, cur.pos, ctx.world, holding=cur.holding, battery=cur.battery, humans=ctx.humans)
+    if task.type is TaskType.RECHARGE:
+        pad = ctx.world.charging_pads[task.pad]
+        fly_e, fly_t = model.flight(cur.pos, pad, payload(ctx, cur.holding))
+        drained = fly_e
+        level = max(cur.battery - fly_e, cur.battery - est.energy)
+        ok = cur.battery - fly_e >= 0.0
+        served = cur.time + est.duration
+    else:
+        drained = est.energy
+        level = cur.battery - est.energy
+        ok = True
+        if pad_check is not None:
+            if pad_check == "home":
+                pad = ctx.world.charging_pads[ctx.home_pads[cur.agent]]
+            else:
+                pad = min(ctx.world.charging_pads.values(), key=lambda p: _d2(est.end, p))
+            back = model.flight(est.end, pad, payload(ctx, est.holding))[0]
+            ok = level - back >= model.reserve - 1e-12
+        if task.type is TaskType.MONITOR:
+            served = cur.time + est.duration - model.monitor_horizon
+        else:
+            served = cur.time + est.duration
+    if pad_check is not None and not ok:
+        return None
+    s = Step(cur.agent, task.id, task.type, cur.time, served, cur.time + est.duration, level, drained,
+             pad=task.pad if task.type is TaskType.RECHARGE else "")
+    new = replace(
+        cur, pos=est.end, time=cur.time + est.duration, battery=level, holding=est.holding,
+        energy=cur.energy + drained, entries=cur.entries + (entry,), steps=cur.steps + (s,),
+        monitoring=cur.monitoring or task.type is TaskType.MONITOR,
+    )
+    return new, s
+
+
+def step_with_recharge(ctx: Context, cur: Cursor, entry: Assignment) -> Cursor | None:
+    """Append `entry`, first planning a Recharge at the agent's pad if the battery needs one
+    (the thesis's future work, §3.2). None when even a recharged battery is not enough."""
+    got = step(ctx, cur, entry)
+    if got is not None:
+        return got[0]
+    if cur.battery >= ctx.recharge_target or (cur.entries and cur.entries[-1].type is TaskType.RECHARGE):
+        return None
+    n = sum(1 for e in cur.entries if e.type is TaskType.RECHARGE) + 1
+    rc = Assignment(recharge_task(n, ctx.home_pads[cur.agent], ctx.recharge_target), agents=(cur.agent,))
+    got = step(ctx, cur, rc)
+    if got is None:
+        return None
+    got2 = step(ctx, got[0], entry)
+    return got2[0] if got2 else None
+
+
+def replay(ctx: Context, snap: Snapshot, queues: Mapping[str, Sequence[Assignment]]) -> list[Step]:
+    """The timeline of finished queues. An entry the battery cannot do safely (nearest pad,
+    reserve) starts the companion's emergency protocol: it and everything after it is
+    dropped (thesis §4.3.1), so plans that ignore the battery pay for it in the objective."""
+    steps: list[Step] = []
+    for a in snap.agents:
+        cur = start_cursor(a)
+        dropped = ""
+        for entry in queues.get(a.id, ()):
+            if dropped:
+                steps.append(Step(a.id, entry.id, entry.type, cur.time, cur.time, cur.time, cur.battery, 0.0, dropped=dropped))
+                continue
+            got = step(ctx, cur, entry, pad_check="nearest")
+            if got is None:
+                dropped = "battery not enough for this entry and the trip to a pad (emergency recharge)"
+                steps.append(Step(a.id, entry.id, entry.type, cur.time, cur.time, cur.time, cur.battery, 0.0, dropped=dropped))
+                continue
+            cur, s = got
+            steps.append(s)
+    return steps
