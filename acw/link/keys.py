@@ -25,6 +25,7 @@ def generate_key(path: Path | None = None, *, overwrite: bool = False) -> Path:
         raise KeyError_(f"{path} already exists (use --force to replace it)")
     path.parent.mkdir(parents=True, exist_ok=True)
     fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
+    os.fchmod(fd, 0o600)  # also when replacing a file that had looser permissions
     with os.fdopen(fd, "wb") as f:
         f.write(secrets.token_bytes(KEY_BYTES))
     return path
@@ -52,3 +53,31 @@ def load_key(path: Path | None = None) -> bytes:
     if len(data) != KEY_BYTES:
         raise KeyError_(f"signing key {path} must be exactly {KEY_BYTES} bytes, it has {len(data)}")
     return data
+
+
+# ---------------------------------------------------------------- command-line options
+
+
+def add_signing_options(parser) -> None:
+    """Add `--key FILE` and `--insecure` to an argparse parser (every acw command that talks
+    MAVLink to the GCS calls this, then `resolve_signing(args)`)."""
+    parser.add_argument("--key", type=Path, default=None, metavar="FILE",
+                        help=f"MAVLink 2 signing key (default: $ACW_KEY or {paths.default_key_path()}; "
+                             "create it with `acw keygen`)")
+    parser.add_argument("--insecure", action="store_true",
+                        help="turn MAVLink signing off: send unsigned, accept unsigned (for tools that "
+                             "cannot sign, e.g. a stock PX4 or QGroundControl)")
+
+
+def resolve_signing(args) -> bytes | None:
+    """The signing key to use, or None under --insecure. Without a key file, exits (status 2)
+    with a message saying how to make one: no acw process talks to the GCS unsigned by accident."""
+    if getattr(args, "insecure", False):
+        return None
+    try:
+        return load_key(getattr(args, "key", None))
+    except KeyError_ as e:
+        import sys
+
+        print(f"acw: error: {e}", file=sys.stderr)
+        raise SystemExit(2) from None

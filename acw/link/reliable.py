@@ -1,0 +1,129 @@
+"""Acknowledged messages: retry with back-off until ACW_ACK, and recognise duplicates.
+
+Every message of the dialect with an `ack_seq` field (task result, battery-enough change,
+intake result, task cancel, permission request/grant, mission over) is acknowledged:
+
+    sender                                   receiver
+      │── ACW_TASK_RESULT ack_seq=n ─────────►│ new (src, msgid, n): dispatch, then ACK
+      │◄──────────────── ACW_ACK msgid, n ────│
+      │   (no ACK after retry s: re-send, interval × backoff up to retry_max)
+      │── ACW_TASK_RESULT ack_seq=n ─────────►│ seen before: ACK again, do not dispatch
+      │   (peer silent for the loss time-out: PeerLost)
+
+Sequence numbers start at a random 32-bit value per process, so a restarted sender is not
+mistaken for duplicates of its previous life; each receiver remembers the last 1024
+(msgid, seq) per peer.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import random
+from collections import OrderedDict
+from typing import TYPE_CHECKING, Any
+
+from acw.dialect import mavlink
+
+if TYPE_CHECKING:
+    from acw.link.endpoint import Endpoint, PeerKey
+
+ACKED_MESSAGE_IDS: frozenset[int] = frozenset(
+    msgid for msgid, cls in mavlink.mavlink_map.items() if "ack_seq" in cls.fieldnames and cls.msgname != "ACW_ACK"
+)
+"""Ids of the messages that are acknowledged (every dialect message with ack_seq)."""
+
+DEDUP_WINDOW = 1024
+
+
+def backoff_delays(ep: "Endpoint"):
+    """Wall-second retry intervals: retry, ×backoff each time, capped at retry_max (sim s)."""
+    t = ep.timings
+    interval = t.retry
+    while True:
+        yield max(ep.clock.wall(interval), t.min_wall)
+        interval = min(interval * t.backoff, t.retry_max)
+
+
+class AckTracker:
+    """Both halves of acknowledged messages for one endpoint (created by the Endpoint)."""
+
+    def __init__(self, ep: "Endpoint") -> None:
+        self.ep = ep
+        self._seq = random.getrandbits(32)
+        self._pending: dict[tuple[int, int], asyncio.Future] = {}  # (msgid, seq) → ACK future
+        self._seen: dict["PeerKey", OrderedDict[tuple[int, int], None]] = {}
+
+    def next_seq(self) -> int:
+        self._seq = (self._seq + 1) & 0xFFFFFFFF
+        return self._seq
+
+    async def send(self, msg: Any, peer: "PeerKey | None", timeout: float | None = None) -> None:
+        ep = self.ep
+        msgid = msg.get_msgId() if hasattr(msg, "get_msgId") else msg.id
+        if msgid not in ACKED_MESSAGE_IDS:
+            raise ValueError(f"{msg.get_type()} is not an acknowledged message")
+        msg.ack_seq = self.next_seq()
+        if peer is not None:
+            msg.target_system, msg.target_component = peer
+        key = (msgid, msg.ack_seq)
+        fut = asyncio.get_running_loop().create_future()
+        self._pending[key] = fut
+        start = ep.clock.now()
+        delays = backoff_delays(ep)
+        first = True
+        try:
+            while True:
+                if not first:
+                    ep.stats.retries += 1
+                first = False
+                ep.send(msg, peer)
+                try:
+                    await asyncio.wait_for(asyncio.shield(fut), next(delays))
+                    return
+                except asyncio.TimeoutError:
+                    pass
+                if timeout is not None and ep.clock.now() - start > timeout:
+                    raise TimeoutError(f"no ACW_ACK for {msg.get_type()} after {timeout:g} s")
+                if peer is not None and ep.silent_for(peer, start) > ep.timings.loss_timeout:
+                    from acw.link.endpoint import PeerLost
+
+                    raise PeerLost(f"peer {peer} silent for {ep.timings.loss_timeout:g} s, "
+                                   f"{msg.get_type()} not acknowledged")
+                if peer is None and ep.clock.now() - start > ep.timings.loss_timeout and not any(
+                        p.alive for p in ep.peers.values()):
+                    from acw.link.endpoint import PeerLost
+
+                    raise PeerLost(f"no answer from {ep.remote} for {ep.timings.loss_timeout:g} s")
+        finally:
+            self._pending.pop(key, None)
+            if not fut.done():
+                fut.cancel()
+
+    def incoming(self, msg: Any) -> bool:
+        """Handle the acknowledgement side of an incoming message; False = do not dispatch it."""
+        msgid = msg.get_msgId()
+        if msgid == mavlink.MAVLINK_MSG_ID_ACW_ACK:
+            fut = self._pending.get((msg.acked_msgid, msg.ack_seq))
+            if fut is not None and not fut.done():
+                fut.set_result(None)
+            return True  # also visible to subscribers (benchmarks, dashboards)
+        if msgid not in ACKED_MESSAGE_IDS:
+            return True
+        src = (msg.get_srcSystem(), msg.get_srcComponent())
+        ack = mavlink.MAVLink_acw_ack_message(src[0], src[1], msgid, msg.ack_seq)
+        self.ep.send(ack, src)
+        seen = self._seen.setdefault(src, OrderedDict())
+        key = (msgid, msg.ack_seq)
+        if key in seen:
+            self.ep.stats.duplicates += 1
+            return False
+        seen[key] = None
+        if len(seen) > DEDUP_WINDOW:
+            seen.popitem(last=False)
+        return True
+
+    def close(self) -> None:
+        for fut in self._pending.values():
+            if not fut.done():
+                fut.cancel()
+        self._pending.clear()
