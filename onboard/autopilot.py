@@ -1,0 +1,205 @@
+"""The autopilot adapter: PX4 through MAVSDK (the `mavsdk` 4.x native binding).
+
+MAVSDK 4.x runs MAVSDK's C++ core inside this process (no separate mavsdk_server, hence
+no gRPC port): each companion owns its own MAVSDK instance and its own udpin socket.
+Commands are blocking MAVSDK calls; they run one at a time on a single worker thread, so
+they reach the vehicle in the order the tree issued them even when a halted node's
+coroutine is cancelled half-way. Telemetry arrives on MAVSDK's threads and is stored in
+plain attributes the nodes read (local ENU, converted with the world origin).
+
+Nothing here is stub-specific: the same class flies a real PX4 SITL (docs/companion.md).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import math
+import time
+from concurrent.futures import ThreadPoolExecutor
+from typing import Any, Callable
+
+from acw.geometry import GeoOrigin, Vec3
+from onboard.flight import FlightError
+
+try:  # imported lazily by tests that only use the fake
+    from mavsdk import ComponentType, Configuration
+    from mavsdk.asyncio import Mavsdk
+    from mavsdk.plugins.action import Action, ActionError
+    from mavsdk.plugins.telemetry import FlightMode, LandedState, Telemetry
+except ImportError:  # pragma: no cover - mavsdk is a declared dependency
+    Mavsdk = None  # type: ignore[assignment,misc]
+
+# Flight modes the companion never commands: seeing one means PX4's own failsafe took over.
+FAILSAFE_MODES = {"RETURN_TO_LAUNCH"}
+# MAVSDK's system is "disconnected" after ~3 s without heartbeats.
+
+
+class MavsdkAutopilot:
+    """Implements onboard.flight.AutopilotPort over MAVSDK."""
+
+    def __init__(self, url: str, origin: GeoOrigin, *, on_event: Callable[[str, dict[str, Any]], None] | None = None) -> None:
+        self.url = url
+        self.origin = origin
+        self.on_event = on_event or (lambda name, fields: None)
+        self.position: Vec3 | None = None
+        self.battery: float | None = None
+        self.in_air = False
+        self.armed = False
+        self.connected = False
+        self.failsafe = ""
+        self.flight_mode = ""
+        self.landed_state = ""
+        self.health_ok = False
+        self.sysid = 0
+        self._landing_commanded = False
+        self._mavsdk: Any = None
+        self._system: Any = None
+        self._action: Any = None
+        self._telemetry: Any = None
+        self._loop: asyncio.AbstractEventLoop | None = None
+        self._cmd = ThreadPoolExecutor(max_workers=1, thread_name_prefix="mavsdk-cmd")
+        self._takeoff_alt: float | None = None
+
+    # -- connection ----------------------------------------------------------------
+
+    async def connect(self, timeout: float | None = None, *, log: Callable[[str], None] | None = None) -> None:
+        """Open the MAVSDK connection and wait for the autopilot's heartbeat."""
+        if Mavsdk is None:
+            raise FlightError("the mavsdk package is not installed")
+        self._loop = asyncio.get_running_loop()
+        config = Configuration.create_with_component_type(ComponentType.COMPANION_COMPUTER)
+        self._mavsdk = Mavsdk(config)
+        try:
+            await self._mavsdk.add_any_connection(self.url)
+        except Exception as e:
+            raise FlightError(f"cannot open {self.url}: {e}") from None
+        deadline = None if timeout is None else time.monotonic() + timeout
+        while True:
+            system = await self._mavsdk.first_autopilot(timeout_s=5.0)
+            if system is not None:
+                break
+            if deadline is not None and time.monotonic() > deadline:
+                raise FlightError(f"no autopilot on {self.url}")
+            if log:
+                log(f"Waiting for the autopilot on {self.url}...")
+        self._system = system
+        raw = system._system
+        self.sysid = raw.get_system_id()
+        self._action = Action(raw)
+        self._telemetry = Telemetry(raw)
+        self.connected = True
+        t = self._telemetry
+        t.subscribe_position(self._on_position)
+        t.subscribe_battery(self._on_battery)
+        t.subscribe_in_air(self._on_in_air)
+        t.subscribe_armed(self._on_armed)
+        t.subscribe_flight_mode(self._on_flight_mode)
+        t.subscribe_landed_state(self._on_landed_state)
+        t.subscribe_health(self._on_health)
+        raw.subscribe_is_connected(self._on_connected)
+
+    async def wait_ready(self, timeout: float = 60.0) -> None:
+        """Wait for position, battery and PX4's armable health (global position and home)."""
+        deadline = time.monotonic() + timeout
+        while not (self.health_ok and self.position is not None and self.battery is not None):
+            if time.monotonic() > deadline:
+                raise FlightError("autopilot not ready (no position, battery or health)")
+            await asyncio.sleep(0.1)
+
+    def close(self) -> None:
+        """Release MAVSDK (its threads and socket)."""
+        m, self._mavsdk = self._mavsdk, None
+        self._cmd.shutdown(wait=False, cancel_futures=True)
+        if m is not None:
+            try:
+                m.destroy()
+            except Exception:
+                pass
+
+    # -- telemetry callbacks (MAVSDK threads; plain attribute writes) ---------------
+
+    def _on_position(self, p: Any, _ud: Any = None) -> None:
+        if math.isfinite(p.latitude_deg) and math.isfinite(p.longitude_deg) and math.isfinite(p.absolute_altitude_m):
+            self.position = self.origin.to_enu(p.latitude_deg, p.longitude_deg, p.absolute_altitude_m)
+
+    def _on_battery(self, b: Any, _ud: Any = None) -> None:
+        if math.isfinite(b.remaining_percent):
+            self.battery = max(0.0, min(1.0, b.remaining_percent / 100.0))
+
+    def _on_in_air(self, v: bool, _ud: Any = None) -> None:
+        self.in_air = bool(v)
+
+    def _on_armed(self, v: bool, _ud: Any = None) -> None:
+        self.armed = bool(v)
+
+    def _on_landed_state(self, s: Any, _ud: Any = None) -> None:
+        self.landed_state = LandedState(s).name if not isinstance(s, LandedState) else s.name
+
+    def _on_health(self, h: Any, _ud: Any = None) -> None:
+        self.health_ok = bool(h.is_global_position_ok and h.is_home_position_ok)
+
+    def _on_connected(self, connected: bool, _ud: Any = None) -> None:
+        if self.connected != bool(connected):
+            self.connected = bool(connected)
+            self._emit("autopilot_connection", connected=self.connected)
+
+    def _on_flight_mode(self, m: Any, _ud: Any = None) -> None:
+        name = m.name if isinstance(m, FlightMode) else FlightMode(m).name
+        if name == self.flight_mode:
+            return
+        self.flight_mode = name
+        # PX4's own failsafe: RTL (never commanded here), or LAND that the companion did not ask for.
+        if name in FAILSAFE_MODES or (name == "LAND" and not self._landing_commanded):
+            self.failsafe = f"{name} mode ({self._battery_text()})"
+            self._emit("failsafe", mode=name, battery=self.battery)
+        self._emit("flight_mode", mode=name)
+
+    def _battery_text(self) -> str:
+        return "battery unknown" if self.battery is None else f"battery {self.battery:.0%}"
+
+    def _emit(self, name: str, **fields: Any) -> None:
+        loop = self._loop
+        if loop is not None and not loop.is_closed():
+            loop.call_soon_threadsafe(self.on_event, name, fields)
+
+    # -- commands ------------------------------------------------------------------
+
+    async def _run(self, what: str, fn: Callable[[], Any]) -> Any:
+        if self._action is None:
+            raise FlightError(f"{what}: not connected")
+        if self.failsafe:
+            raise FlightError(f"{what}: vehicle failsafe ({self.failsafe}), not fighting it")
+        loop = asyncio.get_running_loop()
+        fut = loop.run_in_executor(self._cmd, fn)
+        try:
+            return await asyncio.shield(fut)
+        except ActionError as e:
+            raise FlightError(f"{what}: {e.result.name}") from None
+        except RuntimeError as e:
+            raise FlightError(f"{what}: {e}") from None
+
+    async def takeoff(self, altitude: float) -> None:
+        """Arm and take off to `altitude` metres above home (PX4 Takeoff mode)."""
+        self._landing_commanded = False
+        if self._takeoff_alt != altitude:
+            await self._run("set take-off altitude", lambda: self._action.set_takeoff_altitude(float(altitude)))
+            self._takeoff_alt = altitude
+        if not self.armed:
+            await self._run("arm", self._action.arm)
+        await self._run("take-off", self._action.takeoff)
+
+    async def goto(self, target: Vec3) -> None:
+        """Fly to a local ENU point (DO_REPOSITION through goto_location; AMSL altitude)."""
+        self._landing_commanded = False
+        lat, lon, alt = self.origin.to_geodetic(target)
+        await self._run("goto", lambda: self._action.goto_location(lat, lon, alt, float("nan")))
+
+    async def land(self) -> None:
+        self._landing_commanded = True
+        await self._run("land", self._action.land)
+
+    async def hold(self) -> None:
+        await self._run("hold", self._action.hold)
+
+    async def disarm(self) -> None:
+        await self._run("disarm", self._action.disarm)

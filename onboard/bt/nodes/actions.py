@@ -1,0 +1,228 @@
+"""Action nodes (thesis §4.3.2-4.3.4, §4.4).
+
+"Go near" actions fly with PX4 actions (the thesis's UAL GoToWaypoint); the low-level
+controllers the thesis fakes (take image, monitor, pick, drop, deliver) keep the vehicle
+where it is for `timing.faked_controller` sim seconds (10 s) and then succeed. Console lines
+are the thesis's (Codes 5.1-5.9).
+"""
+
+from __future__ import annotations
+
+import asyncio
+
+from acw.tasks import TaskOutcome, TaskType
+from onboard.bt.nodes.base import AsyncAction
+from onboard.context import FULL_LEVEL
+from onboard.flight import FlightError, ensure_airborne, fly_to, land_here, wait_until
+
+
+def _controller_time(ctx) -> float:
+    return ctx.planner.timing.faked_controller
+
+
+class GoNearWP(AsyncAction):
+    async def run(self) -> bool:
+        wp = self.ctx.next_waypoint()
+        if wp is None:
+            return False
+        await fly_to(self.ctx, self.tag, wp, self.ctx.planner.thresholds.near_waypoint / 2, "Moving near WP...")
+        return True
+
+
+class GoNearHuman(AsyncAction):
+    """Fly to the formation slot (monitor) or the hand-over point (deliver), following the human."""
+
+    async def run(self) -> bool:
+        if self.ctx.human_target() is None:
+            return False
+        target = lambda: self.ctx.human_target() or self.ctx.position  # noqa: E731
+        await fly_to(self.ctx, self.tag, target, self.ctx.planner.thresholds.near_human_extra / 2,
+                     "Moving near HT...")
+        return True
+
+
+class GoNearToolStation(AsyncAction):
+    async def run(self) -> bool:
+        p = self.ctx.tool_station_point()
+        if p is None:
+            return False
+        await fly_to(self.ctx, self.tag, p, self.ctx.planner.thresholds.near_waypoint / 2, "Moving near Tool...")
+        return True
+
+
+class GoNearChargingPad(AsyncAction):
+    """Fly over the pad at the take-off altitude; Recharge then lands on it."""
+
+    TASK_NODE = False
+
+    async def run(self) -> bool:
+        _, pad = self.ctx.charging_pad()
+        alt = self.ctx.planner.thresholds.takeoff_altitude
+        await fly_to(self.ctx, self.tag, (pad[0], pad[1], pad[2] + alt), self.ctx.planner.thresholds.near_pad / 2,
+                     "Moving to recharging station", horizontal=True)
+        return True
+
+
+class TakeImage(AsyncAction):
+    """Hover at the waypoint while the (faked) camera controller works; the last image ends the task."""
+
+    async def run(self) -> bool:
+        ctx = self.ctx
+        entry, wp = ctx.head(), ctx.next_waypoint()
+        if entry is None or wp is None:
+            return False
+        ctx.log.info(self.tag, "Calling Lower-level controllers...")
+        await ctx.clock.sleep(_controller_time(ctx))
+        ctx.visited.setdefault((entry.id, entry.type.value), []).append(wp)
+        image = {"task": entry.id, "waypoint": list(wp), "position": list(ctx.position or wp), "t": ctx.clock.now()}
+        ctx.images.append(image)
+        ctx.log.event("image", **image)
+        if ctx.next_waypoint() is None:
+            ctx.log.info(self.tag, "INSPECT TASK FINISHED (true)")
+            ctx.finish_task(entry, TaskOutcome.SUCCESS)
+        return True
+
+
+class MonitorHumanTarget(AsyncAction):
+    """Hold the formation slot around the human and follow the human; never ends (§5.1)."""
+
+    async def run(self) -> bool:
+        ctx = self.ctx
+        ctx.log.info(self.tag, "Calling Lower-level controllers...")
+        goal = None
+        while True:
+            target = ctx.human_target()
+            if target is None:
+                return False
+            if ctx.autopilot.failsafe:
+                raise FlightError(f"vehicle failsafe ({ctx.autopilot.failsafe})")
+            if goal is None or max(abs(a - b) for a, b in zip(goal, target)) > 0.3:
+                goal = target
+                await ctx.autopilot.goto(goal)
+            await asyncio.sleep(max(0.01, ctx.clock.wall(0.5)))
+
+    def on_halt(self) -> None:
+        self.ctx.log.info(self.tag, "MONITOR TASK FINISHED (false)")
+
+
+class PickTool(AsyncAction):
+    async def run(self) -> bool:
+        ctx = self.ctx
+        entry = ctx.head()
+        if entry is None or entry.type is not TaskType.DELIVER:
+            return False
+        ctx.log.info(self.tag, "Calling Lower-level controllers...")
+        await ctx.clock.sleep(_controller_time(ctx))
+        ctx.held_tool = entry.task.tool
+        ctx.log.event("tool_picked", tool=entry.task.tool, task=entry.id)
+        ctx.log.info(self.tag, "PICK TOOL FINISHED")
+        return True
+
+    def on_halt(self) -> None:
+        self.ctx.log.info(self.tag, "PICK TOOL FINISHED")
+
+
+class DropTool(AsyncAction):
+    """Leave the held tool at its station (not needed by the task, or a refused hand-over)."""
+
+    TASK_NODE = False
+
+    async def run(self) -> bool:
+        ctx = self.ctx
+        tool = ctx.held_tool
+        if not tool:
+            return True
+        ctx.log.info(self.tag, "Calling Lower-level controllers...")
+        await ctx.clock.sleep(_controller_time(ctx))
+        ctx.held_tool = ""
+        ctx.log.event("tool_dropped", tool=tool)
+        ctx.log.info(self.tag, "DROP TOOL FINISHED")
+        return True
+
+
+class DeliverTool(AsyncAction):
+    """Ask the operator's permission through the GCS and wait; hand the tool over, or give up
+    after `timing.delivery_permission_timeout` and keep the tool (DropToolTree returns it)."""
+
+    async def run(self) -> bool:
+        ctx = self.ctx
+        entry = ctx.head()
+        if entry is None or entry.type is not TaskType.DELIVER or ctx.held_tool != entry.task.tool:
+            return False
+        ctx.log.info(self.tag, "Calling Lower-level controllers")
+        ctx.permissions.pop(entry.id, None)
+        ctx.log.info(self.tag, f"Asking the operator's permission to hand {entry.task.tool} to {entry.task.human}")
+        ctx.log.event("permission_request", task=entry.id, tool=entry.task.tool, human=entry.task.human)
+        ctx.uplink.permission_request(entry.id, entry.task.tool, entry.task.human)
+        timeout = ctx.planner.timing.delivery_permission_timeout
+        try:
+            await wait_until(ctx, lambda: entry.id in ctx.permissions, timeout, "permission", poll=0.5)
+        except FlightError as e:
+            if ctx.autopilot.failsafe or not ctx.autopilot.connected:
+                raise
+            ctx.log.warn(self.tag, f"No permission from the operator ({e}): returning the tool")
+            ctx.log.info(self.tag, "DELIVER TOOL TASK FINISHED (false)")
+            ctx.finish_task(entry, TaskOutcome.FAILURE, "permission timed out")
+            return False
+        if not ctx.permissions.get(entry.id):
+            ctx.log.warn(self.tag, "The operator refused the hand-over: returning the tool")
+            ctx.log.info(self.tag, "DELIVER TOOL TASK FINISHED (false)")
+            ctx.finish_task(entry, TaskOutcome.FAILURE, "permission refused")
+            return False
+        await ctx.clock.sleep(_controller_time(ctx))
+        ctx.held_tool = ""
+        ctx.log.event("tool_delivered", tool=entry.task.tool, human=entry.task.human, task=entry.id)
+        ctx.log.info(self.tag, "DELIVER TOOL TASK FINISHED (true)")
+        ctx.finish_task(entry, TaskOutcome.SUCCESS)
+        return True
+
+
+class Recharge(AsyncAction):
+    """Land on the pad, disarm and charge: to the Recharge task's target, else until full.
+
+    The thesis lands on the pad and lets the battery faker charge it (§4.4); the stub does the
+    same with its SIM_BAT_* model.
+    """
+
+    TASK_NODE = False
+
+    async def run(self) -> bool:
+        ctx = self.ctx
+        entry = ctx.head() if ctx.head_is(TaskType.RECHARGE) else None
+        if entry is not None:
+            ctx.mark_started()
+        await land_here(ctx, self.tag)
+        ctx.log.info(self.tag, "Charging...")
+        ctx.log.event("charging", pad=ctx.charging_pad()[0], battery=ctx.battery)
+        target = entry.task.target_level if entry is not None else FULL_LEVEL
+        while (ctx.battery or 0.0) < target:
+            if ctx.autopilot.failsafe:
+                raise FlightError(f"vehicle failsafe ({ctx.autopilot.failsafe})")
+            await asyncio.sleep(max(0.01, ctx.clock.wall(1.0)))
+        if entry is not None:
+            ctx.log.info(self.tag, "RECHARGE FINISHED")
+            ctx.finish_task(entry, TaskOutcome.SUCCESS)
+        return True
+
+
+class BackToStation(AsyncAction):
+    """Mission over (§4.3.1): empty the queue, fly to the parking station, land."""
+
+    TASK_NODE = False
+
+    async def run(self) -> bool:
+        ctx = self.ctx
+        ctx.log.info(self.tag, "Emptying the Queue...")
+        ctx.empty_queue("mission_over")
+        name, station = ctx.parking_station()
+        pos = ctx.position
+        near = ctx.planner.thresholds.near_pad
+        if not (pos is not None and not ctx.autopilot.in_air and abs(pos[0] - station[0]) <= near
+                and abs(pos[1] - station[1]) <= near):
+            await ensure_airborne(ctx, self.tag)
+            alt = ctx.planner.thresholds.takeoff_altitude
+            await fly_to(ctx, self.tag, (station[0], station[1], station[2] + alt), near / 2, "Moving to station",
+                         horizontal=True)
+        await land_here(ctx, self.tag)
+        ctx.log.event("at_station", station=name, position=list(ctx.position or station))
+        return True

@@ -1,0 +1,105 @@
+"""Condition nodes (thesis §4.3): instant checks of the blackboard and telemetry."""
+
+from __future__ import annotations
+
+import math
+
+from acw.geometry import horizontal_distance
+from acw.tasks import TaskType
+from onboard.bt.nodes.base import ConditionNode
+from onboard.context import FULL_LEVEL
+
+
+class MissionOver(ConditionNode):
+    def check(self) -> bool:
+        return self.ctx.mission_over
+
+
+class Idle(ConditionNode):
+    """No task queued (the emergency protocol empties the queue to make the ACW idle)."""
+
+    def check(self) -> bool:
+        return not self.ctx.queue
+
+
+class IsBatteryEnough(ConditionNode):
+    """The flag the main loop's battery check keeps (§4.3.1); the node only reads it."""
+
+    def check(self) -> bool:
+        return self.ctx.battery_enough
+
+
+class IsBatteryFull(ConditionNode):
+    """Full and resting on the ground: an idle ACW in the air still goes to its pad."""
+
+    def check(self) -> bool:
+        b = self.ctx.battery
+        return b is not None and b >= FULL_LEVEL and not self.ctx.autopilot.in_air
+
+
+class _IsTask(ConditionNode):
+    TYPE: TaskType
+
+    def check(self) -> bool:
+        return self.ctx.head_is(self.TYPE)
+
+
+class IsTaskMonitor(_IsTask):
+    TYPE = TaskType.MONITOR
+
+
+class IsTaskInspect(_IsTask):
+    TYPE = TaskType.INSPECT
+
+
+class IsTaskDeliverTool(_IsTask):
+    TYPE = TaskType.DELIVER
+
+
+class IsTaskRecharge(_IsTask):
+    TYPE = TaskType.RECHARGE
+
+
+class IsNearWP(ConditionNode):
+    """Within near_waypoint (2 m) of the next waypoint to image."""
+
+    def check(self) -> bool:
+        wp, pos = self.ctx.next_waypoint(), self.ctx.position
+        return wp is not None and pos is not None and math.dist(wp, pos) <= self.ctx.planner.thresholds.near_waypoint
+
+
+class IsNearHuman(ConditionNode):
+    """Within the monitoring (or hand-over) distance + near_human_extra (1 m) of the human."""
+
+    def check(self) -> bool:
+        return self.ctx.is_near_human()
+
+
+class IsNearToolStation(ConditionNode):
+    def check(self) -> bool:
+        p, pos = self.ctx.tool_station_point(), self.ctx.position
+        return p is not None and pos is not None and math.dist(p, pos) <= self.ctx.planner.thresholds.near_waypoint
+
+
+class IsNearChargingPad(ConditionNode):
+    """Above or on the pad, within near_pad (0.5 m) horizontally."""
+
+    def check(self) -> bool:
+        pos = self.ctx.position
+        if pos is None:
+            return False
+        _, pad = self.ctx.charging_pad()
+        return horizontal_distance(pos, pad) <= self.ctx.planner.thresholds.near_pad
+
+
+class HasTool(ConditionNode):
+    """Holds the tool the delivery at the head of the queue needs."""
+
+    def check(self) -> bool:
+        h = self.ctx.head()
+        return h is not None and h.type is TaskType.DELIVER and self.ctx.held_tool == h.task.tool
+
+
+class NeedToDropTool(ConditionNode):
+    def check(self) -> bool:
+        return self.ctx.needs_tool_drop()

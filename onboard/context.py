@@ -1,0 +1,280 @@
+"""The companion's blackboard: what the link callbacks write and the BT nodes read.
+
+Thesis §4.3.1: "the only task of the callback functions ... is to update the value of the
+corresponding internal variables" — the queue, flags, human poses, permissions. The nodes
+decide; this object only holds state and the few operations that must be done the same way
+wherever they are triggered (finishing a task, emptying the queue).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Protocol
+
+from acw.config import PlannerConfig, World
+from acw.energy import nearest_pad
+from acw.formations import slot_position
+from acw.geometry import Vec3, horizontal_distance
+from acw.simclock import SimClock
+from acw.tasks import AcwType, Assignment, TaskOutcome, TaskType
+from onboard.flight import AutopilotPort
+from onboard.log import AgentLog
+
+# Horizontal distance of the tool hand-over point from the human (Physical-ACW, §3.1.3).
+HANDOVER_DISTANCE = 1.0
+# Tools are picked and dropped hovering this high above their station.
+STATION_HOVER = 1.0
+# IsBatteryFull: the thesis's "battery at hundred percent", with a margin for the model.
+FULL_LEVEL = 0.99
+# A task whose flights fail this many times in a row is reported failed and dropped.
+MAX_FLIGHT_FAILURES = 3
+
+
+class Uplink(Protocol):
+    """Messages to the GCS (acknowledged and retried by the link layer)."""
+
+    def task_result(self, task_id: str, queue_version: int, outcome: TaskOutcome, cause: str) -> None: ...
+
+    def battery_enough(self, enough: bool, task_id: str, remaining: float, required: float) -> None: ...
+
+    def permission_request(self, task_id: str, tool: str, human: str) -> None: ...
+
+
+class NullUplink:
+    """No GCS (unit tests, or before the link is up): messages are only journaled."""
+
+    def task_result(self, task_id: str, queue_version: int, outcome: TaskOutcome, cause: str) -> None:
+        pass
+
+    def battery_enough(self, enough: bool, task_id: str, remaining: float, required: float) -> None:
+        pass
+
+    def permission_request(self, task_id: str, tool: str, human: str) -> None:
+        pass
+
+
+@dataclass
+class AgentContext:
+    agent_id: str
+    acw_type: AcwType
+    world: World
+    planner: PlannerConfig
+    clock: SimClock
+    autopilot: AutopilotPort
+    log: AgentLog
+    uplink: Uplink = field(default_factory=NullUplink)
+    home_pad: str = ""  # the pad this agent recharges on (its start pad, else the nearest)
+    parking: str = ""  # the parking station of BackToStation
+    queue: list[Assignment] = field(default_factory=list)
+    queue_version: int = 0
+    battery_enough: bool = True
+    mission_over: bool = False
+    held_tool: str = ""
+    gcs_connected: bool = False
+    last_planner_beacon: float | None = None
+    humans: dict[str, Vec3] = field(default_factory=dict)
+    permissions: dict[str, bool] = field(default_factory=dict)
+    visited: dict[tuple[str, str], list[Vec3]] = field(default_factory=dict)  # (task id, type) → waypoints done
+    images: list[dict] = field(default_factory=list)
+    failsafe_reported: str = ""
+    _started: tuple[str, str] | None = None  # (id, type) of the head task once a node worked on it
+    _flight_failures: int = 0
+
+    def __post_init__(self) -> None:
+        if not self.humans:
+            self.humans = dict(self.world.humans)
+        if not self.home_pad or self.home_pad not in self.world.charging_pads:
+            self.home_pad = next(iter(self.world.charging_pads))
+        if not self.parking or self.parking not in self.world.parking_stations:
+            self.parking = next(iter(self.world.parking_stations))
+
+    # -- reading -------------------------------------------------------------------
+
+    def head(self) -> Assignment | None:
+        """The first task of the queue: the one to perform now (Fig. 4.4)."""
+        return self.queue[0] if self.queue else None
+
+    def head_is(self, ttype: TaskType) -> bool:
+        h = self.head()
+        return h is not None and h.type is ttype
+
+    @property
+    def position(self) -> Vec3 | None:
+        return self.autopilot.position
+
+    @property
+    def battery(self) -> float | None:
+        return self.autopilot.battery
+
+    def state_name(self) -> str:
+        """The beacon's agent state (ACW_AGENT_STATE)."""
+        if self.mission_over:
+            return "mission_over"
+        if not self.battery_enough or (self.last_planner_beacon is not None and not self.gcs_connected):
+            return "emergency"
+        if self.queue and self.queue[0].type is not TaskType.RECHARGE:
+            return "working"
+        return "idle" if self._resting() else "recharging"
+
+    def _resting(self) -> bool:
+        b = self.battery
+        return b is not None and b >= FULL_LEVEL and not self.autopilot.in_air
+
+    # -- places --------------------------------------------------------------------
+
+    def next_waypoint(self) -> Vec3 | None:
+        """Inspection: the first waypoint of this agent's subset not yet imaged (planned order)."""
+        h = self.head()
+        if h is None or h.type is not TaskType.INSPECT:
+            return None
+        done = self.visited.get((h.id, h.type.value), [])
+        for w in h.waypoints or h.task.waypoints:
+            if not any(math.dist(w, d) < 1e-6 for d in done):
+                return w
+        return None
+
+    def human_position(self, human: str) -> Vec3:
+        return self.humans.get(human) or self.world.humans[human]
+
+    def human_target(self) -> Vec3 | None:
+        """Where GoNearHuman flies: the formation slot (monitor) or the hand-over point (deliver)."""
+        h = self.head()
+        if h is None or h.type not in (TaskType.MONITOR, TaskType.DELIVER):
+            return None
+        human = self.human_position(h.task.human)
+        if h.type is TaskType.MONITOR:
+            count = max(1, len(h.agents) or h.task.number)
+            return slot_position(human, h.formation or "line", count, h.slot, h.task.distance)
+        # Deliver: HANDOVER_DISTANCE metres from the human, on the side the drone comes from.
+        pos = self.position or human
+        dx, dy = pos[0] - human[0], pos[1] - human[1]
+        norm = math.hypot(dx, dy)
+        if norm < 1e-3:
+            dx, dy, norm = 1.0, 0.0, 1.0
+        return (human[0] + HANDOVER_DISTANCE * dx / norm, human[1] + HANDOVER_DISTANCE * dy / norm, human[2])
+
+    def near_human_radius(self) -> float:
+        """IsNearHuman: within the monitoring distance (or hand-over distance) + 1 m (DESIGN §5)."""
+        h = self.head()
+        base = h.task.distance if h is not None and h.type is TaskType.MONITOR else HANDOVER_DISTANCE
+        return base + self.planner.thresholds.near_human_extra
+
+    def is_near_human(self) -> bool:
+        h = self.head()
+        pos = self.position
+        if h is None or pos is None or h.type not in (TaskType.MONITOR, TaskType.DELIVER):
+            return False
+        if not self.autopilot.in_air:
+            return False
+        return horizontal_distance(pos, self.human_position(h.task.human)) <= self.near_human_radius()
+
+    def needs_tool_drop(self) -> bool:
+        """A held tool that the current task does not need goes back first (DESIGN §5)."""
+        if not self.held_tool:
+            return False
+        h = self.head()
+        return not (h is not None and h.type is TaskType.DELIVER and h.task.tool == self.held_tool)
+
+    def tool_station_point(self) -> Vec3 | None:
+        """The hover point over the station of the tool to drop, else of the tool to pick."""
+        tool = ""
+        if self.needs_tool_drop():
+            tool = self.held_tool
+        elif self.head_is(TaskType.DELIVER):
+            tool = self.head().task.tool  # type: ignore[union-attr]
+        if not tool or tool not in self.world.tools:
+            return None
+        s = self.world.tool_position(tool)
+        return (s[0], s[1], s[2] + STATION_HOVER)
+
+    def charging_pad(self) -> tuple[str, Vec3]:
+        """The planner's pad for a Recharge task, else this agent's own pad."""
+        h = self.head()
+        if h is not None and h.type is TaskType.RECHARGE and h.task.pad in self.world.charging_pads:
+            return h.task.pad, self.world.charging_pads[h.task.pad]
+        return self.home_pad, self.world.charging_pads[self.home_pad]
+
+    def parking_station(self) -> tuple[str, Vec3]:
+        return self.parking, self.world.parking_stations[self.parking]
+
+    def free_pads(self) -> list[str]:
+        """Pads the energy check may count on: the agent's own (others may be taken)."""
+        return [self.home_pad]
+
+    def nearest_pad(self) -> tuple[str, Vec3] | None:
+        pos = self.position
+        return nearest_pad(self.world, pos, self.free_pads()) if pos else None
+
+    # -- writing -------------------------------------------------------------------
+
+    def mark_started(self) -> None:
+        """A node began working on the head task: from now on losing it is a HALTED result."""
+        h = self.head()
+        if h is not None and self._started != (h.id, h.type.value):
+            self._started = (h.id, h.type.value)
+            self._flight_failures = 0
+            self.log.event("task_started", task=h.id, type=h.type.value)
+
+    def finish_task(self, entry: Assignment, outcome: TaskOutcome, cause: str = "") -> None:
+        """The head task ended: report it and take it off the queue."""
+        if self.queue and self.queue[0] is entry:
+            self.queue.pop(0)
+        elif entry in self.queue:
+            self.queue.remove(entry)
+        if self._started == (entry.id, entry.type.value):
+            self._started = None
+        self._flight_failures = 0
+        self.visited.pop((entry.id, entry.type.value), None)
+        self.log.event("task_result", task=entry.id, type=entry.type.value, outcome=outcome.name.lower(),
+                       cause=cause, queue_version=self.queue_version)
+        self.uplink.task_result(entry.id, self.queue_version, outcome, cause)
+        h = self.head()
+        if h is not None:
+            self.log.info("", f"{h.id}: {h.type.thesis_name}")
+
+    def _report_preempted(self, new_head: Assignment | None, cause: str) -> None:
+        """The task being worked on is no longer first: the planner hears it was halted."""
+        if self._started is None:
+            return
+        if new_head is not None and (new_head.id, new_head.type.value) == self._started:
+            return
+        tid, ttype = self._started
+        self._started = None
+        self._flight_failures = 0
+        self.log.event("task_result", task=tid, type=ttype, outcome="halted", cause=cause,
+                       queue_version=self.queue_version)
+        self.uplink.task_result(tid, self.queue_version, TaskOutcome.HALTED, cause)
+
+    def set_queue(self, version: int, entries: list[Assignment]) -> None:
+        """A new queue from the planner (thesis `newTaskList`)."""
+        self._report_preempted(entries[0] if entries else None, "replanned")
+        old_keys = {(e.id, e.type.value) for e in entries}
+        for key in list(self.visited):
+            if key not in old_keys:
+                del self.visited[key]
+        self.queue = list(entries)
+        self.queue_version = version
+        self.log.info("newTaskList", f"Received a NewTaskList ({len(entries)} tasks, version {version})")
+        self.log.event("queue", version=version, tasks=[e.to_dict() for e in entries])
+        if entries:
+            self.log.info("", f"{entries[0].id}: {entries[0].type.thesis_name}")
+
+    def empty_queue(self, cause: str) -> None:
+        """Emergency protocol (§4.3.1) and mission over: drop every task."""
+        self._report_preempted(None, cause)
+        if self.queue:
+            self.log.event("queue_emptied", cause=cause, tasks=[e.id for e in self.queue])
+        self.queue = []
+        self.visited.clear()
+
+    def flight_failed(self, tag: str, error: Exception) -> None:
+        """A move failed: a BT failure, journaled; the task fails after repeated failures."""
+        self.log.warn(tag, f"flight failed: {error}")
+        self.log.event("flight_failure", node=tag, error=str(error))
+        h = self.head()
+        if h is None or self._started != (h.id, h.type.value):
+            return
+        self._flight_failures += 1
+        if self._flight_failures >= MAX_FLIGHT_FAILURES:
+            self.finish_task(h, TaskOutcome.FAILURE, f"flight: {error}"[:64])

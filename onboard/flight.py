@@ -1,0 +1,135 @@
+"""What the BT nodes need from an autopilot, and the flight moves they share.
+
+The thesis fakes its "go to" controllers with UAL's GoToWaypoint (§4.4); here the moves are
+PX4 actions through MAVSDK (onboard.autopilot). Nodes see only `AutopilotPort`, so tests can
+swap in a kinematic fake. A failed move raises FlightError, which nodes turn into a BT
+FAILURE and a report — never a crash.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import math
+from typing import TYPE_CHECKING, Callable, Protocol
+
+from acw.geometry import Vec3, distance, horizontal_distance
+
+if TYPE_CHECKING:
+    from onboard.context import AgentContext
+
+
+class FlightError(RuntimeError):
+    """A flight command was denied, timed out, or the vehicle is lost or in failsafe."""
+
+
+class AutopilotPort(Protocol):
+    position: Vec3 | None  # local ENU metres from the world origin
+    battery: float | None  # 0..1
+    in_air: bool
+    armed: bool
+    connected: bool
+    failsafe: str  # "" unless the vehicle's own failsafe has taken over (critical battery, RTL…)
+
+    async def takeoff(self, altitude: float) -> None: ...
+
+    async def goto(self, target: Vec3) -> None: ...
+
+    async def land(self) -> None: ...
+
+    async def disarm(self) -> None: ...
+
+
+async def wait_until(
+    ctx: "AgentContext", cond: Callable[[], bool], timeout: float, what: str, poll: float = 0.2
+) -> None:
+    """Wait (sim seconds) until cond() holds; FlightError on time-out or failsafe."""
+    deadline = ctx.clock.now() + timeout
+    while not cond():
+        ap = ctx.autopilot
+        if ap.failsafe:
+            raise FlightError(f"{what}: vehicle failsafe ({ap.failsafe})")
+        if not ap.connected:
+            raise FlightError(f"{what}: autopilot lost")
+        if ctx.clock.now() > deadline:
+            raise FlightError(f"{what}: timed out after {timeout:.0f} s")
+        await asyncio.sleep(max(0.01, ctx.clock.wall(poll)))
+
+
+def travel_timeout(ctx: "AgentContext", a: Vec3 | None, b: Vec3) -> float:
+    """A generous bound on a straight flight a → b: twice the model's time plus 30 s."""
+    if a is None:
+        return 120.0
+    return 2.0 * ctx.planner.energy.flight_time(a, b) + 30.0
+
+
+async def ensure_airborne(ctx: "AgentContext", tag: str) -> None:
+    """Arm and take off to the take-off altitude if the vehicle is on the ground."""
+    ap = ctx.autopilot
+    if ap.in_air:
+        return
+    ctx.log.info(tag, "Calling take_off")
+    alt = ctx.planner.thresholds.takeoff_altitude
+    ground = ap.position[2] if ap.position else 0.0
+    await ap.takeoff(alt)
+    await wait_until(ctx, lambda: ap.in_air and ap.position is not None and ap.position[2] >= ground + alt - 0.5,
+                     60.0, "take-off")
+
+
+async def fly_to(
+    ctx: "AgentContext",
+    tag: str,
+    target: Callable[[], Vec3] | Vec3,
+    tolerance: float,
+    line: str,
+    *,
+    horizontal: bool = False,
+    retarget: float = 0.5,
+) -> None:
+    """Take off if needed, then fly to `target` until within `tolerance` metres.
+
+    `target` may be a function (a moving human): the set-point is re-sent when it moves by
+    more than `retarget` metres.
+    """
+    ap = ctx.autopilot
+    get = target if callable(target) else (lambda: target)  # type: ignore[assignment]
+    await ensure_airborne(ctx, tag)
+    ctx.log.info(tag, line)
+    goal = get()
+    await ap.goto(goal)
+    deadline = ctx.clock.now() + travel_timeout(ctx, ap.position, goal)
+    measure = horizontal_distance if horizontal else distance
+    while True:
+        pos = ap.position
+        if pos is not None and measure(pos, goal) <= tolerance:
+            return
+        if ap.failsafe:
+            raise FlightError(f"vehicle failsafe ({ap.failsafe})")
+        if not ap.connected:
+            raise FlightError("autopilot lost")
+        if ctx.clock.now() > deadline:
+            raise FlightError(f"did not reach {_fmt(goal)} in time")
+        new = get()
+        if distance(new, goal) > retarget:
+            goal = new
+            await ap.goto(goal)
+            deadline = ctx.clock.now() + travel_timeout(ctx, ap.position, goal)
+        await asyncio.sleep(max(0.01, ctx.clock.wall(0.2)))
+
+
+async def land_here(ctx: "AgentContext", tag: str) -> None:
+    """Land where the vehicle is and disarm (the stub charges only landed and disarmed)."""
+    ap = ctx.autopilot
+    if ap.in_air:
+        ctx.log.info(tag, "Calling land")
+        await ap.land()
+        await wait_until(ctx, lambda: not ap.in_air, 90.0, "landing")
+    if ap.armed:
+        try:
+            await ap.disarm()
+        except FlightError:
+            pass  # PX4 disarms by itself shortly after landing
+        await wait_until(ctx, lambda: not ap.armed, 30.0, "disarm")
+
+
+def _fmt(p: Vec3) -> str:
+    return "(" + ", ".join(f"{c:.1f}" if math.isfinite(c) else "nan" for c in p) + ")"
