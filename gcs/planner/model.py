@@ -30,6 +30,7 @@ class AgentState:
     # The task it is executing. None: the first entry of `queue` (the thesis's assumption,
     # Code 4.7's "task that was being executed according to the previous plan"); "": idle.
     running: str | None = None
+    home_pad: str = ""  # its own charging pad (fleet file's start pad); "": the planner picks
 
     @property
     def running_id(self) -> str:

@@ -52,14 +52,15 @@ def make_context(snap: Snapshot) -> Context:
 
 
 def home_pads(snap: Snapshot) -> dict[str, str]:
-    """One pad per vehicle: in connection order each agent takes the nearest pad nobody has.
-
-    With more agents than pads, pads are handed out again from the start (shared pads).
+    """One pad per vehicle: an agent's own `home_pad` if it has one, else (in connection
+    order) the nearest pad nobody has. With more agents than pads, pads are shared.
     """
     pads = snap.world.charging_pads
-    taken: set[str] = set()
-    out: dict[str, str] = {}
+    out: dict[str, str] = {a.id: a.home_pad for a in snap.agents if a.home_pad in pads}
+    taken: set[str] = set(out.values())
     for a in snap.agents:
+        if a.id in out:
+            continue
         if len(taken) == len(pads):
             taken = set()
         name = min((p for p in pads if p not in taken), key=lambda p: (_d2(a.position, pads[p]), p))

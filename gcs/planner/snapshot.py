@@ -12,7 +12,7 @@ from acw.tasks import AcwType, Assignment, Task, TaskError, TaskType, task_from_
 
 from gcs.planner.model import AgentState, Snapshot
 
-AGENT_KEYS = ["id", "type", "position", "battery", "battery_enough", "queue", "holding", "drain_ratio", "running"]
+AGENT_KEYS = ["id", "type", "position", "battery", "battery_enough", "queue", "holding", "drain_ratio", "running", "pad"]
 TOP_KEYS = ["world", "agents", "tasks", "humans"]
 
 
@@ -81,8 +81,11 @@ def snapshot_from_dict(data: Any, world: World, config: PlannerConfig | None = N
         running = a.child("running", None).data
         if running is not None and not isinstance(running, str):
             raise a.child("running").fail(f"expected a task id, got {running!r}")
+        pad = a.child("pad", "").data or ""
+        if pad and pad not in world.charging_pads:
+            raise a.child("pad").fail(f"unknown charging pad {pad!r}")
         queue = _queue(a.child("queue", []), by_id, run_world, config, aid)
-        agents.append(AgentState(aid, atype, position, battery, enough, queue, str(holding), drain, running))
+        agents.append(AgentState(aid, atype, position, battery, enough, queue, str(holding), drain, running, str(pad)))
     return Snapshot(tuple(agents), tuple(tasks), world, config, humans or None)
 
 

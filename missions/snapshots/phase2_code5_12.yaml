@@ -5,11 +5,11 @@
 # uav_5 [task_3] (the thesis printed one inspector only because the original code had
 # shrunk the stored waypoint list while the agents connected one by one).
 agents:
-  - {id: uav_1, type: physical,   position: charging_station_1, battery: 1.0, battery_enough: true, queue: []}
-  - {id: uav_2, type: inspection, position: charging_station_2, battery: 1.0, battery_enough: true, queue: []}
-  - {id: uav_3, type: safety,     position: charging_station_3, battery: 1.0, battery_enough: true, queue: []}
-  - {id: uav_4, type: safety,     position: charging_station_4, battery: 1.0, battery_enough: true, queue: []}
-  - {id: uav_5, type: safety,     position: charging_station_5, battery: 1.0, battery_enough: true, queue: []}
+  - {id: uav_1, pad: charging_station_1, type: physical,   position: charging_station_1, battery: 1.0, battery_enough: true, queue: []}
+  - {id: uav_2, pad: charging_station_2, type: inspection, position: charging_station_2, battery: 1.0, battery_enough: true, queue: []}
+  - {id: uav_3, pad: charging_station_3, type: safety,     position: charging_station_3, battery: 1.0, battery_enough: true, queue: []}
+  - {id: uav_4, pad: charging_station_4, type: safety,     position: charging_station_4, battery: 1.0, battery_enough: true, queue: []}
+  - {id: uav_5, pad: charging_station_5, type: safety,     position: charging_station_5, battery: 1.0, battery_enough: true, queue: []}
 tasks:  # in order of arrival
   - {id: task_1, type: deliver, tool: hammer, human: human_target_2}
   - {id: task_2, type: inspect, waypoints: [[0, 0, 2], [10, 10, 2], [0, 10, 2], [10, 0, 2]]}

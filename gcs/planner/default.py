@@ -1,0 +1,319 @@
+"""Policy `default`: the thesis's hard rules, optimising the documented objective.
+
+Same rules as Code 4.7 (capabilities, Deliver > Inspect > Monitor and first come first
+served within a type, inside every queue), plus what the thesis left as future work:
+- battery feasibility with the reserve, by the shared energy model: an entry is queued
+  only if the agent can then still reach its own pad ("one pad per vehicle") with the
+  reserve left; otherwise a Recharge entry (pad, config.recharge_target) goes before it;
+- inspection waypoints split so the longest route is short, each route ordered
+  (gcs.planner.routes.balanced_split); 1..(1/2/3 by waypoint count) inspectors, busy or not;
+- monitoring slots assigned to minimise travel (gcs.planner.slots.best_slots), at most one
+  monitoring task per agent (monitoring never ends, nothing after it would start);
+- no churn: the previous choice (agents, waypoint subsets, slots) is kept unless another
+  is better by more than a margin, so a replan after a task succeeds changes nothing.
+
+Search: tasks in priority order, each given the choice with the least increase of the
+objective (greedy insertion at the end of queues, which is exact for the time terms
+because queues are in priority order); then, on small instances, coordinate descent over
+every task's choice with a fixed budget of rebuilds (deterministic, no clocks).
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+from typing import Iterable, Sequence
+
+from acw.tasks import Assignment, Task, TaskType, can_execute
+
+from gcs.planner.model import AgentState, Snapshot
+from gcs.planner.objective import INTERRUPT_S, PENDING_S, WEIGHTS, ENERGY_WEIGHT, objective
+from gcs.planner.routes import balanced_split, order_route
+from gcs.planner.sim import Context, Cursor, recharge_task, replay, start_cursor, step, step_with_recharge
+from gcs.planner.slots import best_slots, slot_points
+from gcs.planner.thesis import inspector_count
+
+Choice = tuple[str, ...]  # the agents serving a task, in connection order
+
+KEEP_MARGIN_ABS = 1.0  # keep the previous choice if at most this much worse (objective units)
+KEEP_MARGIN_REL = 0.02  # ... or this fraction of the best increase
+SEARCH_BUDGET = 3000  # coordinate-descent work: rebuilds × tasks × agents, fixed for determinism
+POOL = 4  # greedy: exact trials of the best few agents by a cheap estimate
+
+
+@dataclass
+class Outcome:
+    cursors: dict[str, Cursor]
+    pending: list[tuple[str, str]]
+    notes: list[tuple[str, str]]
+    choices: dict[str, Choice]
+
+
+class Builder:
+    """Builds default-policy queues; also drives benchmarks/exhaustive.py, so both search
+    exactly the same space with the same split, slot and recharge rules."""
+
+    def __init__(self, snap: Snapshot, ctx: Context) -> None:
+        self.snap, self.ctx = snap, ctx
+        self.agents: list[AgentState] = list(snap.agents)
+        self.index = {a.id: i for i, a in enumerate(self.agents)}
+        arrival = {t.id: i for i, t in enumerate(snap.tasks)}
+        self.tasks: list[Task] = sorted(
+            (t for t in snap.tasks if t.type is not TaskType.RECHARGE), key=lambda t: (-t.priority, arrival[t.id])
+        )
+        live = {t.id: t for t in snap.tasks}
+        # What each agent had before: task id -> (agents, this agent's entry).
+        self.prev: dict[str, dict[str, Assignment]] = {}
+        for a in self.agents:
+            for e in a.queue:
+                if e.id in live and e.type is live[e.id].type:
+                    self.prev.setdefault(e.id, {})[a.id] = e
+        self.running: dict[str, Assignment] = {}
+        for a in self.agents:
+            run = a.running_entry()
+            if run is not None and (run.type is TaskType.RECHARGE or (run.id in live and live[run.id].type is run.type)):
+                self.running[a.id] = run
+
+    # -- start ----------------------------------------------------------------------
+
+    def start(self) -> dict[str, Cursor]:
+        """Cursors at replan time. An agent whose companion says the battery is not enough,
+        or that is charging on a planned recharge, starts with that recharge."""
+        out = {}
+        for a in self.agents:
+            cur = start_cursor(a)
+            run = self.running.get(a.id)
+            if not a.battery_enough or (run is not None and run.type is TaskType.RECHARGE):
+                pad = run.task.pad if run is not None and run.type is TaskType.RECHARGE else self.ctx.home_pads[a.id]
+                rid = run.id if run is not None and run.type is TaskType.RECHARGE else "recharge_1"
+                task = recharge_task(1, pad, self.ctx.recharge_target)
+                task = Task(rid, TaskType.RECHARGE, pad=task.pad, target_level=task.target_level)
+                got = step(self.ctx, cur, Assignment(task, agents=(a.id,)), pad_check=None)
+                if got is not None:
+                    cur = got[0]
+            out[a.id] = cur
+        return out
+
+    # -- options ----------------------------------------------------------------------
+
+    def able(self, task: Task, cursors: dict[str, Cursor]) -> list[str]:
+        return [a.id for a in self.agents if can_execute(a.type, task.type) and not cursors[a.id].monitoring]
+
+    def max_inspectors(self, task: Task, n_able: int) -> int:
+        by_count = inspector_count(len(task.waypoints), n_able, self.snap.config.max_inspectors)
+        return max(1, min(by_count, len(task.waypoints), n_able))
+
+    def all_options(self, task: Task, cursors: dict[str, Cursor]) -> list[Choice]:
+        """Every choice (used by coordinate descent and the exhaustive solver)."""
+        able = self.able(task, cursors)
+        if not able:
+            return []
+        if task.type is TaskType.DELIVER:
+            return [(a,) for a in able]
+        if task.type is TaskType.INSPECT:
+            kmax = self.max_inspectors(task, len(able))
+            return [c for k in range(1, kmax + 1) for c in itertools.combinations(able, k)]
+        k = min(task.number, len(able))
+        return list(itertools.combinations(able, k))
+
+    def greedy_options(self, task: Task, cursors: dict[str, Cursor]) -> list[Choice]:
+        """A few promising choices, ranked by a cheap estimate; the previous one included."""
+        able = self.able(task, cursors)
+        if not able:
+            return []
+        model = self.snap.config.energy
+        if task.type is TaskType.DELIVER:
+            tool = self.ctx.world.tool_position(task.tool)
+            human = self.ctx.humans[task.human]
+
+            def est(a: str) -> float:
+                c = cursors[a]
+                via = [human] if c.holding == task.tool else [tool, human]
+                return c.time + model.flight_time(c.pos, via[0])
+
+            ranked = sorted(able, key=lambda a: (est(a), self.index[a]))
+            opts = [(a,) for a in ranked[:POOL]] + [(a,) for a in ranked[POOL:]]
+        elif task.type is TaskType.INSPECT:
+            wps = task.waypoints
+
+            def est(a: str) -> float:
+                c = cursors[a]
+                return c.time + min(model.flight_time(c.pos, w) for w in (wps[0], wps[-1], *wps[1:-1][:6]))
+
+            ranked = sorted(able, key=lambda a: (est(a), self.index[a]))
+            kmax = self.max_inspectors(task, len(able))
+            opts = [(a,) for a in ranked[:POOL]]
+            for k in range(2, kmax + 1):
+                pool = ranked[: min(len(ranked), k + 1)]
+                opts += list(itertools.combinations(pool, k))
+            opts += [(a,) for a in ranked[POOL:]]  # fallbacks when the best lack battery
+        else:
+            human = self.ctx.humans[task.human]
+            ranked = sorted(able, key=lambda a: (cursors[a].time + model.flight_time(cursors[a].pos, human), self.index[a]))
+            k = min(task.number, len(ranked))
+            opts = [tuple(ranked[:k])]
+            if k < len(ranked):  # swap the last chosen for each of the next few
+                opts += [tuple(ranked[: k - 1]) + (b,) for b in ranked[k : k + POOL]]
+        prev = self.prev_choice(task)
+        if prev is not None and all(a in able for a in prev) and prev not in opts:
+            opts.append(prev)
+        return [tuple(sorted(o, key=self.index.__getitem__)) for o in opts]
+
+    def prev_choice(self, task: Task) -> Choice | None:
+        had = self.prev.get(task.id)
+        if not had:
+            return None
+        return tuple(sorted(had, key=self.index.__getitem__))
+
+    # -- applying a choice ---------------------------------------------------------------
+
+    def entries(self, task: Task, choice: Choice, cursors: dict[str, Cursor]) -> list[Assignment]:
+        """The queue entries of `choice`: waypoint subsets or slots, reusing the previous ones
+        when the same agents serve the same task (no churn)."""
+        prev = self.prev.get(task.id, {})
+        same = prev and set(prev) == set(choice)
+        if task.type is TaskType.DELIVER:
+            return [Assignment(task, agents=choice)]
+        model = self.snap.config.energy
+        if task.type is TaskType.INSPECT:
+            if same and sorted(w for a in choice for w in prev[a].waypoints) == sorted(task.waypoints):
+                shares = [prev[a].waypoints for a in choice]
+            elif len(choice) == 1:
+                shares = [order_route(cursors[choice[0]].pos, task.waypoints)]
+            else:
+                starts = [(cursors[a].pos, cursors[a].time) for a in choice]
+                shares = balanced_split(task.waypoints, starts, model)
+            return [Assignment(task, agents=choice, waypoints=s) for s in shares]
+        human = self.ctx.humans[task.human]
+        formation, slots = slot_points(human, len(choice), task.distance)
+        if same and sorted(prev[a].slot for a in choice) == list(range(len(choice))) and all(
+            prev[a].formation == formation for a in choice
+        ):
+            picks = [prev[a].slot for a in choice]
+        else:
+            picks = best_slots([cursors[a].pos for a in choice], slots, model)
+        return [Assignment(task, agents=choice, formation=formation, slot=s) for s in picks]
+
+    def apply(self, task: Task, choice: Choice, cursors: dict[str, Cursor]) -> tuple[dict[str, Cursor], float] | None:
+        """New cursors and the objective's increase, or None if a chosen agent cannot."""
+        new: dict[str, Cursor] = {}
+        served: list[float] = []
+        energy = 0.0
+        bonus = 0.0
+        for aid, entry in zip(choice, self.entries(task, choice, cursors)):
+            cur = cursors[aid]
+            got = step_with_recharge(self.ctx, cur, entry)
+            if got is None:
+                return None
+            new[aid] = got
+            served.append(got.steps[-1].served)
+            energy += got.energy - cur.energy
+            run = self.running.get(aid)
+            if run is not None and not cur.entries and run.id == task.id and run.type is task.type and got.entries[0].id == task.id:
+                bonus -= WEIGHTS[run.type] * INTERRUPT_S
+        w = WEIGHTS[task.type]
+        if task.type is TaskType.MONITOR:
+            n = max(1, task.number)
+            term = w * (sum(served) + (n - len(served)) * PENDING_S) / n
+        else:
+            term = w * max(served)
+        out = dict(cursors)
+        out.update(new)
+        return out, term + ENERGY_WEIGHT * 100.0 * energy + bonus
+
+    # -- search ------------------------------------------------------------------------
+
+    def build(self, forced: dict[str, Choice] | None = None) -> Outcome:
+        """Greedy over tasks in priority order; `forced` choices are used when feasible."""
+        forced = forced or {}
+        cursors = self.start()
+        pending: list[tuple[str, str]] = []
+        notes: list[tuple[str, str]] = []
+        choices: dict[str, Choice] = {}
+        for task in self.tasks:
+            best = None
+            if task.id in forced:
+                got = self.apply(task, forced[task.id], cursors)
+                if got is not None:
+                    best = (forced[task.id], got)
+            if best is None:
+                best = self.pick(task, cursors, self.greedy_options(task, cursors))
+            if best is None:
+                pending.append((task.id, self.why_pending(task, cursors)))
+                continue
+            choice, (cursors, _) = best
+            choices[task.id] = choice
+            if task.type is TaskType.MONITOR and len(choice) < task.number:
+                notes.append((task.id, f"{len(choice)} of {task.number} requested agents available"))
+        return Outcome(self.finish(cursors), pending, notes, choices)
+
+    def pick(self, task: Task, cursors: dict[str, Cursor], options: Iterable[Choice]):
+        prev = self.prev_choice(task)
+        best = kept = None
+        for choice in options:
+            got = self.apply(task, choice, cursors)
+            if got is None:
+                continue
+            if best is None or got[1] < best[1][1] - 1e-9:
+                best = (choice, got)
+            if choice == prev:
+                kept = (choice, got)
+        if best is not None and kept is not None:
+            margin = KEEP_MARGIN_ABS + KEEP_MARGIN_REL * abs(best[1][1])
+            if kept[1][1] <= best[1][1] + margin:
+                return kept
+        return best
+
+    def why_pending(self, task: Task, cursors: dict[str, Cursor]) -> str:
+        if not self.agents:
+            return "no agent connected"
+        capable = [a for a in self.agents if can_execute(a.type, task.type)]
+        if not capable:
+            return "no Physical-ACW connected (only they deliver tools)"
+        if task.type is TaskType.MONITOR and all(cursors[a.id].monitoring for a in capable):
+            return "every agent already monitors another task"
+        return "no capable agent has battery enough, even after a recharge"
+
+    def finish(self, cursors: dict[str, Cursor]) -> dict[str, Cursor]:
+        """Drop a leading recharge that no task follows: an idle companion charges anyway."""
+        out = {}
+        for aid, cur in cursors.items():
+            if cur.entries and all(e.type is TaskType.RECHARGE for e in cur.entries):
+                cur = start_cursor(self.agents[self.index[aid]])
+            out[aid] = cur
+        return out
+
+    def total(self, outcome: Outcome) -> float:
+        queues = {aid: c.entries for aid, c in outcome.cursors.items()}
+        return objective(self.snap, queues, replay(self.ctx, self.snap, queues))[0]
+
+    def improve(self, outcome: Outcome, budget: int) -> Outcome:
+        """Coordinate descent: try every choice of every task, keep strict improvements."""
+        best, best_val = outcome, self.total(outcome)
+        size = max(1, len(self.tasks) * max(1, len(self.agents)))
+        rebuilds = budget // size
+        improved = True
+        while improved and rebuilds > 0:
+            improved = False
+            for task in self.tasks:
+                cursors = self.start()
+                for choice in self.all_options(task, cursors):
+                    if rebuilds <= 0:
+                        break
+                    if best.choices.get(task.id) == choice:
+                        continue
+                    rebuilds -= 1
+                    cand = self.build({**best.choices, task.id: choice})
+                    val = self.total(cand)
+                    if val < best_val - 1e-6:
+                        best, best_val, improved = cand, val, True
+        return best
+
+
+def plan_default(snap: Snapshot, ctx: Context):
+    b = Builder(snap, ctx)
+    if not snap.agents:
+        return {}, [(t.id, "no agent connected") for t in snap.tasks], []
+    out = b.build()
+    out = b.improve(out, SEARCH_BUDGET)
+    return out.cursors, out.pending, out.notes
