@@ -1,0 +1,315 @@
+"""The MAVLink side of one simulated vehicle: its two links, streams, and message handlers.
+
+DESIGN §2: sysid i+1, autopilot compid 1; the GCS link (signed) and the API/offboard link
+(unsigned, where MAVSDK connects). Commands, parameters and offboard setpoints from
+either link act on the same SimVehicle.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import struct
+from typing import Callable
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from acw.config import World
+from acw.geometry import GeoOrigin
+from sitl_stub import commands, telemetry as tm
+from sitl_stub.link import Addr, Link, LinkFault
+from sitl_stub.params import ParamError
+from sitl_stub.streams import Streams
+from sitl_stub.vehicle import Setpoint, SimVehicle
+
+log = logging.getLogger("acw.sitl")
+M = mavlink
+INT_TYPES = {M.MAV_PARAM_TYPE_INT8, M.MAV_PARAM_TYPE_INT16, M.MAV_PARAM_TYPE_INT32,
+             M.MAV_PARAM_TYPE_UINT8, M.MAV_PARAM_TYPE_UINT16, M.MAV_PARAM_TYPE_UINT32}
+LINK_BITS = {"gcs": 1, "api": 2}
+
+
+def _text(x) -> str:
+    if isinstance(x, (bytes, bytearray)):
+        x = x.split(b"\0", 1)[0].decode("ascii", "replace")
+    return str(x).split("\0", 1)[0]
+
+
+class Autopilot:
+    def __init__(self, vehicle: SimVehicle, world: World, now: Callable[[], float], instance: int,
+                 speedup: float = 1.0) -> None:
+        self.vehicle = vehicle
+        self.speedup = speedup
+        self.world = world
+        self.origin: GeoOrigin = world.origin
+        self.now = now
+        self.links: dict[str, Link] = {}
+        phase = (instance * 0.137) % 1.0
+        self.streams = {"gcs": Streams(now(), phase), "api": Streams(now(), phase)}
+        self.cut_until: float | None = None
+        self.on_event: Callable[[dict], None] = lambda e: None
+        self._cache: dict[int, object] = {}
+
+    def add_link(self, link: Link) -> None:
+        self.links[link.name] = link
+
+    # ------------------------------------------------------------------ output
+
+    def say(self, severity: int, text: str) -> None:
+        self.vehicle.texts.append((severity, text[:50]))
+
+    def broadcast(self, msg) -> None:
+        for link in self.links.values():
+            link.send(msg)
+
+    def _build(self, mid: int):
+        v, now = self.vehicle, self.now()
+        boot_ms = int(now * 1000) & 0xFFFFFFFF
+        usec = int(now * 1e6)
+        if mid == M.MAVLINK_MSG_ID_HEARTBEAT:
+            return tm.heartbeat(v)
+        if mid == M.MAVLINK_MSG_ID_SYS_STATUS:
+            return tm.sys_status(v)
+        if mid == M.MAVLINK_MSG_ID_BATTERY_STATUS:
+            return tm.battery_status(v)
+        if mid == M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE:
+            return tm.extended_sys_state(v)
+        if mid == M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT:
+            return tm.global_position_int(v, self.origin, boot_ms)
+        if mid == M.MAVLINK_MSG_ID_LOCAL_POSITION_NED:
+            return tm.local_position_ned(v, boot_ms)
+        if mid == M.MAVLINK_MSG_ID_ATTITUDE:
+            return tm.attitude(v, boot_ms)
+        if mid == M.MAVLINK_MSG_ID_GPS_RAW_INT:
+            return tm.gps_raw_int(v, self.origin, usec)
+        if mid == M.MAVLINK_MSG_ID_HOME_POSITION:
+            return tm.home_position(v, self.origin, usec)
+        if mid == M.MAVLINK_MSG_ID_VFR_HUD:
+            return tm.vfr_hud(v, self.origin)
+        if mid == M.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN:
+            return tm.gps_global_origin(self.origin, usec)
+        if mid == M.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
+            return tm.autopilot_version(v)
+        return None
+
+    def send_now(self, mid: int, link: Link, addr: Addr) -> bool:
+        """REQUEST_MESSAGE: one message now, to the requester's link."""
+        msg = self._build(mid)
+        if msg is None:
+            return False
+        link.send(msg, reply_to=addr)
+        return True
+
+    def tick(self, now: float) -> None:
+        """After a physics step: faults, status texts, events, due streams."""
+        v = self.vehicle
+        if self.cut_until is not None and now >= self.cut_until:
+            self.cut_until = None
+            v.params.put("SIM_CUT_FOR", 0.0)
+            v.set_param("SIM_LINK_CUT", 0)
+            self._event({"event": "link_restored", "vehicle": v.id, "why": "SIM_CUT_FOR elapsed"})
+        self._apply_faults()
+        while v.texts:
+            sev, text = v.texts.pop(0)
+            self.broadcast(tm.statustext(sev, text))
+        while v.events:
+            self._event(v.events.pop(0))
+        self._cache.clear()
+        for name, link in self.links.items():
+            for mid in self.streams[name].due(now):
+                msg = self._cache.get(mid)
+                if msg is None:
+                    msg = self._cache[mid] = self._build(mid)
+                if msg is not None:
+                    link.send(msg)
+
+    def _event(self, e: dict) -> None:
+        self.on_event(e)
+
+    def _apply_faults(self) -> None:
+        p = self.vehicle.params
+        mask = int(p["SIM_LINK_MASK"])
+        cut = p["SIM_LINK_CUT"] >= 1
+        loss = p["SIM_PKT_LOSS"] / 100.0
+        delay = p["SIM_LATENCY_MS"] / 1000.0 / self.speedup
+        for name, link in self.links.items():
+            if mask & LINK_BITS[name]:
+                f = link.fault
+                if f.cut != cut or f.loss != loss or f.delay != delay:
+                    link.fault = LinkFault(cut, loss, delay)
+            elif link.fault.cut or link.fault.loss or link.fault.delay:
+                link.fault = LinkFault()
+
+    # ------------------------------------------------------------------ input
+
+    def handle(self, msg, link: Link, addr: Addr, control_only: bool) -> None:
+        t = msg.get_type()
+        fn = _HANDLERS.get(t)
+        if fn is not None:
+            fn(self, msg, link, addr, control_only)
+
+    def _for_me(self, target_system: int, target_component: int | None = None) -> bool:
+        if target_system not in (0, self.vehicle.sysid):
+            return False
+        return target_component is None or target_component in (0, 1)
+
+    def _command(self, msg, link, addr, _control) -> None:
+        if not self._for_me(msg.target_system, msg.target_component):
+            return
+        c = commands.from_int(msg) if msg.get_type() == "COMMAND_INT" else commands.from_long(msg)
+        result = commands.execute(self, c, link, addr)
+        link.send(tm.command_ack(c.command, result, msg.get_srcSystem(), msg.get_srcComponent()), reply_to=addr)
+        self._flush_texts()
+
+    def _flush_texts(self) -> None:
+        v = self.vehicle
+        while v.texts:
+            sev, text = v.texts.pop(0)
+            self.broadcast(tm.statustext(sev, text))
+
+    # parameters ------------------------------------------------------------
+
+    def _param_value(self, name: str, link: Link, addr: Addr, bypass: bool, to_all: bool = False) -> None:
+        p = self.vehicle.params
+        msg = tm.param_value(name, p[name], len(p), p.index_of(name))
+        if to_all and not bypass:
+            for other in self.links.values():
+                other.send(msg, reply_to=addr if other is link else None)
+        else:
+            link.send(msg, reply_to=addr, bypass=bypass)
+
+    def _param_read(self, msg, link, addr, control_only) -> None:
+        if not self._for_me(msg.target_system, msg.target_component):
+            return
+        p = self.vehicle.params
+        name = _text(msg.param_id)
+        if msg.param_index >= 0 and not control_only:
+            if msg.param_index >= len(p):
+                return
+            name = p.by_index(msg.param_index)[0]
+        if name in p:
+            self._param_value(name, link, addr, control_only)
+
+    def _param_list(self, msg, link, addr, _control) -> None:
+        if not self._for_me(msg.target_system, msg.target_component):
+            return
+        for name in self.vehicle.params.names():
+            self._param_value(name, link, addr, False)
+
+    def _param_set(self, msg, link, addr, control_only) -> None:
+        if not self._for_me(msg.target_system, msg.target_component):
+            return
+        v = self.vehicle
+        name = _text(msg.param_id)
+        value = msg.param_value
+        if msg.param_type in INT_TYPES:  # PX4 encodes integers bytewise in the float field
+            value = float(struct.unpack("<i", struct.pack("<f", value))[0])
+        if name not in v.params:
+            self.say(M.MAV_SEVERITY_WARNING, f"[pm] unknown param: {name}")
+            self._flush_texts()
+            return
+        try:
+            v.set_param(name, value)
+        except ParamError as e:
+            self.say(M.MAV_SEVERITY_WARNING, str(e))
+            # PX4 answers with the unchanged value, so the client sees it was refused.
+            self._param_value(name, link, addr, control_only)
+            self._flush_texts()
+            return
+        self._param_side_effects(name)
+        self._param_value(name, link, addr, control_only, to_all=True)
+
+    def _param_side_effects(self, name: str) -> None:
+        v, now = self.vehicle, self.now()
+        if name == "SIM_CUT_FOR":
+            secs = v.params["SIM_CUT_FOR"]
+            if secs > 0:
+                self.cut_until = now + secs
+                v.params.put("SIM_LINK_CUT", 1)
+                self._event({"event": "link_cut", "vehicle": v.id, "for_s": secs})
+        elif name == "SIM_LINK_CUT":
+            cut = v.params["SIM_LINK_CUT"] >= 1
+            if not cut:
+                self.cut_until = None
+                v.params.put("SIM_CUT_FOR", 0.0)
+            self._event({"event": "link_cut" if cut else "link_restored", "vehicle": v.id})
+        self._apply_faults()
+
+    # offboard --------------------------------------------------------------
+
+    def _local_setpoint(self, msg, link, addr, _control) -> None:
+        if not self._for_me(msg.target_system, msg.target_component):
+            return
+        v = self.vehicle
+        tmask = msg.type_mask
+        frame = msg.coordinate_frame
+        pos = [None, None, None]
+        vel = [None, None, None]
+        # NED → ENU; body frames rotate by the current yaw; offset frames add the position.
+        n, e, d = msg.x, msg.y, msg.z
+        vn, ve, vd = msg.vx, msg.vy, msg.vz
+        if frame in (M.MAV_FRAME_BODY_NED, M.MAV_FRAME_BODY_OFFSET_NED, M.MAV_FRAME_BODY_FRD):
+            c, s = math.cos(v.yaw), math.sin(v.yaw)
+            n, e = n * c - e * s, n * s + e * c
+            vn, ve = vn * c - ve * s, vn * s + ve * c
+        elif frame not in (M.MAV_FRAME_LOCAL_NED, M.MAV_FRAME_LOCAL_OFFSET_NED):
+            return
+        offset = frame in (M.MAV_FRAME_LOCAL_OFFSET_NED, M.MAV_FRAME_BODY_OFFSET_NED, M.MAV_FRAME_BODY_NED, M.MAV_FRAME_BODY_FRD)
+        enu = (e, n, -d)
+        for i, bit in enumerate((2, 1, 4)):  # ENU axis i ← NED bit (x=1 north, y=2 east, z=4 down)
+            if not tmask & bit and math.isfinite(enu[i]):
+                pos[i] = enu[i] + (v.pos[i] if offset else 0.0)
+        venu = (ve, vn, -vd)
+        for i, bit in enumerate((16, 8, 32)):
+            if not tmask & bit and math.isfinite(venu[i]):
+                vel[i] = venu[i]
+        v.offboard_setpoint(Setpoint(tuple(pos), tuple(vel), self.now()))
+
+    def _global_setpoint(self, msg, link, addr, _control) -> None:
+        if not self._for_me(msg.target_system, msg.target_component):
+            return
+        v = self.vehicle
+        tmask = msg.type_mask
+        frame = msg.coordinate_frame
+        if frame not in commands.AMSL_FRAMES | commands.RELATIVE_FRAMES:
+            return
+        pos = [None, None, None]
+        vel = [None, None, None]
+        alt = msg.alt
+        if frame in commands.RELATIVE_FRAMES:
+            alt = self.origin.to_geodetic(v.home)[2] + alt
+        cur = self.origin.to_geodetic((v.pos[0], v.pos[1], v.pos[2]))
+        e, n, u = self.origin.to_enu(msg.lat_int / 1e7, msg.lon_int / 1e7, alt if math.isfinite(alt) else cur[2])
+        if not tmask & 1 and not tmask & 2:
+            pos[0], pos[1] = e, n
+        if not tmask & 4 and math.isfinite(alt):
+            pos[2] = u
+        for i, (bit, val) in enumerate(((16, msg.vy), (8, msg.vx), (32, -msg.vz))):
+            if not tmask & bit and math.isfinite(val):
+                vel[i] = val
+        v.offboard_setpoint(Setpoint(tuple(pos), tuple(vel), self.now()))
+
+    # misc ------------------------------------------------------------------
+
+    def _mission_list(self, msg, link, addr, _control) -> None:
+        if not self._for_me(msg.target_system, msg.target_component):
+            return
+        link.send(M.MAVLink_mission_count_message(msg.get_srcSystem(), msg.get_srcComponent(), 0,
+                                                  getattr(msg, "mission_type", 0)), reply_to=addr)
+
+    def _timesync(self, msg, link, addr, _control) -> None:
+        if msg.tc1 == 0:
+            link.send(M.MAVLink_timesync_message(int(self.now() * 1e9), msg.ts1), reply_to=addr)
+
+
+_HANDLERS = {
+    "COMMAND_LONG": Autopilot._command,
+    "COMMAND_INT": Autopilot._command,
+    "PARAM_REQUEST_READ": Autopilot._param_read,
+    "PARAM_REQUEST_LIST": Autopilot._param_list,
+    "PARAM_SET": Autopilot._param_set,
+    "SET_POSITION_TARGET_LOCAL_NED": Autopilot._local_setpoint,
+    "SET_POSITION_TARGET_GLOBAL_INT": Autopilot._global_setpoint,
+    "MISSION_REQUEST_LIST": Autopilot._mission_list,
+    "TIMESYNC": Autopilot._timesync,
+}

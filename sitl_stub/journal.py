@@ -1,0 +1,55 @@
+"""The stub's JSON-lines event journal (DESIGN §7): one object per line, flushed at once.
+
+Also mirrors each event to the console log in the readable style of the thesis's
+feedback messages, e.g. ``[uav_3] battery dead at (10.0, 10.0, 4.2)``.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import time
+from pathlib import Path
+from typing import Any, TextIO
+
+log = logging.getLogger("acw.sitl")
+
+_QUIET = {"param", "partner"}  # journaled, but only debug on the console
+
+
+class Journal:
+    def __init__(self, path: Path | None) -> None:
+        self.path = path
+        self._f: TextIO | None = None
+        if path is not None:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            self._f = path.open("a", encoding="utf-8")
+        self.events: list[dict[str, Any]] = []  # kept in memory too (tests, status)
+
+    def write(self, sim_time: float, event: dict[str, Any]) -> None:
+        rec = {"t": round(sim_time, 3), "wall": round(time.time(), 3), "proc": "sitl", **event}
+        self.events.append(rec)
+        if len(self.events) > 10000:
+            del self.events[:5000]
+        if self._f is not None:
+            self._f.write(json.dumps(rec, default=str) + "\n")
+            self._f.flush()
+        level = logging.DEBUG if event.get("event") in _QUIET else logging.INFO
+        if log.isEnabledFor(level):
+            log.log(level, "%s", readable(rec))
+
+    def close(self) -> None:
+        if self._f is not None:
+            self._f.close()
+            self._f = None
+
+
+def readable(rec: dict[str, Any]) -> str:
+    who = rec.get("vehicle", "stub")
+    kind = rec.get("event", "?")
+    rest = {k: v for k, v in rec.items() if k not in ("t", "wall", "proc", "vehicle", "event")}
+    if "pos" in rest:
+        p = rest.pop("pos")
+        rest["at"] = "(" + ", ".join(f"{c:.1f}" for c in p) + ")"
+    details = " ".join(f"{k}={v}" for k, v in rest.items())
+    return f"[{who}] t={rec.get('t', 0):.1f}s {kind.replace('_', ' ')} {details}".rstrip()

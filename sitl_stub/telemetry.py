@@ -1,0 +1,148 @@
+"""The MAVLink messages a PX4 vehicle streams, built from a SimVehicle's state.
+
+Local ENU (the stub's frame, from the world origin) becomes NED for LOCAL_POSITION_NED
+(x north, y east, z down) and geodetic for GLOBAL_POSITION_INT via GeoOrigin (pymap3d),
+so that what MAVSDK reports and what goto_location asks for agree exactly.
+"""
+
+from __future__ import annotations
+
+import math
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from acw.geometry import GeoOrigin
+from sitl_stub import px4
+from sitl_stub.battery import voltage
+from sitl_stub.vehicle import SimVehicle
+
+_enc = mavlink.MAVLink(None)  # only its *_encode constructors are used (no state)
+_UINT16_MAX = 0xFFFF
+_NAN = float("nan")
+
+
+def heartbeat(v: SimVehicle) -> mavlink.MAVLink_heartbeat_message:
+    base = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | (mavlink.MAV_MODE_FLAG_SAFETY_ARMED if v.armed else 0)
+    # PX4 also sets the auto/guided/stabilize bits for its auto modes; clients use custom_mode.
+    base |= mavlink.MAV_MODE_FLAG_STABILIZE_ENABLED | mavlink.MAV_MODE_FLAG_GUIDED_ENABLED | mavlink.MAV_MODE_FLAG_AUTO_ENABLED
+    return _enc.heartbeat_encode(
+        mavlink.MAV_TYPE_QUADROTOR, mavlink.MAV_AUTOPILOT_PX4, base, v.mode.custom_mode, v.system_status(), 3
+    )
+
+
+def sys_status(v: SimVehicle, drop_rate: int = 0) -> mavlink.MAVLink_sys_status_message:
+    health = px4.SENSORS
+    if v.level < v.params["BAT_CRIT_THR"] or v.dead:
+        health &= ~px4.BATTERY_BIT
+    if v.armable():
+        health |= px4.PREARM
+    present = px4.SENSORS | px4.PREARM
+    return _enc.sys_status_encode(
+        present, present, health, 250, int(voltage(v.level) * 1000), int(v.current_a * 100),
+        int(round(v.level * 100)), min(drop_rate, 10000), 0, 0, 0, 0, 0,
+    )
+
+
+def battery_status(v: SimVehicle) -> mavlink.MAVLink_battery_status_message:
+    p = v.params
+    if v.dead:
+        state = mavlink.MAV_BATTERY_CHARGE_STATE_FAILED
+    elif v.charging:
+        state = mavlink.MAV_BATTERY_CHARGE_STATE_CHARGING
+    elif v.level < p["BAT_EMERGEN_THR"]:
+        state = mavlink.MAV_BATTERY_CHARGE_STATE_EMERGENCY
+    elif v.level < p["BAT_CRIT_THR"]:
+        state = mavlink.MAV_BATTERY_CHARGE_STATE_CRITICAL
+    elif v.level < p["BAT_LOW_THR"]:
+        state = mavlink.MAV_BATTERY_CHARGE_STATE_LOW
+    else:
+        state = mavlink.MAV_BATTERY_CHARGE_STATE_OK
+    volts = [int(voltage(v.level) * 1000)] + [_UINT16_MAX] * 9
+    capacity_mah = 5000
+    return _enc.battery_status_encode(
+        0, mavlink.MAV_BATTERY_FUNCTION_ALL, mavlink.MAV_BATTERY_TYPE_LIPO, 0x7FFF, volts,
+        int(v.current_a * 100), int((1.0 - v.level) * capacity_mah), -1, int(round(v.level * 100)),
+        0, state,
+    )
+
+
+def extended_sys_state(v: SimVehicle) -> mavlink.MAVLink_extended_sys_state_message:
+    return _enc.extended_sys_state_encode(mavlink.MAV_VTOL_STATE_UNDEFINED, v.landed_state)
+
+
+def global_position_int(v: SimVehicle, origin: GeoOrigin, boot_ms: int) -> mavlink.MAVLink_global_position_int_message:
+    lat, lon, alt = origin.to_geodetic((v.pos[0], v.pos[1], v.pos[2]))
+    rel = v.pos[2] - v.home[2]
+    hdg = int(math.degrees(v.yaw) % 360 * 100)
+    return _enc.global_position_int_encode(
+        boot_ms, int(round(lat * 1e7)), int(round(lon * 1e7)), int(round(alt * 1000)), int(round(rel * 1000)),
+        int(v.vel[1] * 100), int(v.vel[0] * 100), int(-v.vel[2] * 100), hdg,
+    )
+
+
+def local_position_ned(v: SimVehicle, boot_ms: int) -> mavlink.MAVLink_local_position_ned_message:
+    e, n, u = v.pos
+    return _enc.local_position_ned_encode(boot_ms, n, e, -u, v.vel[1], v.vel[0], -v.vel[2])
+
+
+def attitude(v: SimVehicle, boot_ms: int) -> mavlink.MAVLink_attitude_message:
+    # A multirotor tilts toward its acceleration; a small pitch/roll from velocity is enough.
+    vn, ve = v.vel[1], v.vel[0]
+    c, s = math.cos(v.yaw), math.sin(v.yaw)
+    fwd, right = vn * c + ve * s, -vn * s + ve * c
+    return _enc.attitude_encode(boot_ms, 0.05 * right, -0.05 * fwd, _wrap(v.yaw), 0.0, 0.0, 0.0)
+
+
+def _wrap(a: float) -> float:
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+def home_position(v: SimVehicle, origin: GeoOrigin, time_usec: int) -> mavlink.MAVLink_home_position_message:
+    lat, lon, alt = origin.to_geodetic(v.home)
+    e, n, u = v.home
+    return _enc.home_position_encode(
+        int(round(lat * 1e7)), int(round(lon * 1e7)), int(round(alt * 1000)), n, e, -u,
+        [1.0, 0.0, 0.0, 0.0], _NAN, _NAN, _NAN, time_usec,
+    )
+
+
+def gps_raw_int(v: SimVehicle, origin: GeoOrigin, time_usec: int) -> mavlink.MAVLink_gps_raw_int_message:
+    lat, lon, alt = origin.to_geodetic((v.pos[0], v.pos[1], v.pos[2]))
+    speed = math.hypot(v.vel[0], v.vel[1])
+    cog = int(math.degrees(math.atan2(v.vel[0], v.vel[1])) % 360 * 100) if speed > 0.1 else _UINT16_MAX
+    return _enc.gps_raw_int_encode(
+        time_usec, mavlink.GPS_FIX_TYPE_3D_FIX, int(round(lat * 1e7)), int(round(lon * 1e7)),
+        int(round(alt * 1000)), 70, 100, int(speed * 100), cog, 12,
+    )
+
+
+def gps_global_origin(origin: GeoOrigin, time_usec: int) -> mavlink.MAVLink_gps_global_origin_message:
+    """The stub's local frame is the world origin for every vehicle (not PX4's boot point)."""
+    return _enc.gps_global_origin_encode(
+        int(round(origin.lat * 1e7)), int(round(origin.lon * 1e7)), int(round(origin.alt * 1000)), time_usec
+    )
+
+
+def vfr_hud(v: SimVehicle, origin: GeoOrigin) -> mavlink.MAVLink_vfr_hud_message:
+    speed = math.hypot(v.vel[0], v.vel[1])
+    return _enc.vfr_hud_encode(speed, speed, int(math.degrees(v.yaw) % 360), 50 if v.in_air else 0,
+                               origin.alt + v.pos[2], v.vel[2])
+
+
+def autopilot_version(v: SimVehicle) -> mavlink.MAVLink_autopilot_version_message:
+    return _enc.autopilot_version_encode(
+        px4.CAPABILITIES, px4.FLIGHT_SW_VERSION, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0x26AC, 0x0011,
+        0x4143570000000000 + v.sysid,
+    )
+
+
+def statustext(severity: int, text: str) -> mavlink.MAVLink_statustext_message:
+    return _enc.statustext_encode(severity, text.encode("ascii", "replace")[:50])
+
+
+def command_ack(command: int, result: int, target_system: int, target_component: int) -> mavlink.MAVLink_command_ack_message:
+    return _enc.command_ack_encode(command & 0xFFFF, result, 0, 0, target_system, target_component)
+
+
+def param_value(name: str, value: float, count: int, index: int) -> mavlink.MAVLink_param_value_message:
+    return _enc.param_value_encode(name.encode("ascii"), value, mavlink.MAV_PARAM_TYPE_REAL32, count, index)
