@@ -27,6 +27,7 @@ class AgentView:
     queue: tuple[Assignment, ...]
     holding: str = ""
     drain_ratio: float = 1.0
+    running: str | None = None  # task the companion runs; None = the queue's first entry
 
 
 @dataclass(frozen=True)
@@ -50,10 +51,9 @@ def core_planner(agents: Sequence[AgentView], tasks: Sequence[Task], world: Worl
         kwargs: dict[str, Any] = dict(
             id=a.id, type=a.type, position=a.position, battery=a.battery,
             battery_enough=a.battery_enough, queue=a.queue, holding=a.holding,
+            drain_ratio=a.drain_ratio, running=a.running,
         )
         fields = getattr(P.AgentState, "__dataclass_fields__", {})
-        if "drain_ratio" in fields:
-            kwargs["drain_ratio"] = a.drain_ratio
         kwargs = {k: v for k, v in kwargs.items() if not fields or k in fields}
         states.append(P.AgentState(**kwargs))
     snap_fields = getattr(P.Snapshot, "__dataclass_fields__", {})

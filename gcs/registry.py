@@ -75,7 +75,9 @@ class Agent:
     queue_version: int = 0  # version of `queue` as sent
     acked_version: int = 0  # last version the companion acknowledged as held whole
     bt: dict = field(default_factory=dict)  # last BT status (dashboard)
-    mismatch_beacons: int = 0
+    session: int | None = None  # random per companion start (beacon): a change = a restart
+    current_task: str = ""  # what the companion says it is doing (beacon)
+    state: int = 0  # ACW_AGENT_STATE from the beacon
 
 
 class Registry:
@@ -90,16 +92,24 @@ class Registry:
     # -- agents (Code 4.3, 4.6) -------------------------------------------------------
 
     def beacon(self, agent_id: str, atype: AcwType, sysid: int, compid: int, now: float, *,
-               battery_enough: bool = True, held_version: int = 0, holding: str = "") -> tuple[Agent, bool]:
-        """Register a new agent or refresh a known one; returns (agent, is_new)."""
+               battery_enough: bool = True, held_version: int = 0, holding: str = "",
+               session: int | None = None, current_task: str = "", state: int = 0) -> tuple[Agent, bool]:
+        """Register a new agent or refresh a known one; returns (agent, is_new).
+
+        A companion that restarted (new session) before its time-out is a new connection
+        too: what it held died with it (Code 5.22)."""
         a = self.agents.get(agent_id)
-        if a is None or a.sysid != sysid:
-            a = Agent(agent_id, atype, sysid, compid, now, now, battery_enough, holding, held_version)
+        if a is None or a.sysid != sysid or (session is not None and a.session not in (None, session)):
+            a = Agent(agent_id, atype, sysid, compid, now, now, battery_enough, holding, held_version,
+                      session=session, current_task=current_task, state=state)
             self.agents[agent_id] = a
             return a, True
         a.last_beacon = now
         a.held_version = held_version
         a.holding = holding
+        a.session = session
+        a.current_task = current_task
+        a.state = state
         return a, False
 
     def timed_out(self, now: float, timeout: float) -> list[Agent]:

@@ -197,7 +197,8 @@ class GcsService:
     # -- agents (Codes 4.3, 4.6) ---------------------------------------------------------
 
     def on_beacon(self, agent_id: str, atype: AcwType, sysid: int, compid: int, *,
-                  battery_enough: bool = True, held_version: int = 0, holding: str = "") -> Agent | None:
+                  battery_enough: bool = True, held_version: int = 0, holding: str = "",
+                  session: int | None = None, current_task: str = "", state: int = 0) -> Agent | None:
         try:
             check_id(agent_id, "agent id")
         except TaskError:
@@ -208,8 +209,13 @@ class GcsService:
             # Another vehicle claims the same agent id: keep the first (never let it steal the queue).
             self.journal.event("agent_id_conflict", id=agent_id, sysid=sysid, owner=existing.sysid)
             return None
+        old = self.registry.agents.get(agent_id)
         agent, new = self.registry.beacon(agent_id, atype, sysid, compid, now, battery_enough=battery_enough,
-                                          held_version=held_version, holding=holding)
+                                          held_version=held_version, holding=holding, session=session,
+                                          current_task=current_task, state=state)
+        if new and old is not None:
+            self.journal.event("agent_restarted", id=agent_id)
+            self.outbox.forget(old)
         if new:
             self.log("INFO", f"[beaconCallback] New Agent connected: {agent_id}")
             self.journal.event("agent_connected", id=agent_id, type=atype.value, sysid=sysid,
@@ -294,6 +300,14 @@ class GcsService:
             self.journal.event("task_failed", id=task_id, agent=agent_id, cause=cause)
         self._drop_from_queue(agent, task_id)
         self.request_replan("task_failed")
+
+    @staticmethod
+    def _running(a: Agent) -> str | None:
+        """What the companion runs (its beacon), if it is in the queue we gave it; else the
+        planner's default (the queue's first entry)."""
+        if a.current_task and any(e.id == a.current_task for e in a.queue or ()):
+            return a.current_task
+        return None
 
     def _drop_from_queue(self, agent: Agent | None, task_id: str) -> None:
         """The companion removes a succeeded task itself; mirror it so the diff stays true."""
@@ -468,7 +482,7 @@ class GcsService:
         t0 = time.perf_counter()
         views = [AgentView(a.id, a.type, self.registry.position(a), self.registry.battery(a), a.battery_enough,
                            a.queue or (), a.holding, self.registry.telemetry[a.sysid].drain_ratio
-                           if a.sysid in self.registry.telemetry else 1.0) for a in agents]
+                           if a.sysid in self.registry.telemetry else 1.0, self._running(a)) for a in agents]
         plan = self.planner(views, [t.remaining() for t in live], self.world, self.registry.humans,
                             self.config, self.policy)
         self.replans += 1
