@@ -72,31 +72,37 @@ class DashboardApp(App[None]):
         yield Footer()
 
     def on_mount(self) -> None:
+        # References, not queries: a modal screen on top must not hide the panes from updates.
+        self.fleet = self.query_one(FleetTable)
+        self.tasks = self.query_one(TasksTable)
+        self.map = self.query_one(WorldMap)
+        self.bt = self.query_one(BTView)
+        self.events = self.query_one(EventLog)
+        self.gcs_status = self.query_one(GcsStatus)
+        self.main_screen = self.screen
         self._layout(self.size.width, self.size.height)
         self.watch_view(self.view)
-        self.query_one(EventLog).set_filters()
-        self.query_one(FleetTable).focus()
+        self.events.set_filters()
+        self.fleet.focus()
         self._poll()
 
     def on_resize(self, event) -> None:
         self._layout(event.size.width, event.size.height)
 
     def _layout(self, width: int, height: int) -> None:
-        self.screen.set_class(width < 110 or height < 32, "-compact")
+        if hasattr(self, "main_screen"):
+            self.main_screen.set_class(width < 110 or height < 32, "-compact")
 
     def watch_view(self, view: str) -> None:
+        if not hasattr(self, "main_screen"):
+            return
         for pane in PANES:
-            try:
-                self.query_one(f"#{pane}").set_class(pane == view, "-shown")
-            except Exception:
-                return
+            self.main_screen.query_one(f"#{pane}").set_class(pane == view, "-shown")
 
     def watch_selected_agent(self, agent: str) -> None:
-        try:
-            self.query_one(WorldMap).selected = agent
-            self.query_one(BTView).show(self.snapshot.agent(agent))
-        except Exception:
-            pass
+        if hasattr(self, "map"):
+            self.map.selected = agent
+            self.bt.show(self.snapshot.agent(agent))
 
     # ------------------------------------------------------------------ the GCS
 
@@ -117,27 +123,27 @@ class DashboardApp(App[None]):
     def _set_connected(self, up: bool, why: str = "") -> None:
         if up == self.gcs_connected:
             return
-        log = self.query_one(EventLog)
+        log = self.events
         if up and self.gcs_connected is False:
             log.note("GCS is back", Severity.WARNING)
         elif not up:
             log.note(f"GCS lost ({why}), reconnecting…" if self.gcs_connected else f"GCS not answering ({why})",
                      Severity.ERROR)
         self.gcs_connected = up
-        self.query_one(GcsStatus).connected = up
-        self.screen.set_class(not up, "-gcs-lost")
+        self.gcs_status.connected = up
+        self.main_screen.set_class(not up, "-gcs-lost")
 
     def apply(self, snap: Snapshot) -> None:
         """Show a snapshot in every pane."""
         self.snapshot = snap
-        fleet = self.query_one(FleetTable)
+        fleet = self.fleet
         fleet.show(snap)
         if not self.selected_agent and snap.agents:
             self.selected_agent = fleet.selected_agent or snap.agents[0].id
-        self.query_one(TasksTable).show(snap)
-        self.query_one(WorldMap).show(snap)
-        self.query_one(BTView).show(snap.agent(self.selected_agent))
-        self.query_one(EventLog).add(snap.events)
+        self.tasks.show(snap)
+        self.map.show(snap)
+        self.bt.show(snap.agent(self.selected_agent))
+        self.events.add(snap.events)
         bits = []
         if snap.plan_version is not None:
             bits.append(f"plan v{snap.plan_version}")
@@ -148,7 +154,7 @@ class DashboardApp(App[None]):
             bits.append("waiting for permission: " + ", ".join(waiting) + " (g)")
         if snap.mission_over:
             bits.append("MISSION OVER")
-        self.query_one(GcsStatus).detail = "  ·  ".join(bits)
+        self.gcs_status.detail = "  ·  ".join(bits)
 
     @on(DataTable.RowHighlighted, "#fleet")
     def _agent_highlighted(self, event: DataTable.RowHighlighted) -> None:
@@ -163,7 +169,7 @@ class DashboardApp(App[None]):
             answer = Answer("timeout", f"GCS not answering ({e or type(e).__name__})")
         text = f"{what}: {answer.result}" + (f" — {answer.reason}" if answer.reason else "")
         self.notify(text, severity="information" if answer.ok else "error", timeout=6)
-        self.query_one(EventLog).note(text, Severity.INFO if answer.ok else Severity.ERROR)
+        self.events.note(text, Severity.INFO if answer.ok else Severity.ERROR)
         return answer
 
     # ------------------------------------------------------------------ actions
@@ -177,7 +183,7 @@ class DashboardApp(App[None]):
         except OSError as e:
             raise SourceError(str(e)) from None
         text = f"task {data.get('id')}: {answer.result}" + (f" — {answer.reason}" if answer.reason else "")
-        self.query_one(EventLog).note(text, Severity.INFO if answer.ok else Severity.ERROR)
+        self.events.note(text, Severity.INFO if answer.ok else Severity.ERROR)
         return answer
 
     def _open_form(self, draft: dict[str, str], editing: bool) -> None:
@@ -198,7 +204,7 @@ class DashboardApp(App[None]):
         return f"task_{n}"
 
     def action_edit_task(self) -> None:
-        tid = self.query_one(TasksTable).selected_task
+        tid = self.tasks.selected_task
         task = self.snapshot.task(tid) if tid else None
         if task is None:
             self.notify("select a task in the tasks table first", severity="warning")
@@ -207,7 +213,7 @@ class DashboardApp(App[None]):
         self._open_form(draft, editing=True)
 
     def action_cancel_task(self) -> None:
-        tid = self.query_one(TasksTable).selected_task
+        tid = self.tasks.selected_task
         if not tid:
             self.notify("select a task in the tasks table first", severity="warning")
             return
@@ -272,13 +278,13 @@ class DashboardApp(App[None]):
         self.run_worker(self._call(f"link of {vid} {'restored' if up else 'cut'}", self.sim.set_link(vid, up)))
 
     def action_cycle_severity(self) -> None:
-        log = self.query_one(EventLog)
+        log = self.events
         nxt = SEVERITIES[(SEVERITIES.index(log.min_severity) + 1) % len(SEVERITIES)]
         log.set_filters(min_severity=nxt)
         self.notify(f"events: {nxt.value} and above")
 
     def action_filter_agent(self) -> None:
-        log = self.query_one(EventLog)
+        log = self.events
         agent = "" if log.agent_filter else self.selected_agent
         log.set_filters(agent=agent)
         self.notify(f"events: {'agent ' + agent if agent else 'all agents'}")
@@ -286,7 +292,7 @@ class DashboardApp(App[None]):
     def action_view(self, pane: str) -> None:
         if pane in PANES:
             self.view = pane
-            self.query_one(f"#{pane}").focus()
+            self.main_screen.query_one(f"#{pane}").focus()
 
     def action_help(self) -> None:
         self.push_screen(HelpScreen())

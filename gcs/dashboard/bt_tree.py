@@ -128,9 +128,9 @@ def parse_tree(xml: str | Path, main: str | None = None) -> BTNode:
     return top
 
 
-def state_of(node: BTNode, states: Mapping[str, NodeState]) -> NodeState:
-    """The node's state from a status keyed by index, path or name."""
-    for key in (str(node.index), node.path, node.name):
+def state_of(node: BTNode, states: Mapping[str, NodeState], offset: int = 0) -> NodeState:
+    """The node's state from a status keyed by depth-first index (+ offset), path or name."""
+    for key in (str(node.index + offset), node.path, node.name):
         if key in states:
             return states[key]
     return NodeState.IDLE

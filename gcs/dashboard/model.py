@@ -8,7 +8,7 @@ so a field the GCS does not send yet just shows as unknown.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from enum import StrEnum
 from typing import Any, Iterable, Mapping
 
@@ -85,6 +85,10 @@ def _float(v: Any) -> float | None:
     return f if math.isfinite(f) else None
 
 
+# MAV_LANDED_STATE as the GCS reports it from EXTENDED_SYS_STATE.
+LANDED_STATES = {0: "", 1: "landed", 2: "in air", 3: "taking off", 4: "landing"}
+
+
 @dataclass(frozen=True)
 class AgentView:
     """One agent of the fleet as the GCS sees it."""
@@ -118,6 +122,8 @@ class AgentView:
             battery /= 100.0
         queue = tuple(str(q["id"] if isinstance(q, Mapping) else q) for q in _get(d, "queue", default=()) or ())
         flight = _get(d, "flight", "flight_state", "landed_state", "state", default="")
+        if isinstance(flight, int) and not isinstance(flight, bool):
+            flight = LANDED_STATES.get(flight, "")
         in_air = _get(d, "in_air")
         if not flight and in_air is not None:
             flight = "in air" if in_air else "landed"
@@ -140,8 +146,9 @@ class AgentView:
             position=_vec(_get(d, "position", "pos", "local_position")),
             queue=queue,
             current=str(_get(d, "current", "current_task", "running", default=queue[0] if queue else "") or ""),
-            tool=str(_get(d, "tool", "held_tool", default="") or ""),
-            waiting_permission=bool(_get(d, "waiting_permission", "permission_request", "awaiting_permission", default=False)),
+            tool=str(_get(d, "tool", "held_tool", "holding", default="") or ""),
+            waiting_permission=bool(_get(d, "waiting_permission", "permission_waiting", "permission_request",
+                                         default=False)),
             bt=bt,
             bt_tree=tree,
             route=route,
@@ -289,16 +296,39 @@ class Snapshot:
             EventView.from_dict(e, i) if isinstance(e, Mapping) else EventView(i, str(e))
             for i, e in enumerate(_get(status, "events", "log", default=()) or ())
         )
-        planner = _get(status, "planner", default={}) or {}
+        gcs = _get(status, "gcs", "planner", default={}) or {}
+        plan = _get(status, "plan", default={}) or {}
+        tasks = [TaskView.from_dict(t) for t in _get(status, "tasks", default=()) or ()]
+        tasks = _with_timeline(tasks, plan.get("timeline", ()) if isinstance(plan, Mapping) else ())
         return cls(
             agents=tuple(AgentView.from_dict(a) for a in _get(status, "agents", default=()) or ()),
-            tasks=tuple(TaskView.from_dict(t) for t in _get(status, "tasks", default=()) or ()),
+            tasks=tuple(tasks),
             humans=humans,
             events=events,
-            plan_version=_get(status, "plan_version", default=planner.get("plan_version") if isinstance(planner, Mapping) else None),
-            mission_over=bool(_get(status, "mission_over", default=False)),
-            time=_float(_get(status, "time", "sim_time")),
+            plan_version=_get(status, "plan_version", default=gcs.get("plan_version")),
+            mission_over=bool(_get(status, "mission_over", default=gcs.get("mission_over", False))),
+            time=_float(_get(status, "time", "sim_time", default=gcs.get("time"))),
         )
+
+
+def _with_timeline(tasks: list[TaskView], timeline: Any) -> list[TaskView]:
+    """Fill each task's planned start/end from the plan's per-agent timeline steps."""
+    spans: dict[str, tuple[float, float]] = {}
+    for step in timeline or ():
+        if not isinstance(step, Mapping):
+            continue
+        tid = str(_get(step, "id", "task_id", "task", default=""))
+        start, end = _float(step.get("start")), _float(_get(step, "finish", "end"))
+        if not tid or start is None:
+            continue
+        s0, e0 = spans.get(tid, (start, end if end is not None else start))
+        spans[tid] = (min(s0, start), max(e0, end if end is not None else start))
+    out = []
+    for t in tasks:
+        if t.id in spans and t.start is None:
+            t = replace(t, start=spans[t.id][0], end=spans[t.id][1])
+        out.append(t)
+    return out
 
 
 @dataclass(frozen=True)

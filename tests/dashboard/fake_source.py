@@ -15,7 +15,7 @@ def phase2_status() -> dict[str, Any]:
     for i, (t, (x, y)) in enumerate(zip(types, pads), 1):
         agents.append({"id": f"uav_{i}", "type": t, "connected": True, "battery": 0.9 - 0.1 * i,
                        "battery_enough": i != 5, "queue": [], "position": [x, y, 0.0], "flight": "landed",
-                       "since_beacon": 0.4, "bt_tree": "acw_tree", "bt": {}})
+                       "since_beacon": 0.4, "bt_tree": "acw", "bt": {}})
     agents[0].update(queue=["task_1"], flight="in air", position=[-4.0, 7.0, 3.0], mode="Offboard", armed=True,
                      bt={"MissionOver": "failure", "IsBatteryEnough": "success", "GoNearWP": "running"})
     agents[3].update(connected=False, since_beacon=12.0)

@@ -31,6 +31,7 @@ class BTView(Tree[BTNode]):
         self._cache: dict[str, BTNode | None] = {}
         self.agent_id = ""
         self._followed = None
+        self._offset = 0
 
     def _load(self, tree: str) -> BTNode | None:
         if tree not in self._cache:
@@ -42,7 +43,7 @@ class BTView(Tree[BTNode]):
         return self._cache[tree]
 
     def state(self, node: BTNode) -> NodeState:
-        return state_of(node, self._states)
+        return state_of(node, self._states, self._offset)
 
     def _label(self, node: BTNode) -> Text:
         st = self.state(node)
@@ -68,8 +69,16 @@ class BTView(Tree[BTNode]):
                 self._add_children(self.root, self._root)
                 self.root.expand_all()
             self.border_subtitle = agent.id
+        self._offset = self._index_offset()
         self._recolour(self.root)
         self._follow_running()
+
+    def _index_offset(self) -> int:
+        """0 when state i is node index i; 1 when the list counts from Groot2's uid 1 with a slot 0."""
+        if not self._root or not self._states or not all(k.isdigit() for k in self._states):
+            return 0
+        n = sum(1 for node in self._root.walk() if node.index >= 0)
+        return 1 if len(self._states) == n + 1 else 0
 
     def _follow_running(self) -> None:
         """Keep the deepest running node in view (the branch being executed)."""

@@ -1,0 +1,200 @@
+"""Rendering and interaction with a fake source (no GCS): the widgets on real data structures."""
+
+from __future__ import annotations
+
+import asyncio
+
+from rich.text import Text
+
+from acw.config import load_world
+from gcs.dashboard.actions import ACTIONS
+from gcs.dashboard.bt_tree import parse_tree
+from gcs.dashboard.commands import DashboardCommands
+from gcs.dashboard.map_render import render_map
+from gcs.dashboard.model import NodeState, Snapshot
+from gcs.dashboard.screens.confirm import Confirm
+from gcs.dashboard.screens.help import HelpScreen
+from gcs.dashboard.screens.task_form import TaskForm
+from gcs.dashboard.widgets import BTView, FleetTable, GcsStatus, TasksTable
+from fake_source import phase2_status
+from screen_text import screen_text
+
+from acw import paths
+
+TREE = paths.ROOT / "onboard" / "trees" / "acw.xml"
+
+
+async def wait_for(pilot, cond, timeout: float = 5.0) -> None:
+    end = asyncio.get_running_loop().time() + timeout
+    while not cond():
+        if asyncio.get_running_loop().time() > end:
+            raise AssertionError("condition not met in time")
+        await pilot.pause(0.05)
+
+
+def test_map_scales_to_any_size():
+    world = load_world()
+    snap = Snapshot.from_status(phase2_status())
+    for w, h in [(20, 6), (56, 12), (118, 30)]:
+        text = render_map(world, snap, w, h, selected="uav_1")
+        lines = text.plain.split("\n")
+        assert len(lines) == h and all(len(line) == w for line in lines)
+        for sym in ("P", "T", "H", "1", "2"):
+            assert sym in text.plain, (w, h, sym)
+    big = render_map(world, snap, 118, 30).plain
+    assert "H1" in big and "·" in big and "x" in big  # human ids, uav_1's route, waypoints
+
+
+def test_bt_structure_from_xml():
+    root = parse_tree(TREE)
+    names = [n.name for n in root.walk()]
+    for expected in ("MissionOver", "IsBatteryEnough", "GoNearWP", "TakeImage", "PickTool", "Recharge"):
+        assert expected in names
+    indexes = [n.index for n in root.walk() if n.index >= 0]
+    assert indexes == list(range(len(indexes)))
+
+
+def test_bt_indexes_match_the_onboard_loader():
+    """The companion's node numbering (uid = depth-first, 1 = root) is ours + 1."""
+    import pytest
+
+    loader = pytest.importorskip("onboard.bt.loader")
+    try:
+        from onboard.bt.nodes import registry  # type: ignore[attr-defined]
+        leaves = registry() if callable(registry) else registry
+    except Exception:
+        pytest.skip("onboard leaf registry not importable")
+    loaded = loader.load_tree(TREE, leaves)
+    ours = [(n.index + 1, n.tag if n.kind != "subtree" else "SubTree", n.name) for n in parse_tree(TREE).walk() if n.index >= 0]
+    theirs = [(uid, tag, name) for uid, tag, name in loaded.structure()]
+    assert [(u, nm) for u, _, nm in ours] == [(u, nm) for u, _, nm in theirs]
+
+
+async def test_fleet_tasks_and_bt_fill(fake, make_app):
+    app = make_app(fake)
+    async with app.run_test(size=(120, 40)) as pilot:
+        await wait_for(pilot, lambda: app.query_one(FleetTable).row_count == 5)
+        fleet = app.query_one(FleetTable)
+        assert fleet.get_row("uav_4")[2].plain.startswith("✗ LOST")
+        assert "LOW" in fleet.get_row("uav_5")[3].plain
+        tasks = app.query_one(TasksTable)
+        assert tasks.row_count == 2
+        assert "no Physical-ACW" in tasks.get_row("task_2")[3].plain
+        bt = app.query_one(BTView)
+        states = bt.states_by_name()
+        assert states["GoNearWP"] is NodeState.RUNNING and states["MissionOver"] is NodeState.FAILURE
+        label = next(n for n in _tree_nodes(bt.root) if n.data and n.data.name == "GoNearWP").label
+        assert isinstance(label, Text) and any("dark_orange" in str(s.style) for s in label.spans)
+        assert app.query_one(GcsStatus).connected is True
+
+
+def _tree_nodes(node):
+    yield node
+    for c in node.children:
+        yield from _tree_nodes(c)
+
+
+async def test_compact_layout_at_80x24(fake, make_app):
+    app = make_app(fake)
+    async with app.run_test(size=(80, 24)) as pilot:
+        await wait_for(pilot, lambda: app.query_one(FleetTable).row_count == 5)
+        assert app.screen.has_class("-compact")
+        await pilot.press("2")
+        await pilot.pause(0.1)
+        assert app.query_one("#map").display and not app.query_one("#tasks").display
+        text = screen_text(app)
+        assert "Map" in text and "uav_1" in text
+        await pilot.press("3")
+        await pilot.pause(0.1)
+        assert "Behaviour tree" in screen_text(app)
+
+
+async def test_form_validates_as_you_type_and_shows_answer(fake, make_app):
+    app = make_app(fake)
+    async with app.run_test(size=(100, 30)) as pilot:
+        await wait_for(pilot, lambda: app.query_one(FleetTable).row_count == 5)
+        await pilot.press("a")
+        await wait_for(pilot, lambda: isinstance(app.screen, TaskForm))
+        form = app.screen
+        assert form.query_one("#id").value == "task_3"  # next free id
+        form.query_one("#waypoints").focus()
+        await pilot.press(*"0,0,2; 99,0,2")
+        await pilot.pause(0.1)
+        check = str(form.query_one("#check").render())
+        assert "outside the world's bounds" in check
+        await pilot.press(*["backspace"] * 6, *"9,0,2")
+        await pilot.pause(0.1)
+        assert "✓" in str(form.query_one("#check").render())
+        await pilot.press("ctrl+s")
+        await wait_for(pilot, lambda: form.last_answer is not None)
+        assert form.last_answer.result == "accepted"
+        assert fake.sent[-1] == ("add_task", {"id": "task_3", "type": "inspect", "waypoints": [[0, 0, 2], [9, 0, 2]]})
+        assert "ACCEPTED" in str(form.query_one("#answer").render())
+
+
+async def test_mission_over_asks_first(fake, make_app):
+    app = make_app(fake)
+    async with app.run_test(size=(100, 30)) as pilot:
+        await pilot.press("M")
+        await wait_for(pilot, lambda: isinstance(app.screen, Confirm))
+        await pilot.press("n")
+        await pilot.pause(0.1)
+        assert not any(w == "mission_over" for w, _ in fake.sent)
+        await pilot.press("M")
+        await wait_for(pilot, lambda: isinstance(app.screen, Confirm))
+        await pilot.press("y")
+        await wait_for(pilot, lambda: any(w == "mission_over" for w, _ in fake.sent))
+
+
+async def test_gcs_lost_and_back_keeps_the_form(fake, make_app):
+    app = make_app(fake)
+    async with app.run_test(size=(100, 30)) as pilot:
+        await wait_for(pilot, lambda: app.gcs_connected is True)
+        await pilot.press("a")
+        await wait_for(pilot, lambda: isinstance(app.screen, TaskForm))
+        form = app.screen
+        form.query_one("#id").value = "typed_by_hand"
+        form.query_one("#waypoints").value = "1,2,3"
+        fake.up = False
+        await wait_for(pilot, lambda: app.gcs_connected is False)
+        assert "GCS lost" in screen_text(app)
+        await pilot.press("ctrl+s")
+        await wait_for(pilot, lambda: form.last_answer is not None)
+        assert form.last_answer.result == "timeout" and "kept" in form.last_answer.reason
+        assert app.screen is form and form.query_one("#id").value == "typed_by_hand"
+        fake.up = True
+        await wait_for(pilot, lambda: app.gcs_connected is True)
+        assert form.query_one("#waypoints").value == "1,2,3"
+        # Closing and reopening the form keeps the draft too.
+        await pilot.press("escape")
+        await pilot.press("a")
+        await wait_for(pilot, lambda: isinstance(app.screen, TaskForm))
+        assert app.screen.query_one("#id").value == "typed_by_hand"
+
+
+async def test_help_and_palette_list_every_action(fake, make_app):
+    app = make_app(fake)
+    async with app.run_test(size=(120, 40)) as pilot:
+        await pilot.press("question_mark")
+        await wait_for(pilot, lambda: isinstance(app.screen, HelpScreen))
+        text = screen_text(app)
+        for spec in ACTIONS:
+            assert spec.title in text, spec.title
+        await pilot.press("escape")
+        provider = DashboardCommands(app.screen)
+        titles = [hit.text async for hit in provider.discover()]
+        assert titles == [s.title for s in ACTIONS]
+        hits = [hit.text async for hit in provider.search("mission")]
+        assert "Mission over" in hits
+
+
+async def test_screenshot_120x40(fake, make_app, tmp_path):
+    app = make_app(fake)
+    async with app.run_test(size=(120, 40)) as pilot:
+        await wait_for(pilot, lambda: app.query_one(FleetTable).row_count == 5)
+        await pilot.pause(0.2)
+        path = app.save_screenshot("dash.svg", str(tmp_path))
+        svg = open(path).read()
+    assert svg.startswith("<svg")
+    for needle in ("Fleet", "Tasks", "Map", "Behaviour&#160;tree", "Events", "uav_1", "uav_5", "task_1", "GCS&#160;connected"):
+        assert needle in svg, needle
