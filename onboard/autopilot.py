@@ -131,6 +131,10 @@ class MavsdkAutopilot:
 
     def _on_armed(self, v: bool, _ud: Any = None) -> None:
         self.armed = bool(v)
+        if not self.armed and not self.in_air and self.failsafe:
+            # Landed and disarmed: PX4's failsafe is done with the vehicle.
+            self.failsafe = ""
+            self._emit("failsafe_over")
 
     def _on_landed_state(self, s: Any, _ud: Any = None) -> None:
         self.landed_state = LandedState(s).name if not isinstance(s, LandedState) else s.name

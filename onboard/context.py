@@ -29,6 +29,8 @@ STATION_HOVER = 1.0
 FULL_LEVEL = 0.99
 # A task whose flights fail this many times in a row is reported failed and dropped.
 MAX_FLIGHT_FAILURES = 3
+# Sim seconds between a failed flight and the next attempt (no command storm on a refusing vehicle).
+FLIGHT_RETRY_DELAY = 5.0
 
 
 class Uplink(Protocol):
@@ -78,6 +80,8 @@ class AgentContext:
     visited: dict[tuple[str, str], list[Vec3]] = field(default_factory=dict)  # (task id, type) → waypoints done
     images: list[dict] = field(default_factory=list)
     failsafe_reported: str = ""
+    planner_was_lost: bool = False
+    flight_retry_at: float = 0.0  # sim time before which no new flight is tried (after a failure)
     _started: tuple[str, str] | None = None  # (id, type) of the head task once a node worked on it
     _flight_failures: int = 0
 
@@ -271,6 +275,7 @@ class AgentContext:
     def flight_failed(self, tag: str, error: Exception) -> None:
         """A move failed: a BT failure, journaled; the task fails after repeated failures."""
         self.log.warn(tag, f"flight failed: {error}")
+        self.flight_retry_at = self.clock.now() + FLIGHT_RETRY_DELAY
         self.log.event("flight_failure", node=tag, error=str(error))
         h = self.head()
         if h is None or self._started != (h.id, h.type.value):

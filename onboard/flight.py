@@ -55,6 +55,13 @@ async def wait_until(
         await asyncio.sleep(max(0.01, ctx.clock.wall(poll)))
 
 
+async def retry_pause(ctx: "AgentContext") -> None:
+    """After a failed flight, wait a little before commanding again (still preemptible)."""
+    wait = ctx.flight_retry_at - ctx.clock.now()
+    if wait > 0:
+        await ctx.clock.sleep(wait)
+
+
 def travel_timeout(ctx: "AgentContext", a: Vec3 | None, b: Vec3) -> float:
     """A generous bound on a straight flight a → b: twice the model's time plus 30 s."""
     if a is None:
@@ -67,6 +74,7 @@ async def ensure_airborne(ctx: "AgentContext", tag: str) -> None:
     ap = ctx.autopilot
     if ap.in_air:
         return
+    await retry_pause(ctx)
     ctx.log.info(tag, "Calling take_off")
     alt = ctx.planner.thresholds.takeoff_altitude
     ground = ap.position[2] if ap.position else 0.0
@@ -92,6 +100,7 @@ async def fly_to(
     """
     ap = ctx.autopilot
     get = target if callable(target) else (lambda: target)  # type: ignore[assignment]
+    await retry_pause(ctx)
     await ensure_airborne(ctx, tag)
     ctx.log.info(tag, line)
     goal = get()

@@ -1,0 +1,212 @@
+"""The Agent Behaviour Manager process (thesis §4.3, Code 4.8).
+
+1-3. read the agent's id, type and the configuration files;   (AgentOptions)
+4.   configure communications: MAVSDK to the autopilot, the acw link to the GCS;
+5-8. load the behaviour tree (XML), bind its nodes, start the BT loggers;
+9.   wait until the vehicle is ready;
+10.  loop while the tree runs: planner-beacon time-out and battery checks (emergency
+     protocol), one tick, BT status on change; beacons go out at 1 Hz meanwhile.
+Mission over: the tree flies to the parking station and lands; the root succeeds, the tree
+is stopped, the process exits 0.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import signal
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from py_trees.common import Status
+
+from acw.config import Fleet, PlannerConfig, Vehicle, World
+from acw.energy import nearest_pad
+from acw.simclock import SimClock
+from acw.tasks import AcwType
+from onboard.autopilot import MavsdkAutopilot
+from onboard.bt.loader import default_tree_path, load_tree
+from onboard.bt.nodes import registry
+from onboard.bt.status import StatusTracker
+from onboard.context import AgentContext
+from onboard.emergency import check_battery, check_failsafe, check_planner_beacon
+from onboard.flight import AutopilotPort, FlightError
+from onboard.gcs_link import GcsLink
+from onboard.log import AgentLog, TransitionLog
+
+# However high the speedup, the tree is not ticked faster than this (wall seconds).
+MIN_TICK_WALL = 0.02
+# BT status goes out on change, at most this often (wall seconds), and at least every second (sim).
+BT_STATUS_MIN_WALL = 0.1
+
+
+@dataclass
+class AgentOptions:
+    agent_id: str
+    world: World
+    fleet: Fleet
+    planner: PlannerConfig
+    acw_type: AcwType | None = None  # default: the fleet file's
+    autopilot_url: str | None = None  # default: udpin://0.0.0.0:<api_port>
+    gcs: tuple[str, int] | None = None  # default: the fleet file's GCS address
+    speedup: float = 1.0
+    key: bytes | None = None  # None: unsigned (--insecure)
+    journal: Path | None = None
+    bt_log: Path | None = None
+    tlog: Path | None = None
+    tree: Path | None = None
+    tick_rate: float = 10.0  # Hz of sim time
+    connect_timeout: float | None = None  # wall seconds to wait for the autopilot (None: forever)
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def vehicle(self) -> Vehicle:
+        return self.fleet.by_id(self.agent_id)
+
+    def autopilot_address(self) -> str:
+        return self.autopilot_url or f"udpin://0.0.0.0:{self.vehicle.api_port}"
+
+    def gcs_address(self) -> tuple[str, int]:
+        return self.gcs or (self.fleet.gcs_host, self.fleet.gcs_port)
+
+
+def home_pad(world: World, vehicle: Vehicle) -> str:
+    """The agent's own pad: where it starts if that is a pad, else the nearest one."""
+    if vehicle.start_place in world.charging_pads:
+        return vehicle.start_place
+    found = nearest_pad(world, vehicle.start)
+    return found[0] if found else next(iter(world.charging_pads))
+
+
+def parking_station(world: World, vehicle: Vehicle) -> str:
+    """Instance i parks at the i-th parking station of the world file (wrapping around)."""
+    names = list(world.parking_stations)
+    return names[vehicle.instance % len(names)]
+
+
+class Agent:
+    def __init__(self, opts: AgentOptions, *, autopilot: AutopilotPort | None = None) -> None:
+        self.opts = opts
+        vehicle = opts.vehicle
+        self.clock = SimClock(opts.speedup)
+        self.log = AgentLog(opts.agent_id, self.clock.now, journal=opts.journal)
+        self.autopilot = autopilot or MavsdkAutopilot(opts.autopilot_address(), opts.world.origin,
+                                                      on_event=lambda name, f: self.log.event(name, **f))
+        self.ctx = AgentContext(
+            agent_id=opts.agent_id, acw_type=opts.acw_type or vehicle.type, world=opts.world, planner=opts.planner,
+            clock=self.clock, autopilot=self.autopilot, log=self.log,
+            home_pad=home_pad(opts.world, vehicle), parking=parking_station(opts.world, vehicle),
+        )
+        # Load before connecting anything: a bad tree file fails at once, with file and line.
+        self.tree = load_tree(opts.tree or default_tree_path(), registry(self.ctx))
+        self.link: GcsLink | None = None
+        self._stop = asyncio.Event()
+        self.exit_code = 0
+
+    def request_stop(self, code: int = 143) -> None:
+        self.exit_code = code
+        self._stop.set()
+
+    async def run(self) -> int:
+        opts, ctx, log = self.opts, self.ctx, self.log
+        log.event("start", vehicle=opts.agent_id, type=ctx.acw_type.value, autopilot=opts.autopilot_address(),
+                  gcs=list(opts.gcs_address()), speedup=opts.speedup, tree=self.tree.source,
+                  home_pad=ctx.home_pad, parking=ctx.parking, signing=opts.key is not None)
+        transitions = TransitionLog(opts.bt_log)
+        tracker = StatusTracker(self.tree, transitions, self.clock.now)
+        try:
+            if not await self._connect():
+                return self.exit_code or 1
+            log.info("AgentNode", f"{opts.agent_id} initialized. State: 0")
+            log.event("ready", position=list(ctx.position or ()), battery=ctx.battery)
+            await self._loop(tracker)
+        finally:
+            await self._shutdown(tracker, transitions)
+        return self.exit_code
+
+    async def _connect(self) -> bool:
+        opts, log = self.opts, self.log
+        ap = self.autopilot
+        if isinstance(ap, MavsdkAutopilot):
+            log.info("AgentNode", f"Connecting to the autopilot on {opts.autopilot_address()}")
+            connect = asyncio.ensure_future(ap.connect(opts.connect_timeout, log=lambda s: log.info("AgentNode", s)))
+            stop = asyncio.ensure_future(self._stop.wait())
+            done, _ = await asyncio.wait({connect, stop}, return_when=asyncio.FIRST_COMPLETED)
+            if connect not in done:
+                connect.cancel()
+                return False
+            stop.cancel()
+            try:
+                connect.result()
+                await ap.wait_ready()
+            except FlightError as e:
+                log.error("AgentNode", str(e))
+                log.event("autopilot_error", error=str(e))
+                self.exit_code = 1
+                return False
+        self.link = GcsLink(self.ctx, opts.gcs_address(), opts.vehicle.sysid, opts.key, self.clock,
+                            tlog=str(opts.tlog) if opts.tlog else None)
+        await self.link.start()
+        self.ctx.uplink = self.link
+        return True
+
+    async def _loop(self, tracker: StatusTracker) -> None:
+        ctx, root = self.ctx, self.tree.root
+        period = max(1.0 / (self.opts.tick_rate * self.opts.speedup), MIN_TICK_WALL)
+        last_sent_wall, last_sent_sim = 0.0, -1e9
+        while not self._stop.is_set():
+            grounded = check_failsafe(ctx)
+            if grounded:
+                if ctx.mission_over and not ctx.autopilot.in_air:
+                    self.log.warn("AgentNode", "Mission over while the vehicle's failsafe rules: stopping here")
+                    self.log.event("mission_over_done", reached_station=False, reason=ctx.failsafe_reported)
+                    return
+            else:
+                check_planner_beacon(ctx)
+                check_battery(ctx)
+                root.tick_once()
+            tracker.update()
+            wall, sim = time.monotonic(), self.clock.now()
+            if self.link and ((tracker.changed and wall - last_sent_wall >= BT_STATUS_MIN_WALL)
+                              or sim - last_sent_sim >= 1.0):
+                self.link.send_bt_status(tracker.states, tracker.hash)
+                tracker.changed = False
+                last_sent_wall, last_sent_sim = wall, sim
+            if root.status == Status.SUCCESS:
+                self.log.event("mission_over_done", reached_station=True, position=list(ctx.position or ()))
+                return
+            try:
+                await asyncio.wait_for(self._stop.wait(), period)
+            except asyncio.TimeoutError:
+                pass
+
+    async def _shutdown(self, tracker: StatusTracker, transitions: TransitionLog) -> None:
+        root = self.tree.root
+        root.stop(Status.INVALID)  # halts whatever still runs (Code 5.9's halt lines)
+        tracker.update()
+        if self.link is not None:
+            try:
+                self.link.send_bt_status(tracker.states, tracker.hash)
+                self.link.send_beacon()
+            except Exception:  # noqa: BLE001 - closing anyway
+                pass
+            await self.link.close()
+        if isinstance(self.autopilot, MavsdkAutopilot):
+            self.autopilot.close()
+        self.log.info("AgentNode", "BT stopped, ending")
+        self.log.event("stop", exit_code=self.exit_code, images=len(self.ctx.images))
+        transitions.close()
+        self.log.close()
+
+
+async def run_agent(opts: AgentOptions, *, autopilot: AutopilotPort | None = None) -> int:
+    """Run one companion until mission over (exit 0) or a signal; for `acw agent` and tests."""
+    agent = Agent(opts, autopilot=autopilot)
+    loop = asyncio.get_running_loop()
+    for sig, code in ((signal.SIGTERM, 143), (signal.SIGINT, 130)):
+        try:
+            loop.add_signal_handler(sig, agent.request_stop, code)
+        except (NotImplementedError, RuntimeError):
+            pass
+    return await agent.run()

@@ -1,0 +1,170 @@
+"""The companion's side of the GCS ↔ companion protocol (DESIGN §3, docs/protocol.md).
+
+A client endpoint (acw.link) to the GCS port, sysid = the vehicle's sysid, compid 191.
+Inbound callbacks only write the blackboard (thesis §4.3.1); outbound messages are the
+agent beacon (1 Hz), BT status, and the acknowledged task results, battery-enough changes
+and permission requests — retried by the link layer, never blocking the tree.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import random
+from typing import Any, Callable
+
+from acw.dialect import mavlink
+from acw.link import COMPANION_COMPID, GCS_COMPID, GCS_SYSID, Endpoint, LinkTimings, ListTransfers, PeerLost
+from acw.link import codec
+from acw.simclock import SimClock
+from acw.tasks import TaskOutcome
+from onboard.context import AgentContext
+from onboard.emergency import planner_heard
+
+GCS: tuple[int, int] = (GCS_SYSID, GCS_COMPID)
+
+AGENT_STATES = {
+    "idle": mavlink.ACW_AGENT_STATE_IDLE,
+    "working": mavlink.ACW_AGENT_STATE_WORKING,
+    "recharging": mavlink.ACW_AGENT_STATE_RECHARGING,
+    "emergency": mavlink.ACW_AGENT_STATE_EMERGENCY,
+    "mission_over": mavlink.ACW_AGENT_STATE_MISSION_OVER,
+}
+
+
+class GcsLink:
+    """Implements onboard.context.Uplink over the acw link layer."""
+
+    def __init__(self, ctx: AgentContext, gcs: tuple[str, int], sysid: int, key: bytes | None, clock: SimClock,
+                 *, tlog: str | None = None) -> None:
+        self.ctx = ctx
+        self.gcs = gcs
+        self.sysid = sysid
+        self.key = key
+        self.clock = clock
+        self.tlog = tlog
+        self.session = random.getrandbits(32)
+        self.ep: Endpoint | None = None
+        self.xfer: ListTransfers | None = None
+        self._pending: set[asyncio.Task] = set()
+        self.on_bt_status_due: Callable[[], None] | None = None
+
+    async def start(self) -> None:
+        t = self.ctx.planner.timing
+        timings = LinkTimings(beacon_period=t.beacon_period, loss_timeout=t.beacon_timeout)
+        self.ep = await Endpoint.client(self.gcs, sysid=self.sysid, compid=COMPANION_COMPID, signing_key=self.key,
+                                        clock=self.clock, timings=timings, tlog=self.tlog,
+                                        name=f"{self.ctx.agent_id}/companion")
+        self.xfer = ListTransfers(self.ep)
+        self.xfer.on_queue(self._on_queue)
+        self.ep.subscribe("ACW_PLANNER_BEACON", self._on_planner_beacon)
+        self.ep.subscribe("ACW_HUMAN_POSE", self._on_human_pose)
+        self.ep.subscribe("ACW_PERMISSION_GRANT", self._on_permission)
+        self.ep.subscribe("ACW_MISSION_OVER", self._on_mission_over)
+        self.ep.every(t.beacon_period, self.send_beacon)
+
+    async def close(self, flush_timeout: float = 3.0) -> None:
+        """Give pending acknowledged messages (task results…) a moment, then close."""
+        if self._pending:
+            await asyncio.wait(list(self._pending), timeout=flush_timeout)
+        for task in list(self._pending):
+            task.cancel()
+        if self.xfer is not None:
+            self.xfer.close()
+        if self.ep is not None:
+            await self.ep.close()
+
+    # -- inbound (callbacks write the blackboard only) ----------------------------
+
+    def _from_gcs(self, msg: Any) -> bool:
+        return (msg.get_srcSystem(), msg.get_srcComponent()) == GCS
+
+    def _on_queue(self, peer: Any, version: int, entries: list) -> None:
+        if tuple(peer) != GCS:
+            return
+        if self.ctx.mission_over:
+            self.ctx.log.event("queue_ignored", version=version, reason="mission over")
+            return
+        self.ctx.set_queue(version, entries)
+
+    def _on_planner_beacon(self, msg: Any) -> None:
+        if not self._from_gcs(msg):
+            return
+        planner_heard(self.ctx)
+        if msg.mission_over and not self.ctx.mission_over:
+            self._mission_over("planner beacon")
+
+    def _on_mission_over(self, msg: Any) -> None:
+        if self._from_gcs(msg) and not self.ctx.mission_over:
+            self._mission_over(codec.text(msg, "reason") or "mission over")
+
+    def _mission_over(self, why: str) -> None:
+        self.ctx.mission_over = True
+        self.ctx.log.info("missionOverCB", f"Mission over received ({why})")
+        self.ctx.log.event("mission_over", reason=why)
+
+    def _on_human_pose(self, msg: Any) -> None:
+        hid = codec.text(msg, "human_id")
+        if hid:
+            self.ctx.humans[hid] = (float(msg.x), float(msg.y), float(msg.z))
+
+    def _on_permission(self, msg: Any) -> None:
+        agent = codec.text(msg, "agent_id")
+        if agent and agent != self.ctx.agent_id:
+            return
+        task = codec.text(msg, "task_id")
+        granted = bool(msg.granted)
+        self.ctx.permissions[task] = granted
+        self.ctx.log.info("permissionCB", f"Operator {'granted' if granted else 'refused'} the hand-over of {task}")
+        self.ctx.log.event("permission", task=task, granted=granted)
+
+    # -- outbound ------------------------------------------------------------------
+
+    def send_beacon(self) -> None:
+        if self.ep is None:
+            return
+        ctx = self.ctx
+        head = ctx.head()
+        self.ep.send(codec.make(
+            "ACW_AGENT_BEACON", agent_id=ctx.agent_id, acw_type=codec.acw_type_to_wire(ctx.acw_type),
+            state=AGENT_STATES[ctx.state_name()], queue_version=ctx.queue_version & 0xFFFFFFFF,
+            battery_enough=int(ctx.battery_enough), tool=ctx.held_tool, current_task=head.id if head else "",
+            session=self.session, time_usec=int(self.clock.now() * 1e6)))
+
+    def send_bt_status(self, states: list[int], tree_hash: int) -> None:
+        if self.ep is None:
+            return
+        for msg in codec.pack_bt_states(states, tree_hash, int(self.clock.now() * 1e6)):
+            self.ep.send(msg)
+
+    def _acked(self, what: str, msg: Any) -> None:
+        if self.ep is None:
+            return
+        ep = self.ep
+
+        async def send() -> None:
+            try:
+                await ep.send_acked(msg, GCS)
+            except (PeerLost, TimeoutError) as e:
+                self.ctx.log.event("uplink_lost", message=what, error=str(e))
+            except asyncio.CancelledError:
+                raise
+            except Exception as e:  # noqa: BLE001 - a send must never take the agent down
+                self.ctx.log.event("uplink_error", message=what, error=repr(e))
+
+        task = asyncio.get_running_loop().create_task(send())
+        self._pending.add(task)
+        task.add_done_callback(self._pending.discard)
+
+    def task_result(self, task_id: str, queue_version: int, outcome: TaskOutcome, cause: str) -> None:
+        self._acked("ACW_TASK_RESULT", codec.make(
+            "ACW_TASK_RESULT", task_id=task_id, queue_version=queue_version & 0xFFFFFFFF, outcome=int(outcome),
+            cause=cause))
+
+    def battery_enough(self, enough: bool, task_id: str, remaining: float, required: float) -> None:
+        self._acked("ACW_BATTERY_ENOUGH", codec.make(
+            "ACW_BATTERY_ENOUGH", enough=int(enough), task_id=task_id, remaining=float(remaining),
+            required=float(required)))
+
+    def permission_request(self, task_id: str, tool: str, human: str) -> None:
+        self._acked("ACW_PERMISSION_REQUEST", codec.make(
+            "ACW_PERMISSION_REQUEST", task_id=task_id, agent_id=self.ctx.agent_id, tool=tool, human=human))
