@@ -16,7 +16,8 @@ _used: set[int] = set()
 
 def _ports_free(offset: int) -> bool:
     # The ports a run with up to 20 vehicles binds: GCS, API 14540+i, stub 14580+i and 18570+i.
-    ports = [14550 + offset] + [b + i + offset for b in (14540, 14580, 18570) for i in range(20)]
+    # A set: 14550 is also API port 14540 + 10, and binding it twice would always fail.
+    ports = sorted({14550 + offset} | {b + i + offset for b in (14540, 14580, 18570) for i in range(20)})
     socks = []
     try:
         for p in ports:
