@@ -28,7 +28,7 @@ from acw.tasks import Assignment, Task, TaskType, can_execute
 
 from gcs.planner.model import AgentState, Snapshot
 from gcs.planner.objective import INTERRUPT_S, PENDING_S, WEIGHTS, ENERGY_WEIGHT, objective
-from gcs.planner.routes import balanced_split, order_route
+from gcs.planner.routes import balanced_split, chain, order_route
 from gcs.planner.sim import Context, Cursor, recharge_task, replay, start_cursor, step, step_with_recharge
 from gcs.planner.slots import best_slots, slot_points
 from gcs.planner.thesis import inspector_count
@@ -37,7 +37,8 @@ Choice = tuple[str, ...]  # the agents serving a task, in connection order
 
 KEEP_MARGIN_ABS = 1.0  # keep the previous choice if at most this much worse (objective units)
 KEEP_MARGIN_REL = 0.02  # ... or this fraction of the best increase
-SEARCH_BUDGET = 3000  # coordinate-descent work: rebuilds × tasks × agents, fixed for determinism
+SMALL = 20  # coordinate descent only on instances with at most this many agent-task pairs
+SEARCH_REBUILDS = 200  # ... and at most this many rebuilds (a count, not a clock: deterministic)
 POOL = 4  # greedy: exact trials of the best few agents by a cheap estimate
 
 
@@ -68,6 +69,7 @@ class Builder:
             for e in a.queue:
                 if e.id in live and e.type is live[e.id].type:
                     self.prev.setdefault(e.id, {})[a.id] = e
+        self.tours: dict[str, list] = {}  # inspect task id -> its waypoints chained once
         self.running: dict[str, Assignment] = {}
         for a in self.agents:
             run = a.running_entry()
@@ -116,11 +118,12 @@ class Builder:
         k = min(task.number, len(able))
         return list(itertools.combinations(able, k))
 
-    def greedy_options(self, task: Task, cursors: dict[str, Cursor]) -> list[Choice]:
-        """A few promising choices, ranked by a cheap estimate; the previous one included."""
+    def greedy_options(self, task: Task, cursors: dict[str, Cursor]) -> tuple[list[Choice], list[Choice]]:
+        """A few promising choices ranked by a cheap estimate (the previous one included),
+        and spare ones to try only when none of those is feasible (battery)."""
         able = self.able(task, cursors)
         if not able:
-            return []
+            return [], []
         model = self.snap.config.energy
         if task.type is TaskType.DELIVER:
             tool = self.ctx.world.tool_position(task.tool)
@@ -132,7 +135,8 @@ class Builder:
                 return c.time + model.flight_time(c.pos, via[0])
 
             ranked = sorted(able, key=lambda a: (est(a), self.index[a]))
-            opts = [(a,) for a in ranked[:POOL]] + [(a,) for a in ranked[POOL:]]
+            opts = [(a,) for a in ranked[:POOL]]
+            spare = [(a,) for a in ranked[POOL:]]
         elif task.type is TaskType.INSPECT:
             wps = task.waypoints
 
@@ -143,21 +147,23 @@ class Builder:
             ranked = sorted(able, key=lambda a: (est(a), self.index[a]))
             kmax = self.max_inspectors(task, len(able))
             opts = [(a,) for a in ranked[:POOL]]
-            for k in range(2, kmax + 1):
-                pool = ranked[: min(len(ranked), k + 1)]
+            for k in range(2, kmax + 1):  # teams from the best few: 3 pairs, 1 trio
+                pool = ranked[: min(len(ranked), 3)]
                 opts += list(itertools.combinations(pool, k))
-            opts += [(a,) for a in ranked[POOL:]]  # fallbacks when the best lack battery
+            spare = [(a,) for a in ranked[POOL:]]
         else:
             human = self.ctx.humans[task.human]
             ranked = sorted(able, key=lambda a: (cursors[a].time + model.flight_time(cursors[a].pos, human), self.index[a]))
             k = min(task.number, len(ranked))
             opts = [tuple(ranked[:k])]
             if k < len(ranked):  # swap the last chosen for each of the next few
-                opts += [tuple(ranked[: k - 1]) + (b,) for b in ranked[k : k + POOL]]
+                opts += [tuple(ranked[: k - 1]) + (b,) for b in ranked[k : k + 2]]
+            spare = [(a,) for a in ranked[k + 2 :]]  # one of them replaces one that cannot
         prev = self.prev_choice(task)
         if prev is not None and all(a in able for a in prev) and prev not in opts:
             opts.append(prev)
-        return [tuple(sorted(o, key=self.index.__getitem__)) for o in opts]
+        norm = lambda os: [tuple(sorted(o, key=self.index.__getitem__)) for o in os]  # noqa: E731
+        return norm(opts), norm(spare)
 
     def prev_choice(self, task: Task) -> Choice | None:
         had = self.prev.get(task.id)
@@ -182,7 +188,9 @@ class Builder:
                 shares = [order_route(cursors[choice[0]].pos, task.waypoints)]
             else:
                 starts = [(cursors[a].pos, cursors[a].time) for a in choice]
-                shares = balanced_split(task.waypoints, starts, model)
+                if task.id not in self.tours:
+                    self.tours[task.id] = chain(task.waypoints)
+                shares = balanced_split(task.waypoints, starts, model, self.tours[task.id])
             return [Assignment(task, agents=choice, waypoints=s) for s in shares]
         human = self.ctx.humans[task.human]
         formation, slots = slot_points(human, len(choice), task.distance)
@@ -196,6 +204,10 @@ class Builder:
 
     def apply(self, task: Task, choice: Choice, cursors: dict[str, Cursor]) -> tuple[dict[str, Cursor], float] | None:
         """New cursors and the objective's increase, or None if a chosen agent cannot."""
+        if any(cursors[a].monitoring for a in choice) or not all(
+            can_execute(self.agents[self.index[a]].type, task.type) for a in choice
+        ):
+            return None  # monitoring never ends: nothing can follow it
         new: dict[str, Cursor] = {}
         served: list[float] = []
         energy = 0.0
@@ -237,7 +249,10 @@ class Builder:
                 if got is not None:
                     best = (forced[task.id], got)
             if best is None:
-                best = self.pick(task, cursors, self.greedy_options(task, cursors))
+                main, spare = self.greedy_options(task, cursors)
+                best = self.pick(task, cursors, main)
+                if best is None and spare:
+                    best = self.pick_spare(task, cursors, main, spare)
             if best is None:
                 pending.append((task.id, self.why_pending(task, cursors)))
                 continue
@@ -264,6 +279,24 @@ class Builder:
                 return kept
         return best
 
+    def pick_spare(self, task: Task, cursors: dict[str, Cursor], main: list[Choice], spare: list[Choice]):
+        """The best options had no battery: try the others, one agent at a time."""
+        if task.type is TaskType.MONITOR:
+            # Replace chosen agents that cannot by spare ones, in rank order.
+            chosen = list(main[0])
+            ok = [a for a in chosen if self.apply(task, (a,), cursors) is not None]
+            extra = [s[0] for s in spare if self.apply(task, s, cursors) is not None]
+            k = len(chosen)
+            pool = (ok + extra)[:k]
+            if not pool:
+                return None
+            return self.pick(task, cursors, [tuple(sorted(pool, key=self.index.__getitem__))])
+        for s in spare:
+            got = self.pick(task, cursors, [s])
+            if got is not None:
+                return got
+        return None
+
     def why_pending(self, task: Task, cursors: dict[str, Cursor]) -> str:
         if not self.agents:
             return "no agent connected"
@@ -289,9 +322,10 @@ class Builder:
 
     def improve(self, outcome: Outcome, budget: int) -> Outcome:
         """Coordinate descent: try every choice of every task, keep strict improvements."""
+        rebuilds = budget if len(self.tasks) * len(self.agents) <= SMALL else 0
+        if rebuilds <= 0:
+            return outcome
         best, best_val = outcome, self.total(outcome)
-        size = max(1, len(self.tasks) * max(1, len(self.agents)))
-        rebuilds = budget // size
         improved = True
         while improved and rebuilds > 0:
             improved = False
@@ -302,11 +336,16 @@ class Builder:
                         break
                     if best.choices.get(task.id) == choice:
                         continue
-                    rebuilds -= 1
-                    cand = self.build({**best.choices, task.id: choice})
-                    val = self.total(cand)
-                    if val < best_val - 1e-6:
-                        best, best_val, improved = cand, val, True
+                    # Change this task's choice; keep the others, or (rollout) keep only
+                    # the earlier ones and let the greedy redo the later ones.
+                    earlier = {t.id: best.choices[t.id] for t in self.tasks[: self.tasks.index(task)] if t.id in best.choices}
+                    for forced in ({**best.choices, task.id: choice}, {**earlier, task.id: choice}):
+                        rebuilds -= 1
+                        cand = self.build(forced)
+                        val = self.total(cand)
+                        if val < best_val - 1e-6:
+                            best, best_val, improved = cand, val, True
+                            break
         return best
 
 
@@ -315,5 +354,5 @@ def plan_default(snap: Snapshot, ctx: Context):
     if not snap.agents:
         return {}, [(t.id, "no agent connected") for t in snap.tasks], []
     out = b.build()
-    out = b.improve(out, SEARCH_BUDGET)
+    out = b.improve(out, SEARCH_REBUILDS)
     return out.cursors, out.pending, out.notes

@@ -94,10 +94,12 @@ def balanced_split(
     waypoints: Sequence[Vec3],
     starts: Sequence[tuple[Vec3, float]],
     model: EnergyModel,
+    tour: Sequence[Vec3] | None = None,
 ) -> list[tuple[Vec3, ...]]:
     """One route per agent (same order as `starts` = (position, time free)), min-max finish.
 
-    Every agent gets at least one waypoint when there are enough of them.
+    Every agent gets at least one waypoint when there are enough of them. `tour`: the
+    waypoints already chained (`chain(waypoints)`), to reuse across agent sets.
     """
     k = len(starts)
     wps = list(waypoints)
@@ -105,44 +107,52 @@ def balanced_split(
         out = [order_route(starts[0][0], wps)] if starts else []
         return out + [()] * (k - len(out))
     k_eff = min(k, len(wps))
-    centre = tuple(sum(s[0][i] for s in starts) / k for i in range(3))
-    first = min(range(len(wps)), key=lambda i: (math.dist(centre, wps[i]), i))  # type: ignore[arg-type]
-    tour = list(order_route(wps[first], [w for i, w in enumerate(wps) if i != first]))
-    tour = [wps[first]] + tour
+    tour = list(tour) if tour is not None else chain(wps)
     n = len(tour)
     # Prefix times along the tour: leg[i] = time from tour[i-1] to tour[i].
     prefix = [0.0] * n
     for i in range(1, n):
         prefix[i] = prefix[i - 1] + model.flight_time(tour[i - 1], tour[i]) + model.work_time
 
+    reach = [[t0 + model.flight_time(pos, p) for p in tour] for pos, t0 in starts]
+    work = model.work_time
+
     def piece(agent: int, i: int, j: int) -> tuple[float, bool]:
         """Finish time of `agent` flying tour[i..j]; True when flown backwards."""
-        pos, t0 = starts[agent]
-        inner = prefix[j] - prefix[i] + model.work_time
-        fwd = model.flight_time(pos, tour[i])
-        back = model.flight_time(pos, tour[j])
-        return (t0 + min(fwd, back) + inner, back < fwd)
+        row = reach[agent]
+        fwd, back = row[i], row[j]
+        inner = prefix[j] - prefix[i] + work
+        return ((back if back < fwd else fwd) + inner, back < fwd)
 
     best: tuple[float, float, list[tuple[int, int, int, bool]]] | None = None
+    perms = list(itertools.permutations(range(k), k_eff))
     for cuts in _cut_candidates(n, k_eff):
         bounds = [0, *cuts, n]
         segs = [(bounds[s], bounds[s + 1] - 1) for s in range(k_eff)]
-        for agents in itertools.permutations(range(k), k_eff):
-            finishes = []
-            plan = []
-            for a, (i, j) in zip(agents, segs):
-                f, rev = piece(a, i, j)
-                finishes.append(f)
-                plan.append((a, i, j, rev))
-            key = (max(finishes), sum(finishes))
-            if best is None or key < best[:2]:
-                best = (key[0], key[1], plan)
+        table = [[piece(a, i, j) for (i, j) in segs] for a in range(k)]
+        for agents in perms:
+            worst = total = 0.0
+            for s_, a in enumerate(agents):
+                f = table[a][s_][0]
+                total += f
+                if f > worst:
+                    worst = f
+            if best is None or (worst, total) < best[:2]:
+                best = (worst, total, [(a, *segs[s_], table[a][s_][1]) for s_, a in enumerate(agents)])
     assert best is not None
     out: list[tuple[Vec3, ...]] = [()] * k
     for a, i, j, rev in best[2]:
         seg = tour[i : j + 1]
         out[a] = order_route(starts[a][0], seg[::-1] if rev else seg)
     return out
+
+
+def chain(waypoints: Sequence[Vec3]) -> list[Vec3]:
+    """The waypoints as one short open tour from the first of the list (cut by balanced_split)."""
+    wps = list(waypoints)
+    if len(wps) <= 2:
+        return wps
+    return [wps[0], *order_route(wps[0], wps[1:])]
 
 
 def _cut_candidates(n: int, k: int):

@@ -8,7 +8,8 @@ every policy's plan is judged by the same code (gcs.planner.objective).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+import functools
+from dataclasses import dataclass
 from typing import Mapping, Sequence
 
 from acw.config import World
@@ -43,12 +44,15 @@ class Context:
     models: dict[str, EnergyModel]  # per agent, scaled by its learned drain ratio
     home_pads: dict[str, str]
     recharge_target: float
+    pad_at: dict[str, Vec3]  # home pad positions
 
 
 def make_context(snap: Snapshot) -> Context:
     base = snap.config.energy
     models = {a.id: (base if a.drain_ratio == 1.0 else base.scaled(max(0.05, a.drain_ratio))) for a in snap.agents}
-    return Context(snap.world, snap.human_positions(), models, home_pads(snap), snap.config.recharge_target)
+    pads = home_pads(snap)
+    at = {a: snap.world.charging_pads[p] for a, p in pads.items()}
+    return Context(snap.world, snap.human_positions(), models, pads, snap.config.recharge_target, at)
 
 
 def home_pads(snap: Snapshot) -> dict[str, str]:
@@ -77,6 +81,7 @@ def start_cursor(agent: AgentState) -> Cursor:
     return Cursor(agent.id, tuple(agent.position), 0.0, float(agent.battery), agent.holding, 0.0)  # type: ignore[arg-type]
 
 
+@functools.lru_cache(maxsize=4096)
 def recharge_task(index: int, pad: str, target: float) -> Task:
     """Recharge entries are numbered per queue (recharge_1, recharge_2, ...)."""
     return Task(f"recharge_{index}", TaskType.RECHARGE, pad=pad, target_level=target)
@@ -110,7 +115,7 @@ def step(ctx: Context, cur: Cursor, entry: Assignment, *, pad_check: str | None 
         ok = True
         if pad_check is not None:
             if pad_check == "home":
-                pad = ctx.world.charging_pads[ctx.home_pads[cur.agent]]
+                pad = ctx.pad_at[cur.agent]
             else:
                 pad = min(ctx.world.charging_pads.values(), key=lambda p: _d2(est.end, p))
             back = model.flight(est.end, pad, payload(ctx, est.holding))[0]
@@ -123,10 +128,9 @@ def step(ctx: Context, cur: Cursor, entry: Assignment, *, pad_check: str | None 
         return None
     s = Step(cur.agent, task.id, task.type, cur.time, served, cur.time + est.duration, level, drained,
              pad=task.pad if task.type is TaskType.RECHARGE else "")
-    new = replace(
-        cur, pos=est.end, time=cur.time + est.duration, battery=level, holding=est.holding,
-        energy=cur.energy + drained, entries=cur.entries + (entry,), steps=cur.steps + (s,),
-        monitoring=cur.monitoring or task.type is TaskType.MONITOR,
+    new = Cursor(
+        cur.agent, est.end, cur.time + est.duration, level, est.holding, cur.energy + drained,
+        cur.entries + (entry,), cur.steps + (s,), cur.monitoring or task.type is TaskType.MONITOR,
     )
     return new, s
 
@@ -151,12 +155,16 @@ def step_with_recharge(ctx: Context, cur: Cursor, entry: Assignment) -> Cursor |
 def replay(ctx: Context, snap: Snapshot, queues: Mapping[str, Sequence[Assignment]]) -> list[Step]:
     """The timeline of finished queues. An entry the battery cannot do safely (nearest pad,
     reserve) starts the companion's emergency protocol: it and everything after it is
-    dropped (thesis §4.3.1), so plans that ignore the battery pay for it in the objective."""
+    dropped (thesis §4.3.1), so plans that ignore the battery pay for it in the objective.
+    Entries after a monitoring task never start (monitoring ends only when the operator
+    says so, §5.1) and are dropped too."""
     steps: list[Step] = []
     for a in snap.agents:
         cur = start_cursor(a)
         dropped = ""
         for entry in queues.get(a.id, ()):
+            if not dropped and cur.monitoring:
+                dropped = "queued after a monitoring task, which never ends"
             if dropped:
                 steps.append(Step(a.id, entry.id, entry.type, cur.time, cur.time, cur.time, cur.battery, 0.0, dropped=dropped))
                 continue
