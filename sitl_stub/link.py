@@ -164,7 +164,9 @@ class Link(asyncio.DatagramProtocol):
             if control_only and not is_control(m):
                 self.stats.rx_dropped += 1
                 continue
-            accepted = True
+            # SIM_* parameter traffic (acw sitl-ctl) never locks the partner: the control
+            # tool's throw-away port must not take the GCS's telemetry.
+            accepted = accepted or not is_control(m)
             try:
                 self.handler(m, self, addr, control_only)
             except Exception:

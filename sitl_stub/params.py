@@ -36,7 +36,7 @@ def specs(energy: EnergyModel) -> list[ParamSpec]:
     e = energy
     return [
         # --- PX4 parameters the stub honours
-        ParamSpec("MIS_TAKEOFF_ALT", 2.5, 0.5, 100.0, "takeoff altitude above ground, m (NaN takeoff altitude)"),
+        ParamSpec("MIS_TAKEOFF_ALT", 2.5, 0.5, 100.0, "takeoff altitude above ground when the command gives none, m"),
         ParamSpec("RTL_RETURN_ALT", 10.0, 0.0, 100.0, "RTL climbs to at least this height above home, m"),
         ParamSpec("RTL_DESCEND_ALT", 5.0, 0.0, 100.0, "unused by the stub, kept for clients that read it"),
         ParamSpec("MPC_XY_CRUISE", e.cruise_speed, 0.1, 20.0, "horizontal speed of Hold/reposition/RTL, m/s"),
@@ -52,8 +52,8 @@ def specs(energy: EnergyModel) -> list[ParamSpec]:
         ParamSpec("COM_DISARM_LAND", 2.0, -1.0, 20.0, "auto-disarm this long after landing, s (<0: never)"),
         ParamSpec("COM_DISARM_PRFLT", 10.0, -1.0, 60.0, "auto-disarm if armed on ground without takeoff, s (<0: never)"),
         ParamSpec("BAT_LOW_THR", 0.15, 0.0, 0.5, "low battery warning level (fraction)"),
-        ParamSpec("BAT_CRIT_THR", 0.07, 0.0, 0.5, "critical level: failsafe lands where it is (fraction)"),
-        ParamSpec("BAT_EMERGEN_THR", 0.05, 0.0, 0.5, "emergency level: arming refused below it (fraction)"),
+        ParamSpec("BAT_CRIT_THR", 0.07, 0.0, 0.5, "critical level: failsafe lands where it is, arming refused (fraction)"),
+        ParamSpec("BAT_EMERGEN_THR", 0.05, 0.0, 0.5, "emergency level: BATTERY_STATUS says EMERGENCY below it (fraction)"),
         ParamSpec("SYS_AUTOSTART", 10016, 0, 1e6, "airframe id (10016 = PX4 SITL iris), informational", True),
         # --- battery faker (thesis §4.4)
         ParamSpec("SIM_BAT_LEVEL", 1.0, 0.0, 1.0, "battery level now (fraction); setting it overrides the model"),

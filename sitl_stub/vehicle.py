@@ -405,15 +405,16 @@ class SimVehicle:
 
     def _battery(self, dt: float) -> None:
         p = self.params
+        if self.dead:  # a dead battery stays dead until SIM_BAT_LEVEL replaces it
+            self.charging, self.current_a = False, 0.0
+            return
         self.level, b = step_battery(
             p, self.level, dt, in_air=self.in_air and not self.dead, metres=self._metres,
             landed_disarmed=not self.in_air and not self.armed, on_pad=self.on_pad() is not None,
         )
         self.charging = b.charged > 0
-        self.current_a = 0.0 if self.dead else (15.0 + 10.0 * math.hypot(*self.vel[:2]) if self.in_air else (0.3 if self.armed else 0.1))
+        self.current_a = (15.0 + 10.0 * math.hypot(*self.vel[:2]) if self.in_air else (0.3 if self.armed else 0.1))
         p.put("SIM_BAT_LEVEL", self.level)
-        if self.dead:
-            return
         if self.level < p["BAT_LOW_THR"] and not self._low_warned:
             self._low_warned = True
             self._event("battery_low", level=round(self.level, 4))
@@ -435,6 +436,7 @@ class SimVehicle:
     def _die(self) -> None:
         self.dead = True
         self.level = 0.0
+        self.params.put("SIM_BAT_LEVEL", 0.0)
         self._event("battery_dead", pos=self._pos(), in_air=self.in_air)
         self._say(mavlink.MAV_SEVERITY_EMERGENCY, "Battery depleted: vehicle dead")
         if self.armed:
