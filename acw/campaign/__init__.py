@@ -1,0 +1,1 @@
+"""Scripted SITL test campaigns (issue 7): scenarios, runner, reports, `acw demo`."""
