@@ -261,16 +261,20 @@ class ListTransfers:
                 wanted = {i for i in missing[:self.window] if i - first < MASK_BITS}
                 ep.send(mavlink.MAVLink_acw_list_request_message(
                     inc.peer[0], inc.peer[1], inc.kind, inc.version, first, mask), inc.peer)
-                deadline = asyncio.get_running_loop().time() + next(delays)
+                loop = asyncio.get_running_loop()
+                deadline = loop.time() + next(delays)
                 got_any = False
                 while not wanted <= inc.items.keys():
                     inc.progress.clear()
-                    left = deadline - asyncio.get_running_loop().time()
+                    left = deadline - loop.time()
                     if left <= 0:
                         break
                     try:
                         await asyncio.wait_for(inc.progress.wait(), left)
                         got_any = True
+                        # The answer to a request comes as one burst: once items flow, a
+                        # short pause means the rest were lost, so ask again soon.
+                        deadline = min(deadline, loop.time() + self._gap())
                     except asyncio.TimeoutError:
                         break
                 if got_any or wanted <= inc.items.keys():
@@ -278,7 +282,9 @@ class ListTransfers:
                     delays = backoff_delays(ep)
                 else:
                     ep.stats.retries += 1
-                    if ep.clock.now() - last_progress > ep.timings.loss_timeout:
+                    # Give up only when the sender has been silent too (no items, no COUNT
+                    # retries, no beacons) for the loss time-out: it is gone.
+                    if ep.silent_for(inc.peer, last_progress) > ep.timings.loss_timeout:
                         log.info("%s: list %s from %s abandoned (%d/%d items)", ep.name, inc.version, inc.peer,
                                  len(inc.items), inc.count)
                         return
@@ -286,6 +292,10 @@ class ListTransfers:
         finally:
             if self._in.get(key) is inc:
                 del self._in[key]
+
+    def _gap(self) -> float:
+        t = self.ep.timings
+        return max(self.ep.clock.wall(t.retry) / 5, t.min_wall / 2)
 
     def _finish(self, inc: _Incoming) -> None:
         items = [inc.items[i] for i in range(inc.count)]
