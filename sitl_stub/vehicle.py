@@ -244,6 +244,8 @@ class SimVehicle:
                 self.dead = False
                 self._event("revived", level=v)
                 self._say(mavlink.MAV_SEVERITY_NOTICE, "Battery replaced: vehicle revived")
+            elif v <= 0 and not self.dead:
+                self._die()
         if name.startswith("SIM_"):
             shown = BAT_MODE_NAMES.get(int(v), v) if name == "SIM_BAT_MODE" else v
             self._event("param", name=name, value=shown)
