@@ -111,7 +111,7 @@ class DashboardApp(App[None]):
         await self.source.start()
         while True:
             try:
-                snap = await asyncio.wait_for(self.source.status(), self.timeout)
+                snap = await asyncio.wait_for(self.source.status(), self.timeout * 3)
             except (SourceError, asyncio.TimeoutError, OSError, ConnectionError) as e:
                 self._set_connected(False, str(e) or type(e).__name__)
             else:
@@ -137,7 +137,7 @@ class DashboardApp(App[None]):
         """Show a snapshot in every pane."""
         self.snapshot = snap
         fleet = self.fleet
-        fleet.show(snap)
+        fleet.show(snap, self.cut_links)
         if not self.selected_agent and snap.agents:
             self.selected_agent = fleet.selected_agent or snap.agents[0].id
         self.tasks.show(snap)
@@ -164,10 +164,10 @@ class DashboardApp(App[None]):
     async def _call(self, what: str, coro: Awaitable[Any]) -> Answer:
         """Run an operator action against the GCS, report the answer, never raise."""
         try:
-            answer = Answer.parse(await asyncio.wait_for(coro, self.timeout * 2))
+            answer = Answer.parse(await asyncio.wait_for(coro, self.timeout * 3))
         except (SourceError, asyncio.TimeoutError, OSError) as e:
             answer = Answer("timeout", f"GCS not answering ({e or type(e).__name__})")
-        text = f"{what}: {answer.result}" + (f" — {answer.reason}" if answer.reason else "")
+        text = f"{what}: {answer.result}" + (f" — {answer.reason}" if answer.reason not in ("", answer.result) else "")
         self.notify(text, severity="information" if answer.ok else "error", timeout=6)
         self.events.note(text, Severity.INFO if answer.ok else Severity.ERROR)
         return answer
@@ -177,12 +177,12 @@ class DashboardApp(App[None]):
     async def send_task(self, data: dict[str, Any]) -> Answer:
         """The task form's send: the GCS's answer, logged."""
         try:
-            answer = Answer.parse(await asyncio.wait_for(self.source.add_task(data), self.timeout * 2))
+            answer = Answer.parse(await asyncio.wait_for(self.source.add_task(data), self.timeout * 3))
         except asyncio.TimeoutError:
             raise SourceError("timed out") from None
         except OSError as e:
             raise SourceError(str(e)) from None
-        text = f"task {data.get('id')}: {answer.result}" + (f" — {answer.reason}" if answer.reason else "")
+        text = f"task {data.get('id')}: {answer.result}" + (f" — {answer.reason}" if answer.reason not in ("", answer.result) else "")
         self.events.note(text, Severity.INFO if answer.ok else Severity.ERROR)
         return answer
 
@@ -274,8 +274,14 @@ class DashboardApp(App[None]):
         if vid is None or self.sim is None:
             return
         up = vid in self.cut_links
-        (self.cut_links.discard if up else self.cut_links.add)(vid)
-        self.run_worker(self._call(f"link of {vid} {'restored' if up else 'cut'}", self.sim.set_link(vid, up)))
+        self.run_worker(self._set_link(vid, up))
+
+    async def _set_link(self, vid: str, up: bool) -> None:
+        assert self.sim is not None
+        answer = await self._call(f"link of {vid} {'restored' if up else 'cut'}", self.sim.set_link(vid, up))
+        if answer.ok:
+            (self.cut_links.discard if up else self.cut_links.add)(vid)
+            self.fleet.show(self.snapshot, self.cut_links)
 
     def action_cycle_severity(self) -> None:
         log = self.events

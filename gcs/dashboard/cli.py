@@ -9,7 +9,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from acw.cliutil import add_world_options, host_port, load_configs, positive_float
+from acw.cliutil import add_world_options, die, host_port, load_configs, positive_float
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -66,7 +66,15 @@ def main(args: argparse.Namespace) -> int:
 
     host, port = gcs_address(args, fleet)
     source = GcsSource(host, port, key=args.key, insecure=args.insecure, timeout=args.timeout)
-    sim = None if args.no_sim or fleet is None else StubSimControls(fleet, key=args.key, insecure=args.insecure)
+    key = None
+    if not args.insecure:
+        from acw.link.keys import KeyError_, load_key
+
+        try:
+            key = load_key(args.key)
+        except KeyError_ as e:
+            die(str(e))
+    sim = None if args.no_sim or fleet is None else StubSimControls(fleet, key=key)
     child: list[asyncio.subprocess.Process] = []
 
     async def stop_child() -> None:

@@ -37,13 +37,20 @@ def age(seconds: float | None) -> str:
 def position(p: Vec3 | None) -> str:
     if p is None:
         return "–"
-    return f"{p[0]:5.1f},{p[1]:5.1f},{p[2]:4.1f}"
+    x, y, z = (round(c, 1) + 0.0 for c in p)  # no "-0.0"
+    return f"{x:5.1f},{y:5.1f},{z:4.1f}"
 
 
-def link(a: AgentView) -> Text:
+def link(a: AgentView, cut: bool = False) -> Text:
     if a.connected:
-        return Text(f"● {age(a.since_beacon)}", style="green")
-    return Text(f"✗ LOST {age(a.since_beacon)}", style="bold white on red")
+        t = Text(f"● {age(a.since_beacon)}", style="green")
+    else:
+        t = Text(f"✗ LOST {age(a.since_beacon)}", style="bold white on red")
+    if a.telemetry_age is not None and a.telemetry_age > 3:
+        t.append(f" ap {age(a.telemetry_age)}", style="bold yellow")
+    if cut:
+        t.append(" ✂cut", style="bold white on dark_red")
+    return t
 
 
 def battery(a: AgentView) -> Text:

@@ -14,7 +14,8 @@ from typing import Any, Awaitable, Callable
 
 from acw.geometry import Vec3
 from gcs.dashboard.derive import EventDeriver
-from gcs.dashboard.model import Answer, Snapshot
+from gcs.dashboard.journal_lines import journal_event
+from gcs.dashboard.model import Answer, EventView, Snapshot
 from gcs.dashboard.source import SourceError
 
 
@@ -30,6 +31,9 @@ class GcsSource:
         self._lock = asyncio.Lock()
         self.derive = EventDeriver()
         self.last_error = ""
+        self.since = 0
+        self.pages = 10
+        self._reconnected = False
 
     async def start(self) -> None:
         pass  # connect lazily: the GCS may not be up yet
@@ -54,34 +58,64 @@ class GcsSource:
             self._cm = cm
         return self._client
 
-    async def _call(self, fn: Callable[[Any], Awaitable[Any]]) -> Any:
+    async def _call(self, fn: Callable[[Any], Awaitable[Any]], *, request: bool = False) -> Any:
+        """Run fn(client). A lost GCS raises SourceError; with `request`, a request the client
+        refuses to send (GcsError, e.g. an id too long for its field) is answered as rejected."""
         from gcs.client import GcsError, NoAnswer
 
         async with self._lock:
             try:
                 client = await self._connected()
                 return await fn(client)
-            except (NoAnswer, GcsError, OSError, asyncio.TimeoutError, ConnectionError) as e:
+            except GcsError as e:
+                if request and self._client is not None:
+                    return Answer("rejected", f"not sent: {e}")
+                self.last_error = str(e)
+                await self._drop()
+                raise SourceError(self.last_error) from None
+            except (NoAnswer, OSError, asyncio.TimeoutError, ConnectionError) as e:
                 self.last_error = str(e) or type(e).__name__
+                self._reconnected = True
                 await self._drop()
                 raise SourceError(self.last_error) from None
 
     async def status(self) -> Snapshot:
         raw = await self._call(lambda c: c.status())
         snap = Snapshot.from_status(raw)
-        derived = self.derive(snap)
-        if derived:
-            snap = replace(snap, events=snap.events + tuple(derived))
-        return snap
+        events = await self._events()
+        if events is None:  # a GCS without the events query: describe the changes ourselves
+            events = self.derive(snap)
+        return replace(snap, events=snap.events + tuple(events)) if events else snap
+
+    async def _events(self) -> list[EventView] | None:
+        """New journal records, a few pages per refresh. After a reconnection the journal is
+        read again from the start (a GCS on a new database numbers from 1 again)."""
+        if self._reconnected:
+            self.since, self._reconnected = 0, False
+        out: list[EventView] = []
+        for _ in range(self.pages):
+            try:
+                doc = await self._call(lambda c: c.query("events", str(self.since)))
+            except SourceError:
+                return out
+            recs = doc.get("events") if isinstance(doc, dict) else None
+            if recs is None:
+                return None
+            for r in recs:
+                self.since = max(self.since, int(r.get("seq", 0) or 0))
+                out.append(journal_event(r))
+            if len(recs) < 50:
+                break
+        return out
 
     async def add_task(self, task: dict[str, Any]) -> Answer:
-        return Answer.parse(await self._call(lambda c: c.add_task(task)))
+        return Answer.parse(await self._call(lambda c: c.add_task(task), request=True))
 
     async def cancel_task(self, task_id: str) -> Answer:
-        return Answer.parse(await self._call(lambda c: c.cancel_task(task_id)))
+        return Answer.parse(await self._call(lambda c: c.cancel_task(task_id), request=True))
 
     async def move_human(self, human: str, position: Vec3) -> Answer:
-        return Answer.parse(await self._call(lambda c: c.move_human(human, tuple(position))))
+        return Answer.parse(await self._call(lambda c: c.move_human(human, tuple(position)), request=True))
 
     async def permit(self, agent: str) -> Answer:
         async def go(c: Any) -> Any:
@@ -89,7 +123,7 @@ class GcsSource:
                 return await c.permit(agent, "")
             except TypeError:
                 return await c.permit(agent)
-        return Answer.parse(await self._call(go))
+        return Answer.parse(await self._call(go, request=True))
 
     async def mission_over(self) -> Answer:
         async def go(c: Any) -> Any:
@@ -97,4 +131,4 @@ class GcsSource:
                 return await c.mission_over("operator (dashboard)")
             except TypeError:
                 return await c.mission_over()
-        return Answer.parse(await self._call(go))
+        return Answer.parse(await self._call(go, request=True))

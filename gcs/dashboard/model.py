@@ -97,6 +97,7 @@ class AgentView:
     type: str = "?"
     connected: bool = False
     since_beacon: float | None = None  # seconds since the last agent beacon
+    telemetry_age: float | None = None  # seconds since the autopilot's last telemetry
     battery: float | None = None  # fraction 0..1
     battery_enough: bool | None = None
     flight: str = ""  # landed / taking off / in air / landing
@@ -138,6 +139,7 @@ class AgentView:
             type=str(_get(d, "type", default="?")),
             connected=bool(_get(d, "connected", default=False)),
             since_beacon=_float(_get(d, "since_beacon", "beacon_age", "last_beacon_age", "last_seen_s")),
+            telemetry_age=_float(_get(d, "telemetry_age", "last_telemetry_age")),
             battery=battery,
             battery_enough=_get(d, "battery_enough"),
             flight=str(flight).replace("_", " ").lower(),

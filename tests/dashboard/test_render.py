@@ -79,7 +79,7 @@ async def test_fleet_tasks_and_bt_fill(fake, make_app):
         assert "LOW" in fleet.get_row("uav_5")[3].plain
         tasks = app.query_one(TasksTable)
         assert tasks.row_count == 2
-        assert "no Physical-ACW" in tasks.get_row("task_2")[3].plain
+        assert "no Physical-ACW" in tasks.get_row("task_2")[2].plain
         bt = app.query_one(BTView)
         states = bt.states_by_name()
         assert states["GoNearWP"] is NodeState.RUNNING and states["MissionOver"] is NodeState.FAILURE
@@ -157,7 +157,7 @@ async def test_gcs_lost_and_back_keeps_the_form(fake, make_app):
         form.query_one("#waypoints").value = "1,2,3"
         fake.up = False
         await wait_for(pilot, lambda: app.gcs_connected is False)
-        assert "GCS lost" in screen_text(app)
+        await wait_for(pilot, lambda: "GCS lost" in screen_text(app))
         await pilot.press("ctrl+s")
         await wait_for(pilot, lambda: form.last_answer is not None)
         assert form.last_answer.result == "timeout" and "kept" in form.last_answer.reason

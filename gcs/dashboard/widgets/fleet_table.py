@@ -31,7 +31,8 @@ class FleetTable(DataTable):
         row_key, _ = self.coordinate_to_cell_key((self.cursor_row, 0))
         return str(row_key.value or "")
 
-    def show(self, snap: Snapshot) -> None:
+    def show(self, snap: Snapshot, cut: set[str] | frozenset[str] = frozenset()) -> None:
+        """Show a snapshot; `cut` are the vehicles whose links the operator cut (simulation)."""
         ids = [a.id for a in snap.agents]
         present = {str(k.value) for k in self.rows}
         for gone in present - set(ids):
@@ -43,7 +44,7 @@ class FleetTable(DataTable):
             cells = {
                 "id": name,
                 "type": a.type,
-                "link": fmt.link(a),
+                "link": fmt.link(a, a.id in cut),
                 "battery": fmt.battery(a),
                 "flight": fmt.flight(a),
                 "position": fmt.position(a.position),

@@ -8,8 +8,8 @@ from textual.widgets import DataTable
 from gcs.dashboard import fmt
 from gcs.dashboard.model import Snapshot
 
-COLUMNS = [("id", "Task"), ("type", "Type"), ("params", "Parameters"), ("state", "State"), ("prio", "Pri"),
-           ("agents", "Agents"), ("eta", "Timeline")]
+COLUMNS = [("id", "Task"), ("type", "Type"), ("state", "State"), ("agents", "Agents"), ("eta", "Timeline"),
+           ("prio", "Pri"), ("params", "Parameters")]
 _ORDER = {"running": 0, "assigned": 1, "pending": 2, "failed": 3, "succeeded": 4, "cancelled": 5}
 
 
@@ -41,11 +41,11 @@ class TasksTable(DataTable):
             rows.append((t.id, (
                 Text(t.id, style="bold"),
                 t.type,
-                t.describe_params(),
                 fmt.task_state(t.state, t.reason),
-                str(t.priority) if t.priority is not None else "",
                 " ".join(t.agents),
                 eta,
+                str(t.priority) if t.priority is not None else "",
+                t.describe_params(),
             )))
         plain = [(k, tuple(str(c) for c in cells)) for k, cells in rows]
         if plain == self._shown:
