@@ -69,6 +69,7 @@ class Builder:
             for e in a.queue:
                 if e.id in live and e.type is live[e.id].type:
                     self.prev.setdefault(e.id, {})[a.id] = e
+        self.stranded: set[str] = set()  # agents that cannot even reach a pad
         self.tours: dict[str, list] = {}  # inspect task id -> its waypoints chained once
         self.running: dict[str, Assignment] = {}
         for a in self.agents:
@@ -79,19 +80,21 @@ class Builder:
     # -- start ----------------------------------------------------------------------
 
     def start(self) -> dict[str, Cursor]:
-        """Cursors at replan time. An agent whose companion says the battery is not enough,
-        or that is charging on a planned recharge, starts with that recharge."""
+        """Cursors at replan time. An agent whose companion says the battery is not enough
+        starts with a recharge (its own pad, or the one it is already flying to)."""
         out = {}
         for a in self.agents:
             cur = start_cursor(a)
             run = self.running.get(a.id)
-            if not a.battery_enough or (run is not None and run.type is TaskType.RECHARGE):
+            if not a.battery_enough:
                 pad = run.task.pad if run is not None and run.type is TaskType.RECHARGE else self.ctx.home_pads[a.id]
                 rid = run.id if run is not None and run.type is TaskType.RECHARGE else "recharge_1"
                 task = recharge_task(1, pad, self.ctx.recharge_target)
                 task = Task(rid, TaskType.RECHARGE, pad=task.pad, target_level=task.target_level)
-                got = step(self.ctx, cur, Assignment(task, agents=(a.id,)), pad_check=None)
-                if got is not None:
+                got = step(self.ctx, cur, Assignment(task, agents=(a.id,)))
+                if got is None:  # cannot even reach its pad: plan nothing for it
+                    self.stranded.add(a.id)
+                else:
                     cur = got[0]
             out[a.id] = cur
         return out
@@ -99,7 +102,8 @@ class Builder:
     # -- options ----------------------------------------------------------------------
 
     def able(self, task: Task, cursors: dict[str, Cursor]) -> list[str]:
-        return [a.id for a in self.agents if can_execute(a.type, task.type) and not cursors[a.id].monitoring]
+        return [a.id for a in self.agents if can_execute(a.type, task.type) and not cursors[a.id].monitoring
+                and a.id not in self.stranded]
 
     def max_inspectors(self, task: Task, n_able: int) -> int:
         by_count = inspector_count(len(task.waypoints), n_able, self.snap.config.max_inspectors)
@@ -204,7 +208,7 @@ class Builder:
 
     def apply(self, task: Task, choice: Choice, cursors: dict[str, Cursor]) -> tuple[dict[str, Cursor], float] | None:
         """New cursors and the objective's increase, or None if a chosen agent cannot."""
-        if any(cursors[a].monitoring for a in choice) or not all(
+        if any(cursors[a].monitoring or a in self.stranded for a in choice) or not all(
             can_execute(self.agents[self.index[a]].type, task.type) for a in choice
         ):
             return None  # monitoring never ends: nothing can follow it
@@ -297,6 +301,11 @@ class Builder:
                 return got
         return None
 
+    def kept(self) -> Outcome | None:
+        """The plan that keeps every previous choice still possible (new tasks greedily)."""
+        prev = {t.id: c for t in self.tasks if (c := self.prev_choice(t)) is not None}
+        return self.build(prev) if prev else None
+
     def why_pending(self, task: Task, cursors: dict[str, Cursor]) -> str:
         if not self.agents:
             return "no agent connected"
@@ -355,4 +364,10 @@ def plan_default(snap: Snapshot, ctx: Context):
         return {}, [(t.id, "no agent connected") for t in snap.tasks], []
     out = b.build()
     out = b.improve(out, SEARCH_REBUILDS)
+    kept = b.kept()
+    if kept is not None and kept.choices != out.choices:
+        # No churn: keep the previous choices unless the new plan is clearly better.
+        fresh, old = b.total(out), b.total(kept)
+        if old <= fresh + KEEP_MARGIN_ABS + KEEP_MARGIN_REL * abs(fresh):
+            out = kept
     return out.cursors, out.pending, out.notes

@@ -83,6 +83,7 @@ class Step:
     energy: float  # battery drained by this entry (0 while charging)
     pad: str = ""  # recharge only
     dropped: str = ""  # non-empty: the agent cannot do it (battery); why
+    end: Vec3 = (0.0, 0.0, 0.0)  # where the agent is when the entry ends
 
 
 @dataclass(frozen=True)

@@ -127,7 +127,7 @@ def step(ctx: Context, cur: Cursor, entry: Assignment, *, pad_check: str | None 
     if pad_check is not None and not ok:
         return None
     s = Step(cur.agent, task.id, task.type, cur.time, served, cur.time + est.duration, level, drained,
-             pad=task.pad if task.type is TaskType.RECHARGE else "")
+             pad=task.pad if task.type is TaskType.RECHARGE else "", end=est.end)
     new = Cursor(
         cur.agent, est.end, cur.time + est.duration, level, est.holding, cur.energy + drained,
         cur.entries + (entry,), cur.steps + (s,), cur.monitoring or task.type is TaskType.MONITOR,
@@ -166,12 +166,12 @@ def replay(ctx: Context, snap: Snapshot, queues: Mapping[str, Sequence[Assignmen
             if not dropped and cur.monitoring:
                 dropped = "queued after a monitoring task, which never ends"
             if dropped:
-                steps.append(Step(a.id, entry.id, entry.type, cur.time, cur.time, cur.time, cur.battery, 0.0, dropped=dropped))
+                steps.append(Step(a.id, entry.id, entry.type, cur.time, cur.time, cur.time, cur.battery, 0.0, dropped=dropped, end=cur.pos))
                 continue
             got = step(ctx, cur, entry, pad_check="nearest")
             if got is None:
                 dropped = "battery not enough for this entry and the trip to a pad (emergency recharge)"
-                steps.append(Step(a.id, entry.id, entry.type, cur.time, cur.time, cur.time, cur.battery, 0.0, dropped=dropped))
+                steps.append(Step(a.id, entry.id, entry.type, cur.time, cur.time, cur.time, cur.battery, 0.0, dropped=dropped, end=cur.pos))
                 continue
             cur, s = got
             steps.append(s)
