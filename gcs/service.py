@@ -298,7 +298,8 @@ class GcsService:
         with self.store.transaction():
             self.store.set_state(task_id, TaskState.FAILED, cause or f"failed on {agent_id}")
             self.journal.event("task_failed", id=task_id, agent=agent_id, cause=cause)
-        self._drop_from_queue(agent, task_id)
+        # Unlike a success, the companion keeps a failed task (Code 4.5): the replan's new
+        # queue (without it) is what removes it there.
         self.request_replan("task_failed")
 
     @staticmethod

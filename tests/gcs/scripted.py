@@ -44,6 +44,7 @@ class ScriptedCompanion:
         self.session = random.getrandbits(32) or 1
         self.mission_over = False
         self.permissions: list[str] = []
+        self.humans: dict[str, tuple[float, float, float]] = {}
         self.planner_beacons = 0
         self.changed = asyncio.Event()
         self.ep: Endpoint | None = None
@@ -58,6 +59,7 @@ class ScriptedCompanion:
         self.ep.subscribe("ACW_PLANNER_BEACON", self._on_planner_beacon)
         self.ep.subscribe("ACW_MISSION_OVER", self._on_mission_over)
         self.ep.subscribe("ACW_PERMISSION_GRANT", self._on_permission)
+        self.ep.subscribe("ACW_HUMAN_POSE", self._on_human)
         self.ep.every(1.0, self._beacon)
         return self
 
@@ -103,6 +105,10 @@ class ScriptedCompanion:
 
     def _land_and_exit(self) -> None:
         self.beaconing = False
+
+    def _on_human(self, msg: Any) -> None:
+        self.humans[codec.text(msg, "human_id")] = (msg.x, msg.y, msg.z)
+        self._poke()
 
     def _on_permission(self, msg: Any) -> None:
         self.permissions.append(codec.text(msg, "task_id"))
