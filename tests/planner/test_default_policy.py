@@ -92,30 +92,55 @@ def test_slots_minimise_travel(world, planner_config):
     assert q["uav_2"][0].slot == 0 and q["uav_1"][0].slot == 1  # slot 0 faces east
 
 
-@pytest.mark.parametrize("scene", ["phase2_code5_12", "phase2_code5_16", "phase1_code5_1"])
-def test_no_churn_after_a_task_succeeds_as_expected(scene, load_scene):
-    """Code 5.14/5.15: the agent that finishes first reports success where and with the
-    battery the plan predicted; the replan keeps every other queue, and its own rest."""
-    snap = load_scene(scene)
-    p = plan(snap, "default")
-    holders = {}
-    for aid, q in p.queues.items():
-        for e in q:
-            holders.setdefault(e.id, []).append(aid)
-    single = [s for s in p.timeline if s.type not in (TaskType.MONITOR, TaskType.RECHARGE) and len(holders[s.task_id]) == 1]
-    first = min(single, key=lambda s: (s.finish, s.agent))
-    done = first.task_id
+def advance_to_first_success(snap, p):
+    """The snapshot when the plan's first task ends as predicted, or None when another agent
+    would then be half-way through a task (the snapshot cannot say how far it got)."""
+    steps = [s for s in p.timeline if s.type not in (TaskType.MONITOR, TaskType.RECHARGE)]
+    if not steps:
+        return None, None
+    done = min(steps, key=lambda s: (s.finish, s.agent))
+    t = done.finish
     agents = []
     for a in snap.agents:
+        mine = p.steps_of(a.id)
         q = p.queues[a.id]
-        if a.id == first.agent:
-            rest = tuple(e for e in q if e.id != done)
-            agents.append(replace(a, position=first.end, battery=first.battery_after, queue=rest, running=None))
-        else:
+        if a.id == done.agent:
+            k = next(i for i, s in enumerate(mine) if s is done)
+            agents.append(replace(a, position=done.end, battery=done.battery_after, queue=q[k + 1:], running=None))
+            continue
+        active = [s for s in mine if s.start <= t < s.finish]
+        if not active:
+            if any(s.start < t for s in mine):
+                return None, None
             agents.append(replace(a, queue=q, running=None))
-    after = replace(snap, agents=tuple(agents), tasks=tuple(t for t in snap.tasks if t.id != done))
+            continue
+        s = active[0]
+        if s.type is not TaskType.MONITOR or s.served > t or s is not mine[0]:
+            return None, None
+        before = a.battery
+        level = before - s.energy * (t - s.start) / (s.finish - s.start)
+        agents.append(replace(a, position=s.end, battery=level, queue=q, running=None))
+    holders = [aid for aid, q in p.queues.items() if any(e.id == done.task_id for e in q)]
+    tasks = snap.tasks if len(holders) > 1 else tuple(t_ for t_ in snap.tasks if t_.id != done.task_id)
+    return replace(snap, agents=tuple(agents), tasks=tasks), done
+
+
+@pytest.mark.parametrize("scene", ["phase1_code5_1", "phase1_code5_2a", "phase1_code5_4", "phase2_code5_14"])
+def test_no_churn_after_a_task_succeeds_as_expected(scene, load_scene):
+    """Codes 5.2, 5.14: the first task ends where and with the battery the plan predicted;
+    the replan keeps every queue (minus that task)."""
+    snap = load_scene(scene)
+    p = plan(snap, "default")
+    after, done = advance_to_first_success(snap, p)
+    assert after is not None, "scene chosen so that the others are idle or holding slots"
     q = plan(after, "default")
-    expected = {aid: tuple(e for e in queue if e.id != done) for aid, queue in p.queues.items()}
+    expected = {}
+    for aid, queue in p.queues.items():
+        if aid == done.agent:
+            k = next(i for i, s in enumerate(p.steps_of(aid)) if s is done)
+            expected[aid] = queue[k + 1:]
+        else:
+            expected[aid] = queue
     assert q.changed_agents(expected) == []
 
 
