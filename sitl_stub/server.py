@@ -35,6 +35,7 @@ log = logging.getLogger("acw.sitl")
 DT = 0.02  # sim seconds per physics step (50 Hz)
 MAX_CATCHUP = 50  # steps per wake-up before yielding to I/O
 MIN_SLEEP = 0.002  # wall seconds: do several steps per wake-up at high speedups
+OFFBOARD_WALL_ALLOWANCE = 0.5  # wall seconds of setpoint silence always tolerated (see SimVehicle)
 
 
 @dataclass
@@ -95,6 +96,7 @@ class Stub:
         try:
             for spec in self.specs:
                 v = SimVehicle(spec.id, spec.sysid, spec.start, cfg.world, cfg.energy)
+                v.min_loss_time = OFFBOARD_WALL_ALLOWANCE * cfg.speedup
                 ap = Autopilot(v, cfg.world, self.now, spec.instance, cfg.speedup)
                 ap.on_event = self._on_event
                 for name, port, dest, key, outs in (

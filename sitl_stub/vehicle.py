@@ -66,6 +66,9 @@ class SimVehicle:
     dead: bool = False
     charging: bool = False
     current_a: float = 0.0
+    # Clients stream setpoints at a wall-clock rate (MAVSDK: 20 Hz), so under --speedup K the
+    # loss timeout is never shorter than this many sim seconds (the server sets 0.5 s × K).
+    min_loss_time: float = 0.0
     events: list[dict[str, Any]] = field(default_factory=list)
     texts: list[tuple[int, str]] = field(default_factory=list)
     _rtl_phase: str = ""
@@ -98,6 +101,9 @@ class SimVehicle:
             if horizontal_distance(self.pos, p) <= r and abs(self.pos[2] - p[2]) <= 0.3:
                 return name
         return None
+
+    def loss_time(self) -> float:
+        return max(self.params["COM_OF_LOSS_T"], self.min_loss_time)
 
     def armable(self) -> bool:
         return not self.dead and self.level >= self.params["BAT_CRIT_THR"]
@@ -179,7 +185,7 @@ class SimVehicle:
     def offboard(self, now: float) -> int:
         if self.dead:
             return DENIED
-        if now - self.setpoint.time > self.params["COM_OF_LOSS_T"]:
+        if now - self.setpoint.time > self.loss_time():
             self._say(mavlink.MAV_SEVERITY_WARNING, "Switching to Offboard denied: no setpoints")
             return REJECTED
         self._set_mode(Mode.OFFBOARD)
@@ -335,7 +341,7 @@ class SimVehicle:
 
     def _fly_offboard(self, dt: float, now: float) -> None:
         p = self.params
-        if now - self.setpoint.time > p["COM_OF_LOSS_T"]:
+        if now - self.setpoint.time > self.loss_time():
             # PX4's loss-of-offboard failover (COM_OF_LOSS_T, COM_OBL_RC_ACT).
             act = int(p["COM_OBL_RC_ACT"])
             self._event("offboard_lost", action={3: "RTL", 4: "LAND"}.get(act, "HOLD"))

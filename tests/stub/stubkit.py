@@ -109,3 +109,50 @@ async def until(pred: Callable[[], bool], timeout: float = 10.0, every: float = 
         if time.monotonic() > deadline:
             raise TimeoutError("condition not met")
         await asyncio.sleep(every)
+
+
+class Drone:
+    """A MAVSDK 4.x client of one vehicle's API link (what a companion would hold)."""
+
+    def __init__(self, mavsdk, system) -> None:
+        from mavsdk.asyncio.plugins.action import ActionAsync
+        from mavsdk.asyncio.plugins.offboard import OffboardAsync
+        from mavsdk.asyncio.plugins.param import ParamAsync
+        from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
+
+        self.mavsdk, self.system = mavsdk, system
+        self.telemetry = TelemetryAsync(system)
+        self.action = ActionAsync(system)
+        self.offboard = OffboardAsync(system)
+        self.param = ParamAsync(system)
+
+    async def first(self, subscribe, pred: Callable[[object], bool] = bool, timeout: float = 10.0):
+        """The first value of a telemetry subscription that satisfies pred."""
+        gen = subscribe()
+
+        async def scan():
+            async for x in gen:
+                if pred(x):
+                    return x
+        try:
+            return await asyncio.wait_for(scan(), timeout)
+        finally:
+            await gen.aclose()
+
+
+@contextlib.asynccontextmanager
+async def mavsdk_drone(vehicle: Vehicle, timeout: float = 15.0) -> AsyncIterator[Drone]:
+    """MAVSDK on udpin://0.0.0.0:<api_port>, as a companion connects (no gRPC in mavsdk 4.x)."""
+    from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
+
+    cfg = Configuration.create_with_component_type(ComponentType.COMPANION_COMPUTER)
+    async with Mavsdk(cfg) as m:
+        await m.add_any_connection(f"udpin://0.0.0.0:{vehicle.api_port}")
+        system = await m.first_autopilot(timeout_s=timeout)
+        assert system is not None, f"MAVSDK saw no autopilot on {vehicle.api_port}"
+        drone = Drone(m, system)
+        yield drone
+        for plugin in (drone.telemetry, drone.action, drone.offboard, drone.param):
+            destroy = getattr(plugin, "destroy", None)
+            if destroy:
+                destroy()

@@ -1,0 +1,104 @@
+"""MAVSDK 4.x flies the stub through the API links of two vehicles at once (DESIGN §2):
+health, takeoff altitude, arm, takeoff, goto_location, hold, RTL, land, disarm, offboard,
+with telemetry that agrees with what was commanded."""
+
+from __future__ import annotations
+
+import asyncio
+import math
+
+import pytest
+from mavsdk.asyncio.plugins.offboard import PositionNedYaw
+from mavsdk.asyncio.plugins.telemetry import FlightMode, LandedState
+
+from stubkit import mavsdk_drone, running_stub
+
+pytestmark = pytest.mark.timeout(120)
+
+
+def enu_of(world, pos) -> tuple[float, float, float]:
+    return world.origin.to_enu(pos.latitude_deg, pos.longitude_deg, pos.absolute_altitude_m)
+
+
+async def sortie(stub, world, vehicle, target_enu) -> None:
+    sim = stub.vehicle(vehicle.id)
+    async with mavsdk_drone(vehicle) as d:
+        t = d.telemetry
+        assert await d.first(t.subscribe_health_all_ok)
+        health = await t.health()
+        assert health.is_home_position_ok and health.is_global_position_ok and health.is_armable
+        assert await d.action.get_takeoff_altitude() == pytest.approx(2.5)
+        await d.action.set_takeoff_altitude(4.0)
+        assert await d.action.get_takeoff_altitude() == pytest.approx(4.0)
+        home = await d.first(t.subscribe_home)
+        assert math.dist(enu_of(world, home), vehicle.start) < 0.05
+
+        await d.action.arm()
+        assert await d.first(t.subscribe_armed)
+        await d.action.takeoff()
+        assert await d.first(t.subscribe_in_air)
+        await d.first(t.subscribe_flight_mode, lambda m: m == FlightMode.HOLD)
+        pos = await d.first(t.subscribe_position, lambda p: p.relative_altitude_m > 3.9)
+        assert pos.relative_altitude_m == pytest.approx(4.0, abs=0.1)
+
+        lat, lon, alt = world.origin.to_geodetic(target_enu)
+        await d.action.goto_location(lat, lon, alt, 0.0)
+        await stub.wait_until(lambda: math.dist(sim.pos, target_enu) < 0.02, 30)
+        pos = await d.first(t.subscribe_position)
+        assert math.dist(enu_of(world, pos), target_enu) < 0.1
+        assert await t.flight_mode() == FlightMode.HOLD
+
+        await d.action.hold()
+        await d.action.return_to_launch()
+        await d.first(t.subscribe_flight_mode, lambda m: m == FlightMode.RETURN_TO_LAUNCH)
+        await d.first(t.subscribe_landed_state, lambda s: s == LandedState.ON_GROUND, 60)
+        assert math.dist(sim.pos, vehicle.start) < 0.05, (sim.pos, sim.landed_state, sim.mode, sim.home)
+        await d.action.disarm()  # PX4 auto-disarms too; either way it must end disarmed
+        assert not await d.first(t.subscribe_armed, lambda a: not a)
+        bat = await d.first(t.subscribe_battery)
+        assert bat.remaining_percent == pytest.approx(sim.level * 100, abs=1.0)
+        assert bat.remaining_percent < 100
+
+        # A second, short flight ended by LAND.
+        await d.action.arm()
+        await d.action.takeoff()
+        await d.first(t.subscribe_position, lambda p: p.relative_altitude_m > 3.9)
+        await d.action.land()
+        await d.first(t.subscribe_flight_mode, lambda m: m == FlightMode.LAND)
+        assert not await d.first(t.subscribe_in_air, lambda a: not a, 30)
+        await d.action.disarm()
+        assert not sim.armed
+
+
+async def test_two_vehicles_fly_with_mavsdk(world, fleet, key):
+    async with running_stub(world, fleet, key=key, vehicles=2) as stub:
+        v1, v2 = fleet.vehicles[0], fleet.vehicles[1]
+        await asyncio.gather(
+            sortie(stub, world, v1, (-4.0, 14.0, 5.0)),
+            sortie(stub, world, v2, (3.0, 24.0, 6.0)),
+        )
+        kinds = [e["event"] for e in stub.journal.events if e.get("vehicle") == v1.id]
+        assert kinds.count("takeoff") == 2 and kinds.count("landed") == 2
+
+
+async def test_offboard_position_setpoints(world, fleet, key):
+    async with running_stub(world, fleet, key=key, vehicles=1) as stub:
+        v = fleet.vehicles[0]
+        sim = stub.vehicle(v.id)
+        async with mavsdk_drone(v) as d:
+            t = d.telemetry
+            await d.first(t.subscribe_health_all_ok)
+            await d.action.arm()
+            await d.action.takeoff()
+            await d.first(t.subscribe_flight_mode, lambda m: m == FlightMode.HOLD and sim.z > 2.4)
+            # Local NED is from the world origin: north = ENU y, east = ENU x, down = -z.
+            await d.offboard.set_position_ned(PositionNedYaw(14.0, -6.0, -3.0, 0.0))
+            await d.offboard.start()
+            await d.first(t.subscribe_flight_mode, lambda m: m == FlightMode.OFFBOARD)
+            await stub.wait_until(lambda: math.dist(sim.pos, (-6.0, 14.0, 3.0)) < 0.02, 30)
+            ned = await d.first(t.subscribe_position_velocity_ned)
+            assert (ned.position.north_m, ned.position.east_m, ned.position.down_m) == pytest.approx((14, -6, -3), abs=0.1)
+            await d.offboard.stop()  # MAVSDK switches to Hold
+            await d.first(t.subscribe_flight_mode, lambda m: m == FlightMode.HOLD)
+            await d.action.land()
+            await d.first(t.subscribe_in_air, lambda a: not a, 30)
