@@ -163,7 +163,11 @@ class Agent:
                     self.log.event("mission_over_done", reached_station=False, reason=ctx.failsafe_reported)
                     return
             else:
+                was_connected = ctx.gcs_connected
                 check_planner_beacon(ctx)
+                if was_connected and not ctx.gcs_connected and self.link and self.link.ep:
+                    self.log.event("link_stats", **self.link.ep.stats.as_dict())
+                    self.link.forget_queue_version()
                 check_battery(ctx)
                 root.tick_once()
             tracker.update()

@@ -22,7 +22,7 @@ from acw.geometry import GeoOrigin, Vec3
 from onboard.flight import FlightError
 
 try:  # imported lazily by tests that only use the fake
-    from mavsdk import ComponentType, Configuration
+    from mavsdk import ComponentType, Configuration, LogLevel, log_subscribe
     from mavsdk.asyncio import Mavsdk
     from mavsdk.plugins.action import Action, ActionError
     from mavsdk.plugins.telemetry import FlightMode, LandedState, Telemetry
@@ -67,6 +67,7 @@ class MavsdkAutopilot:
         if Mavsdk is None:
             raise FlightError("the mavsdk package is not installed")
         self._loop = asyncio.get_running_loop()
+        log_subscribe(self._on_mavsdk_log)
         config = Configuration.create_with_component_type(ComponentType.COMPANION_COMPUTER)
         self._mavsdk = Mavsdk(config)
         try:
@@ -115,6 +116,12 @@ class MavsdkAutopilot:
                 m.destroy()
             except Exception:
                 pass
+
+    def _on_mavsdk_log(self, level: Any, message: str, file: str | None, line: int) -> bool:
+        """MAVSDK's own log: warnings and errors go to the journal, nothing to the console."""
+        if level >= LogLevel.WARN:
+            self._emit("mavsdk_log", level=LogLevel(level).name.lower(), message=message)
+        return True
 
     # -- telemetry callbacks (MAVSDK threads; plain attribute writes) ---------------
 

@@ -117,6 +117,14 @@ class GcsLink:
         self.ctx.log.info("permissionCB", f"Operator {'granted' if granted else 'refused'} the hand-over of {task}")
         self.ctx.log.event("permission", task=task, granted=granted)
 
+    def forget_queue_version(self) -> None:
+        """After the emergency protocol emptied the queue, take the GCS's next queue whatever
+        its version: a restarted GCS may count from 1 again. (ListTransfers has no public way
+        to drop the held version yet; reported to the link layer's owner.)"""
+        held = getattr(self.xfer, "_held", None)
+        if isinstance(held, dict):
+            held.pop((GCS, mavlink.ACW_LIST_KIND_QUEUE), None)
+
     # -- outbound ------------------------------------------------------------------
 
     def send_beacon(self) -> None:

@@ -85,7 +85,8 @@ class AsyncAction(py_trees.behaviour.Behaviour):
         return Status.SUCCESS if job.result() is not False else Status.FAILURE
 
     def terminate(self, new_status: Status) -> None:
-        if new_status == Status.INVALID and self.status == Status.RUNNING:
+        job_running = self._job is not None and not self._job.done()
+        if new_status == Status.INVALID and self.status == Status.RUNNING and job_running:
             self.ctx.log.info(self.tag, "halt requested")
             self.ctx.log.event("halt", node=self.tag)
             try:

@@ -1,0 +1,152 @@
+"""The companion test rig: the real SITL stub (in this process, so tests can read the vehicle's
+state), a scripted GCS stand-in on the real link layer, and `acw agent` as a real process
+flying the stub through MAVSDK over real UDP. Ports come from the `port_offset` fixture."""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import math
+import os
+import signal
+import sys
+from pathlib import Path
+from typing import Any, Callable
+
+import pytest
+import yaml
+
+from acw.config import fleet_to_dict, parse_planner
+from acw.link.keys import load_key
+from sitl_stub.control import set_param
+from sitl_stub.server import Stub, StubConfig
+from tests.onboard.gcs_standin import GcsStandIn
+
+SPEEDUP = 20.0
+# At K=20 the thesis's 5 s planner time-out is 0.25 wall seconds: a busy 2-core machine stalls
+# longer than that. The tests give the link 20 sim seconds (1 wall second) instead.
+BEACON_TIMEOUT = 20.0
+REPO = Path(__file__).resolve().parents[2]
+
+
+class Rig:
+    def __init__(self, world, fleet, planner_config, key_file: Path, tmp: Path, speedup: float = SPEEDUP) -> None:
+        self.world, self.fleet, self.planner = world, fleet, planner_config
+        self.key_file, self.key = key_file, load_key(key_file)
+        self.tmp, self.speedup = tmp, speedup
+        self.vehicle = fleet.vehicles[0]
+        self.stub: Stub | None = None
+        self.gcs: GcsStandIn | None = None
+        self.proc: asyncio.subprocess.Process | None = None
+        self.journal = tmp / "agent.jsonl"
+        self.bt_log = tmp / "bt.log"
+        self.out = tmp / "agent.out"
+        self.fleet_file = tmp / "fleet.yaml"
+        self.fleet_file.write_text(yaml.safe_dump(fleet_to_dict(fleet)))
+        self.planner_file = tmp / "planner.yaml"
+        data = yaml.safe_load((REPO / "config" / "planner.yaml").read_text())
+        data["timing"]["beacon_timeout"] = BEACON_TIMEOUT
+        self.planner_file.write_text(yaml.safe_dump(data))
+        self.planner = parse_planner(data, self.planner_file)
+
+    async def start(self, *, permit: bool | None = True, agent_args: list[str] | None = None) -> "Rig":
+        self.stub = await Stub(StubConfig(self.world, self.fleet, key=self.key, speedup=self.speedup,
+                                          vehicles=1)).start()
+        self.gcs = await self.start_gcs(permit)
+        await self.start_agent(agent_args or [])
+        await self.gcs.wait_agent(self.vehicle.sysid, timeout=30)
+        await self.wait_event("ready", timeout=30)
+        return self
+
+    async def start_gcs(self, permit: bool | None = True) -> GcsStandIn:
+        self.gcs = await GcsStandIn(self.fleet.gcs_port, self.key, self.speedup, auto_permit=permit,
+                                    loss_timeout=BEACON_TIMEOUT).start()
+        return self.gcs
+
+    async def start_agent(self, extra: list[str]) -> None:
+        cmd = [sys.executable, "-m", "onboard", "--id", self.vehicle.id, "--fleet", str(self.fleet_file),
+               "--speedup", str(self.speedup), "--key", str(self.key_file), "--journal", str(self.journal),
+               "--bt-log", str(self.bt_log), "--planner-config", str(self.planner_file), *extra]
+        self._out = open(self.out, "wb")
+        env = dict(os.environ, PYTHONPATH=str(REPO))
+        self.proc = await asyncio.create_subprocess_exec(*cmd, stdout=self._out, stderr=asyncio.subprocess.STDOUT,
+                                                         cwd=REPO, env=env)
+
+    async def stop(self) -> None:
+        if self.proc and self.proc.returncode is None:
+            self.proc.send_signal(signal.SIGTERM)
+            try:
+                await asyncio.wait_for(self.proc.wait(), 10)
+            except asyncio.TimeoutError:
+                self.proc.kill()
+                await self.proc.wait()
+        if getattr(self, "_out", None):
+            self._out.close()
+        if self.gcs:
+            await self.gcs.stop()
+        if self.stub:
+            await self.stub.stop()
+
+    # -- what happened ---------------------------------------------------------------
+
+    def events(self, name: str | None = None) -> list[dict[str, Any]]:
+        if not self.journal.exists():
+            return []
+        out = []
+        for line in self.journal.read_text().splitlines():
+            try:
+                rec = json.loads(line)
+            except ValueError:
+                continue
+            if name is None or rec["event"] == name:
+                out.append(rec)
+        return out
+
+    def lines(self) -> list[str]:
+        return [e["text"] for e in self.events("console")]
+
+    def mark(self) -> int:
+        """Position in the journal, to wait only for what happens next."""
+        return len(self.events())
+
+    async def wait_event(self, name: str, pred: Callable[[dict], bool] | None = None, *, timeout: float = 60.0,
+                         since: int = 0) -> dict[str, Any]:
+        loop = asyncio.get_running_loop()
+        deadline = loop.time() + timeout
+        while True:
+            for rec in self.events()[since:]:
+                if rec["event"] == name and (pred is None or pred(rec)):
+                    return rec
+            if self.proc and self.proc.returncode is not None and name != "stop":
+                raise AssertionError(f"agent exited ({self.proc.returncode}) waiting for {name}:\n{self.tail()}")
+            if loop.time() > deadline:
+                raise TimeoutError(f"no {name} event within {timeout} s:\n{self.tail()}")
+            await asyncio.sleep(0.05)
+
+    async def wait_line(self, text: str, *, timeout: float = 60.0, since: int = 0) -> dict[str, Any]:
+        return await self.wait_event("console", lambda r: text in r["text"], timeout=timeout, since=since)
+
+    def tail(self, n: int = 40) -> str:
+        return "\n".join(self.lines()[-n:])
+
+    # -- the vehicle, as the stub sees it --------------------------------------------------
+
+    @property
+    def sim(self):
+        return self.stub.vehicle(self.vehicle.id)
+
+    def distance_to(self, p) -> float:
+        return math.hypot(self.sim.pos[0] - p[0], self.sim.pos[1] - p[1])
+
+    async def set_param(self, name: str, value: float) -> float:
+        """The stub's battery faker, over MAVLink (PARAM_SET on the vehicle's GCS link)."""
+        return await set_param(self.vehicle, name, value, key=self.key)
+
+
+@pytest.fixture
+async def rig(world, fleet, planner_config, key_file, tmp_path):
+    r = Rig(world, fleet, planner_config, key_file, tmp_path)
+    try:
+        yield r
+    finally:
+        await r.stop()

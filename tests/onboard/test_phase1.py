@@ -1,0 +1,197 @@
+"""Phase I of the thesis (§5.1) with one ACW: the real stub, `acw agent` as a process, MAVSDK,
+and a scripted GCS stand-in sending queues through the real link layer."""
+
+from __future__ import annotations
+
+import asyncio
+
+import pytest
+
+from acw.tasks import Assignment, Task, TaskType
+
+pytestmark = pytest.mark.timeout(120)
+
+WPS = ((0.0, 0.0, 2.0), (10.0, 10.0, 2.0), (0.0, 10.0, 2.0), (10.0, 0.0, 2.0))
+
+
+def deliver(tid: str = "task_1") -> Assignment:
+    return Assignment(Task(tid, TaskType.DELIVER, tool="hammer", human="human_target_1"), agents=("uav_1",))
+
+
+def inspect(tid: str = "task_2", wps=WPS) -> Assignment:
+    return Assignment(Task(tid, TaskType.INSPECT, waypoints=wps), agents=("uav_1",), waypoints=wps)
+
+
+def monitor(tid: str = "task_3") -> Assignment:
+    return Assignment(Task(tid, TaskType.MONITOR, human="human_target_1", distance=1.5, number=1),
+                      agents=("uav_1",), formation="line", slot=0)
+
+
+async def test_three_tasks_in_order(rig) -> None:
+    """Code 5.3: DeliverTool, Inspect, Monitor, executed in order; results reach the GCS."""
+    await rig.start()
+    sysid = rig.vehicle.sysid
+    await rig.gcs.send_queue(sysid, 1, [deliver(), inspect(), monitor()])
+    await rig.wait_line("[GoNearStation] Moving near Tool...")
+    await rig.wait_line("[PickTool] PICK TOOL FINISHED")
+    await rig.wait_line("[DeliverTool] DELIVER TOOL TASK FINISHED (true)")
+    r1 = await rig.gcs.wait_for("ACW_TASK_RESULT", lambda f: f["task_id"] == "task_1")
+    assert r1["outcome"] == 0
+    assert rig.gcs.messages("ACW_PERMISSION_REQUEST")[0]["tool"] == "hammer"
+    await rig.gcs.send_queue(sysid, 2, [inspect(), monitor()])
+    await rig.wait_line("[TakeImage] INSPECT TASK FINISHED (true)", timeout=90)
+    r2 = await rig.gcs.wait_for("ACW_TASK_RESULT", lambda f: f["task_id"] == "task_2")
+    assert r2["outcome"] == 0
+    assert [e["waypoint"] for e in rig.events("image")] == [list(w) for w in WPS]
+    await rig.wait_line("[MonitorHumanTarget] Calling Lower-level controllers...")
+    await rig.stub.run_for(15)
+    assert rig.distance_to((1.5, 10.0)) < 1.0 and rig.sim.in_air
+    print("\n".join(rig.lines()))
+
+
+HALTED, SUCCESS, FAILURE = 2, 0, 1
+
+
+async def start_monitoring(rig, version: int = 1) -> None:
+    await rig.start()
+    await rig.gcs.send_queue(rig.vehicle.sysid, version, [monitor()])
+    await rig.wait_line("[MonitorHumanTarget] Calling Lower-level controllers...")
+
+
+def on_pad(rig, pad: str = "charging_station_1") -> bool:
+    p = rig.world.charging_pads[pad]
+    return rig.distance_to(p) < 0.5 and not rig.sim.in_air and not rig.sim.armed
+
+
+async def test_idle_goes_to_recharge(rig) -> None:
+    """Fig. 5.6: after its only task the ACW is idle and not full, so it recharges on its pad."""
+    await rig.start()
+    wps = WPS[:2]
+    await rig.gcs.send_queue(rig.vehicle.sysid, 1, [inspect("task_2", wps)])
+    await rig.wait_line("[TakeImage] INSPECT TASK FINISHED (true)")
+    assert (await rig.gcs.wait_for("ACW_TASK_RESULT", lambda f: f["task_id"] == "task_2"))["outcome"] == SUCCESS
+    await rig.wait_line("[Recharge] Moving to recharging station")
+    await rig.wait_line("[Recharge] Charging...")
+    await rig.stub.wait_until(lambda: on_pad(rig), timeout=20)
+    level = rig.sim.level
+    await rig.stub.run_for(5)
+    assert rig.sim.level > level  # the stub charges it
+    beacon = rig.gcs.messages("ACW_AGENT_BEACON")[-1]
+    assert beacon["queue_version"] == 1 and beacon["current_task"] == ""
+
+
+async def test_delivery_preempts_monitoring_then_reused_id(rig) -> None:
+    """Code 5.4 (a delivery displaces the monitoring) then Code 5.5 (task_4 re-sent as an
+    inspection halts the pick-up, the inspection runs, monitoring resumes)."""
+    await start_monitoring(rig)
+    sysid = rig.vehicle.sysid
+    mark = rig.mark()
+    await rig.gcs.send_queue(sysid, 2, [deliver("task_4"), monitor()])
+    await rig.wait_line("[MonitorHumanTarget] halt requested", since=mark)
+    await rig.wait_line("[MonitorHumanTarget] MONITOR TASK FINISHED (false)", since=mark)
+    r = await rig.gcs.wait_for("ACW_TASK_RESULT", lambda f: f["task_id"] == "task_3")
+    assert r["outcome"] == HALTED and r["cause"] == "replanned"
+    await rig.wait_line("[GoNearStation] Moving near Tool...", since=mark)
+    await rig.wait_line("[PickTool] Calling Lower-level controllers...", since=mark)
+    station = rig.world.tool_position("hammer")
+    assert rig.distance_to(station) < 2.0
+    # Code 5.5: same id, another type.
+    mark = rig.mark()
+    wps = WPS[1:3]
+    await rig.gcs.send_queue(sysid, 3, [inspect("task_4", wps), monitor()])
+    await rig.wait_line("[PickTool] halt requested", since=mark)
+    r = await rig.gcs.wait_for("ACW_TASK_RESULT", lambda f: f["task_id"] == "task_4")
+    assert r["outcome"] == HALTED
+    await rig.wait_line("[GoNearWP] Moving near WP...", since=mark)
+    await rig.wait_line("[TakeImage] INSPECT TASK FINISHED (true)", since=mark)
+    ok = await rig.gcs.wait_for("ACW_TASK_RESULT", lambda f: f["task_id"] == "task_4" and f["outcome"] == SUCCESS)
+    assert ok["queue_version"] == 3
+    assert not any(e["event"] == "tool_picked" for e in rig.events())  # the pick-up never finished
+    await rig.wait_line("[MonitorHumanTarget] Calling Lower-level controllers...", since=mark)
+    assert rig.sim.in_air
+
+
+async def test_battery_dropped_then_restored(rig) -> None:
+    """Code 5.6: the stub's faker drops the battery during monitoring → emergency recharge;
+    Code 5.7: restored → flag back, the GCS re-sends the monitoring, the ACW resumes it."""
+    await start_monitoring(rig)
+    sysid = rig.vehicle.sysid
+    mark = rig.mark()
+    await rig.set_param("SIM_BAT_LEVEL", 0.2)
+    await rig.wait_line("[isBatteryEnough] Advertising that battery_enough_ = false", since=mark, timeout=20)
+    await rig.wait_line("[MonitorHumanTarget] halt requested", since=mark)
+    low = await rig.gcs.wait_for("ACW_BATTERY_ENOUGH", lambda f: f["enough"] == 0)
+    assert low["task_id"] == "task_3" and low["remaining"] < 0.25 and low["required"] > low["remaining"]
+    r = await rig.gcs.wait_for("ACW_TASK_RESULT", lambda f: f["task_id"] == "task_3")
+    assert r["outcome"] == HALTED and r["cause"] == "battery"
+    await rig.wait_line("[Recharge] Calling land", since=mark)
+    await rig.wait_line("[Recharge] Charging...", since=mark)
+    await rig.stub.wait_until(lambda: on_pad(rig), timeout=20)
+    await rig.gcs.send_queue(sysid, 2, [])  # the planner's replan: nothing for this agent
+    # Code 5.7
+    mark = rig.mark()
+    await rig.set_param("SIM_BAT_LEVEL", 1.0)
+    await rig.wait_line("[isBatteryEnough] Advertising that battery_enough_ = true", since=mark, timeout=20)
+    await rig.gcs.wait_for("ACW_BATTERY_ENOUGH", lambda f: f["enough"] == 1)
+    await rig.gcs.send_queue(sysid, 3, [monitor()])
+    await rig.wait_line("[GoNearHumanTarget] Moving near HT...", since=mark)
+    await rig.wait_line("[MonitorHumanTarget] Calling Lower-level controllers...", since=mark)
+    assert rig.sim.in_air
+
+
+async def test_gcs_killed_then_back(rig) -> None:
+    """Code 5.8: the planner disappears → beacon time-out → queue emptied, recharge; the GCS
+    comes back → the ACW rejoins and takes the new queue."""
+    await start_monitoring(rig)
+    mark = rig.mark()
+    await rig.gcs.stop()
+    await rig.wait_line("[checkBeaconTimeout] Beacon timeout. Disconnection detected. Emptying the task queue.",
+                        since=mark, timeout=20)
+    await rig.wait_line("[MonitorHumanTarget] halt requested", since=mark)
+    await rig.wait_line("[Recharge] Charging...", since=mark)
+    await rig.stub.wait_until(lambda: on_pad(rig), timeout=20)
+    ev = rig.events("planner_lost")[-1]
+    assert ev["silent"] >= rig.planner.timing.beacon_timeout
+    # The GCS restarts on the same port: the agent's beacons reach it, it rejoins.
+    mark = rig.mark()
+    gcs = await rig.start_gcs()
+    await gcs.wait_agent(rig.vehicle.sysid)
+    await rig.wait_line("[beaconCallback] Planner heard again: rejoining the mission", since=mark)
+    await gcs.send_queue(rig.vehicle.sysid, 1, [monitor()])
+    await rig.wait_line("[MonitorHumanTarget] Calling Lower-level controllers...", since=mark)
+    assert gcs.messages("ACW_AGENT_BEACON")[-1]["current_task"] == "task_3"
+
+
+async def test_mission_over(rig) -> None:
+    """Code 5.9: mission over during monitoring → halt, empty the queue, fly to the parking
+    station, land, stop the tree, exit 0."""
+    await start_monitoring(rig)
+    mark = rig.mark()
+    await rig.gcs.send_mission_over(rig.vehicle.sysid)
+    await rig.wait_line("[MonitorHumanTarget] halt requested", since=mark)
+    await rig.wait_line("[BackToStation] Emptying the Queue...", since=mark)
+    await rig.wait_line("[BackToStation] Moving to station", since=mark)
+    await rig.wait_line("[BackToStation] Calling land", since=mark)
+    assert await asyncio.wait_for(rig.proc.wait(), 30) == 0
+    station = rig.world.parking_stations["station_1"]
+    assert rig.distance_to(station) < 0.5 and not rig.sim.in_air
+    r = await rig.gcs.wait_for("ACW_TASK_RESULT", lambda f: f["task_id"] == "task_3")
+    assert r["outcome"] == HALTED and r["cause"] == "mission_over"
+    assert rig.gcs.messages("ACW_AGENT_BEACON")[-1]["state"] == 4  # ACW_AGENT_STATE_MISSION_OVER
+    assert rig.events("mission_over_done")[-1]["reached_station"] is True
+    bt = rig.bt_log.read_text()
+    assert "BackToStation (uid 4): RUNNING -> SUCCESS" in bt
+
+
+async def test_delivery_without_permission_returns_the_tool(rig) -> None:
+    """§4.3.4: no permission before the time-out → report failure, return the tool to its station."""
+    await rig.start(permit=None)  # the operator never answers
+    await rig.gcs.send_queue(rig.vehicle.sysid, 1, [deliver()])
+    await rig.wait_line("[DeliverTool] Asking the operator's permission", timeout=60)
+    r = await rig.gcs.wait_for("ACW_TASK_RESULT", lambda f: f["task_id"] == "task_1", timeout=30)
+    assert r["outcome"] == FAILURE and r["cause"] == "permission timed out"
+    await rig.wait_line("[DropTool] DROP TOOL FINISHED", timeout=30)
+    assert rig.distance_to(rig.world.tool_position("hammer")) < 2.0
+    assert rig.gcs.messages("ACW_AGENT_BEACON", lambda f: f["tool"] == "hammer")  # it held the tool
+    start = len(rig.gcs.received)
+    await rig.gcs.wait_for("ACW_AGENT_BEACON", lambda f: f["tool"] == "", start=start, timeout=10)
