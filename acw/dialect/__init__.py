@@ -27,7 +27,8 @@ from types import ModuleType
 import pymavlink
 
 XML_PATH = Path(__file__).with_name("acw.xml")
-CACHE_DIR = Path(__file__).with_name("generated")
+# $ACW_DIALECT_CACHE moves the cache (tests use it to watch a fresh compile).
+CACHE_DIR = Path(os.environ.get("ACW_DIALECT_CACHE") or Path(__file__).with_name("generated"))
 # The dialects our XML includes, shipped with pymavlink (common.xml includes standard.xml,
 # which includes minimal.xml).
 _INCLUDES = ("common.xml", "standard.xml", "minimal.xml")
@@ -39,21 +40,21 @@ def pymavlink_xml_dir() -> Path:
     return Path(pymavlink.__file__).resolve().parent / "dialects" / "v20"
 
 
-def _fingerprint() -> str:
-    h = hashlib.sha256(XML_PATH.read_bytes())
+def _fingerprint(xml: Path) -> str:
+    h = hashlib.sha256(xml.read_bytes())
     for name in _INCLUDES:
         h.update((pymavlink_xml_dir() / name).read_bytes())
     h.update(getattr(pymavlink, "__version__", "").encode())
     return h.hexdigest()[:16]
 
 
-def _generate(target: Path) -> None:
+def _generate(xml: Path, cache: Path, target: Path) -> None:
     """Run mavgen (Python, wire protocol 2.0) on a private copy of the XML files."""
     from pymavlink.generator import mavgen, mavparse
 
     with tempfile.TemporaryDirectory(prefix="acw-mavgen-") as tmp:
         work = Path(tmp)
-        shutil.copy(XML_PATH, work / "acw.xml")
+        shutil.copy(xml, work / "acw.xml")
         for name in _INCLUDES:
             shutil.copy(pymavlink_xml_dir() / name, work / name)
         out = work / "acw_generated.py"
@@ -61,18 +62,28 @@ def _generate(target: Path) -> None:
         with contextlib.redirect_stdout(io.StringIO()) as log:  # mavgen prints a page per run
             ok = mavgen.mavgen(opts, [str(work / "acw.xml")])
         if not ok or not out.exists():
-            raise RuntimeError(f"mavgen failed on {XML_PATH}:\n{log.getvalue()}")
-        CACHE_DIR.mkdir(parents=True, exist_ok=True)
-        fd, partial = tempfile.mkstemp(dir=CACHE_DIR, prefix=".partial-", suffix=".py")
+            raise RuntimeError(f"mavgen failed on {xml}:\n{log.getvalue()}")
+        cache.mkdir(parents=True, exist_ok=True)
+        fd, partial = tempfile.mkstemp(dir=cache, prefix=".partial-", suffix=".py")
         with os.fdopen(fd, "wb") as f:
             f.write(out.read_bytes())
         os.replace(partial, target)
+    for stale in cache.glob("acw_*.py"):  # older XML versions; importers already loaded them
+        if stale != target:
+            with contextlib.suppress(OSError):
+                stale.unlink()
+
+
+def compiled(xml: Path = XML_PATH, cache: Path = CACHE_DIR) -> Path:
+    """The generated module for `xml`, compiling it into `cache` unless already there."""
+    target = cache / f"acw_{_fingerprint(xml)}.py"
+    if not target.exists():
+        _generate(xml, cache, target)
+    return target
 
 
 def _load() -> ModuleType:
-    target = CACHE_DIR / f"acw_{_fingerprint()}.py"
-    if not target.exists():
-        _generate(target)
+    target = compiled()
     spec = importlib.util.spec_from_file_location("acw.dialect.generated_acw", target)
     assert spec and spec.loader
     module = importlib.util.module_from_spec(spec)
