@@ -210,7 +210,9 @@ def task_from_dict(
 
 
 def _number(v: Any, name: str) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
+    if isinstance(v, bool):  # YAML's `yes`/`true` is not a distance or a coordinate
+        raise TaskError(f"{name} must be a number, got {v!r}")
+    if not isinstance(v, (int, float)):
         try:
             v = float(v)
         except (TypeError, ValueError):
