@@ -72,7 +72,7 @@ timeline:
         uav_5: [task_3]
     within: 30
   - name: the operator lets uav_1 hand the hammer over
-    wait_until: {agent: uav_1, log: "[DeliverTool]"}
+    wait_until: {gcs_event: permission_requested, match: {agent: uav_1}}
     timeout: 120
   - permit: uav_1
   - wait_until: {task: task_1, state: succeeded}
@@ -113,7 +113,7 @@ timeline:
         uav_4: [task_3]
         uav_5: [task_3]
     within: 30
-  - wait_until: {agent: uav_1, log: "[DeliverTool]"}
+  - wait_until: {gcs_event: permission_requested, match: {agent: uav_1, id: task_4}}
     timeout: 120
   - permit: uav_1
   - wait_until: {task: task_4, state: succeeded}

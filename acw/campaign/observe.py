@@ -11,6 +11,7 @@ Three sources, chosen so that every check still works while one process is down:
 
 from __future__ import annotations
 
+import fnmatch
 import math
 import re
 from dataclasses import dataclass, field
@@ -312,6 +313,11 @@ def place_points(scenario: Scenario, kind: str) -> list[Vec3]:
     return [w.place(kind)]
 
 
+def queue_matches(seen: list[str], want: list[str]) -> bool:
+    """Queues are equal; an expected entry with * ? [ is a pattern (e.g. recharge_*)."""
+    return len(seen) == len(want) and all(fnmatch.fnmatchcase(s, w) for s, w in zip(seen, want))
+
+
 def check(cond: Condition, obs: Observation, procs: Any = None) -> tuple[bool, str]:
     """Whether the condition holds now, and what was seen (for the report)."""
     k = cond.kind
@@ -329,7 +335,7 @@ def check(cond: Condition, obs: Observation, procs: Any = None) -> tuple[bool, s
     s = cond.subject
     if k == "queue":
         seen = {a: obs.agents[a].queue for a in cond.value}
-        ok = obs.gcs_up and all(seen[a] == q for a, q in cond.value.items())
+        ok = obs.gcs_up and all(queue_matches(seen[a], q) for a, q in cond.value.items())
         return ok, "queues " + ", ".join(f"{a}={q}" for a, q in seen.items()) + ("" if obs.gcs_up else " (GCS down)")
     if k == "task_state":
         ids = list(obs.scenario.tasks) if s == ALL else [s]
@@ -354,7 +360,7 @@ def check(cond: Condition, obs: Observation, procs: Any = None) -> tuple[bool, s
     if k in ("executing", "branch", "connected", "battery_enough", "log", "idle", "agent_queue"):
         v = obs.agents[s]
         if k == "agent_queue":
-            return obs.gcs_up and v.queue == cond.value, f"{s} queue {v.queue}"
+            return obs.gcs_up and queue_matches(v.queue, cond.value), f"{s} queue {v.queue}"
         if k == "executing":
             cur = obs.executing(s)
             return cur == cond.value, f"{s} executing {cur or 'nothing'} (queue {v.queue}, branch {v.branch or '?'})"

@@ -221,9 +221,12 @@ class _P:
         a = self.agent(v, line, what=what)
         return list(self.agents) if a == ALL else [a]
 
-    def known_task(self, v: Any, line: int, *, allow_all: bool = False, allow_rogue: bool = False) -> str:
+    def known_task(self, v: Any, line: int, *, allow_all: bool = False, allow_rogue: bool = False,
+                   allow_pattern: bool = False) -> str:
         if (allow_all and v == ALL) or (allow_rogue and v in self.rogue):
             return v
+        if allow_pattern and isinstance(v, str) and any(c in v for c in "*?["):
+            return v  # e.g. recharge_* for the planner's own Recharge tasks
         if not isinstance(v, str) or v not in self.tasks:
             known = ", ".join(self.tasks) or "none yet"
             raise self.err(line, f"unknown task {v!r}: no earlier step adds it (known: {known})")
@@ -628,7 +631,7 @@ def _condition(p: _P, v: Any, line: int) -> Condition:
             p.agent(a, q.line_of(a), allow_all=False)
             if not isinstance(tasks, list):
                 raise p.err(q.line_of(a), f"queue of {a}: expected a list of task ids, got {_kind(tasks)}")
-            out[a] = [p.known_task(t, _line(tasks, i, q.line_of(a))) for i, t in enumerate(tasks)]
+            out[a] = [p.known_task(t, _line(tasks, i, q.line_of(a)), allow_pattern=True) for i, t in enumerate(tasks)]
         return Condition("queue", value=out, line=cl)
     if kind == "task":
         p.only(m, {"task", "state", "assigned"}, "task condition")
@@ -669,7 +672,7 @@ def _condition(p: _P, v: Any, line: int) -> Condition:
         elif prop == "queue":
             if not isinstance(val, list):
                 raise p.err(pl, "queue: expected a list of task ids")
-            val = [p.known_task(t, _line(val, i, pl)) for i, t in enumerate(val)]
+            val = [p.known_task(t, _line(val, i, pl), allow_pattern=True) for i, t in enumerate(val)]
             prop = "agent_queue"
         return Condition(prop, a, val, line=cl)
     if kind == "vehicle":
