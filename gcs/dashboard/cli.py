@@ -1,4 +1,8 @@
-"""`acw dashboard`: the operator's terminal UI attached to a running GCS (or starting one)."""
+"""`acw dashboard`: the operator's terminal UI attached to a running GCS (or starting one).
+
+Other commands (`acw demo`) open it with `run_dashboard(...)` (blocking) or
+`await run_dashboard_async(...)` inside their own event loop.
+"""
 
 from __future__ import annotations
 
@@ -10,6 +14,7 @@ import tempfile
 from pathlib import Path
 
 from acw.cliutil import add_world_options, die, host_port, load_configs, positive_float
+from acw.config import Fleet, World, with_port_offset
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -23,6 +28,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--gcs", type=host_port, default=None, metavar="HOST:PORT",
                    help="the GCS port (default: $ACW_GCS, else the fleet file's GCS address)")
     add_world_options(p, fleet=True)
+    p.add_argument("--port-offset", type=int, default=None, metavar="N",
+                   help="shift every port of the fleet by N (a run started with the same offset)")
     k = p.add_mutually_exclusive_group()
     k.add_argument("--key", type=Path, default=None, metavar="FILE", help="MAVLink signing key (default: acw keygen's path)")
     k.add_argument("--insecure", action="store_true", help="unsigned frames (only with a GCS run with --insecure)")
@@ -36,62 +43,88 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=main)
 
 
-def gcs_address(args: argparse.Namespace, fleet) -> tuple[str, int]:
-    if args.gcs:
-        return args.gcs
+def gcs_address(gcs: tuple[str, int] | None, fleet: Fleet | None) -> tuple[str, int]:
+    if gcs:
+        return gcs
     env = os.environ.get("ACW_GCS")
     if env:
         return host_port(env)
     return (fleet.gcs_host if fleet else "127.0.0.1"), (fleet.gcs_port if fleet else 14550)
 
 
-async def start_gcs(args: argparse.Namespace, port: int) -> asyncio.subprocess.Process:
+async def start_gcs(world_file: Path, fleet_file: Path, port: int, *, db: Path | None = None,
+                    key_path: Path | None = None, insecure: bool = False,
+                    port_offset: int | None = None) -> asyncio.subprocess.Process:
     """`acw gcs` as a child, its console lines in a log file next to its database."""
-    db = args.db or Path(tempfile.gettempdir()) / f"acw-dashboard-gcs-{port}.db"
-    cmd = [sys.executable, "-m", "acw.cli", "gcs", "--world", str(args.world), "--fleet", str(args.fleet),
-           "--port", str(port), "--db", str(db)]
-    if args.insecure:
+    db = db or Path(tempfile.gettempdir()) / f"acw-dashboard-gcs-{port}.db"
+    cmd = [sys.executable, "-m", "acw.cli", "gcs", "--world", str(world_file), "--fleet", str(fleet_file),
+           "--port", str(port), "--db", str(db), "--quiet"]
+    if port_offset is not None:
+        cmd += ["--port-offset", str(port_offset)]
+    if insecure:
         cmd.append("--insecure")
-    elif args.key:
-        cmd += ["--key", str(args.key)]
-    log = open(db.with_suffix(".log"), "ab")
-    return await asyncio.create_subprocess_exec(*cmd, stdout=log, stderr=log, stdin=asyncio.subprocess.DEVNULL)
+    elif key_path:
+        cmd += ["--key", str(key_path)]
+    with open(db.with_suffix(".log"), "ab") as log:
+        return await asyncio.create_subprocess_exec(*cmd, stdout=log, stderr=log, stdin=asyncio.subprocess.DEVNULL,
+                                                    start_new_session=True)
 
 
-def main(args: argparse.Namespace) -> int:
-    world, fleet, _ = load_configs(args)
+async def run_dashboard_async(world: World, fleet: Fleet | None, *, gcs: tuple[str, int] | None = None,
+                              key_path: Path | None = None, insecure: bool = False, sim: bool = True,
+                              poll: float = 0.5, timeout: float = 2.0,
+                              gcs_child: asyncio.subprocess.Process | None = None) -> int:
+    """Run the dashboard in the current event loop until the operator quits.
+
+    `gcs_child`, if given, is a GCS process the dashboard owns: it is stopped on exit.
+    """
     from gcs.dashboard.app import DashboardApp
     from gcs.dashboard.gcs_source import GcsSource
     from gcs.dashboard.sim import StubSimControls
 
-    host, port = gcs_address(args, fleet)
-    source = GcsSource(host, port, key=args.key, insecure=args.insecure, timeout=args.timeout)
+    host, port = gcs_address(gcs, fleet)
     key = None
-    if not args.insecure:
+    if not insecure:
         from acw.link.keys import KeyError_, load_key
 
         try:
-            key = load_key(args.key)
+            key = load_key(key_path)
         except KeyError_ as e:
             die(str(e))
-    sim = None if args.no_sim or fleet is None else StubSimControls(fleet, key=key)
-    child: list[asyncio.subprocess.Process] = []
+    source = GcsSource(host, port, key=key_path, insecure=insecure, timeout=timeout)
+    controls = StubSimControls(fleet, key=key) if sim and fleet is not None else None
 
     async def stop_child() -> None:
-        for proc in child:
-            if proc.returncode is None:
-                proc.terminate()
-                try:
-                    await asyncio.wait_for(proc.wait(), 5)
-                except asyncio.TimeoutError:
-                    proc.kill()
+        proc = gcs_child
+        if proc is not None and proc.returncode is None:
+            proc.terminate()
+            try:
+                await asyncio.wait_for(proc.wait(), 5)
+            except asyncio.TimeoutError:
+                proc.kill()
 
-    app = DashboardApp(source, world, sim=sim, poll_interval=args.poll, timeout=args.timeout, on_exit=stop_child)
-    if args.start_gcs:
-        async def run() -> None:
-            child.append(await start_gcs(args, port))
-            await app.run_async()
-        asyncio.run(run())
-    else:
-        app.run()
+    app = DashboardApp(source, world, sim=controls, poll_interval=poll, timeout=timeout, on_exit=stop_child)
+    await app.run_async()
     return 0
+
+
+def run_dashboard(world: World, fleet: Fleet | None, **kwargs) -> int:
+    """Blocking form of `run_dashboard_async` (for callers without an event loop)."""
+    return asyncio.run(run_dashboard_async(world, fleet, **kwargs))
+
+
+def main(args: argparse.Namespace) -> int:
+    world, fleet, _ = load_configs(args)
+    if fleet is not None and args.port_offset is not None:
+        fleet = with_port_offset(fleet, args.port_offset)
+    host, port = gcs_address(args.gcs, fleet)
+
+    async def run() -> int:
+        child = None
+        if args.start_gcs:
+            child = await start_gcs(args.world, args.fleet, port, db=args.db, key_path=args.key,
+                                    insecure=args.insecure, port_offset=args.port_offset)
+        return await run_dashboard_async(world, fleet, gcs=(host, port), key_path=args.key, insecure=args.insecure,
+                                         sim=not args.no_sim, poll=args.poll, timeout=args.timeout, gcs_child=child)
+
+    return asyncio.run(run())

@@ -112,6 +112,10 @@ async def test_task_through_form_is_assigned_and_bt_changes(system, tmp_path):
             assert needle in svg, needle
 
 
+def _near(p, q, tol: float = 1e-3) -> bool:
+    return p is not None and all(abs(a - b) < tol for a, b in zip(p, q))
+
+
 def _label(bt: BTView, name: str):
     stack = [bt.root]
     while stack:
@@ -190,6 +194,63 @@ async def test_gcs_crash_keeps_the_form_and_reconnects(system):
         await until(pilot, lambda: app.snapshot.task("dash_after_crash") is not None, 15, "task listed")
         assert app.snapshot.task("dash_inspect") is not None  # the restarted GCS kept the earlier task
         await until(pilot, lambda: sum(a.connected for a in app.snapshot.agents) == 5, 40, "agents rejoin")
+
+
+async def test_change_and_cancel_a_task(system):
+    app = make_app(system)
+    async with app.run_test(size=(120, 40)) as pilot:
+        await until(pilot, lambda: app.snapshot.task("dash_after_crash") is not None, what="task listed")
+        app.tasks.focus()
+        app.tasks.move_cursor(row=app.tasks.get_row_index("dash_after_crash"))
+        await pilot.press("e")
+        await until(pilot, lambda: isinstance(app.screen, TaskForm), 5, "edit form")
+        form = app.screen
+        assert form.query_one("#id").value == "dash_after_crash" and form.query_one("#waypoints").value == "2,2,3"
+        form.query_one("#waypoints").value = "2,2,3; 3,3,3"
+        await pilot.press("ctrl+s")
+        await until(pilot, lambda: form.last_answer is not None, 10, "answer")
+        assert form.last_answer.result == "updated", form.last_answer
+        await pilot.press("escape")
+        await until(pilot, lambda: len(app.snapshot.task("dash_after_crash").waypoints) == 2, 10, "update shown")
+        app.tasks.focus()
+        app.tasks.move_cursor(row=app.tasks.get_row_index("dash_after_crash"))
+        await pilot.press("x")
+        await until(pilot, lambda: isinstance(app.screen, Confirm), 5, "cancel asks")
+        await pilot.press("y")
+        await until(pilot, lambda: app.snapshot.task("dash_after_crash").state == "cancelled", 10, "cancelled")
+
+
+async def test_move_human_and_grant_a_delivery(system):
+    app = make_app(system)
+    async with app.run_test(size=(120, 40)) as pilot:
+        await until(pilot, lambda: sum(a.connected for a in app.snapshot.agents) == 5, 30, "agents")
+        # Move human_target_3 through its dialog.
+        from gcs.dashboard.screens.prompt import MoveHuman
+
+        await pilot.press("h")
+        await until(pilot, lambda: isinstance(app.screen, MoveHuman), 5, "move dialog")
+        app.screen.query_one("#human").value = "human_target_3"
+        await pilot.pause(0.1)
+        app.screen.query_one("#position").value = "6 18 1.8"
+        await pilot.press("enter")
+        await until(pilot, lambda: _near(app.snapshot.humans.get("human_target_3"), (6.0, 18.0, 1.8)), 10, "moved")
+        # A delivery: the Physical-ACW fetches the hammer, flies to the human and waits for the operator.
+        form = await open_form(pilot, app)
+        form.query_one("#type").value = "deliver"
+        form.query_one("#id").value = "dash_deliver"
+        form.query_one("#tool").value = "hammer"
+        form.query_one("#human").value = "human_target_1"
+        await until(pilot, lambda: "✓" in str(form.query_one("#check").render()), 5, "valid deliver")
+        await pilot.press("ctrl+s")
+        await until(pilot, lambda: form.last_answer is not None, 10, "answer")
+        assert form.last_answer.ok, form.last_answer
+        await pilot.press("escape")
+        await until(pilot, lambda: any(a.waiting_permission for a in app.snapshot.agents), 60, "permission request")
+        waiting = next(a.id for a in app.snapshot.agents if a.waiting_permission)
+        assert waiting == "uav_1" and "✋" in str(app.fleet.get_row(waiting)[0])
+        await pilot.press("g")
+        await until(pilot, lambda: any("permission granted" in e.text for e in app.events.events), 15, "granted")
+        await until(pilot, lambda: app.snapshot.task("dash_deliver").state == "succeeded", 40, "delivered")
 
 
 async def test_mission_over_asks_for_confirmation(system):

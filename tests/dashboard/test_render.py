@@ -55,19 +55,20 @@ def test_bt_structure_from_xml():
 
 
 def test_bt_indexes_match_the_onboard_loader():
-    """The companion's node numbering (uid = depth-first, 1 = root) is ours + 1."""
+    """The companion numbers nodes depth-first from uid 1 (Groot2); its state list index k is
+    uid k+1, which is our index k."""
+    import py_trees
     import pytest
 
     loader = pytest.importorskip("onboard.bt.loader")
-    try:
-        from onboard.bt.nodes import registry  # type: ignore[attr-defined]
-        leaves = registry() if callable(registry) else registry
-    except Exception:
-        pytest.skip("onboard leaf registry not importable")
+    import xml.etree.ElementTree as ET
+
+    model = {el.get("ID"): el.tag for m in ET.parse(TREE).getroot().iter("TreeNodesModel") for el in m}
+    leaves = {i: (k, lambda name, attrs: py_trees.behaviours.Success(name)) for i, k in model.items()
+              if k in ("Action", "Condition")}
     loaded = loader.load_tree(TREE, leaves)
-    ours = [(n.index + 1, n.tag if n.kind != "subtree" else "SubTree", n.name) for n in parse_tree(TREE).walk() if n.index >= 0]
-    theirs = [(uid, tag, name) for uid, tag, name in loaded.structure()]
-    assert [(u, nm) for u, _, nm in ours] == [(u, nm) for u, _, nm in theirs]
+    ours = [(n.index + 1, n.name) for n in parse_tree(TREE).walk() if n.index >= 0]
+    assert ours == [(uid, name) for uid, _tag, name in loaded.structure()]
 
 
 async def test_fleet_tasks_and_bt_fill(fake, make_app):

@@ -48,9 +48,12 @@ class MoveHuman(ModalScreen[tuple[str, tuple[float, float, float]] | None]):
                 yield Button("Move", variant="primary", id="ok")
                 yield Button("Close", id="no")
 
+    def on_mount(self) -> None:
+        self.query_one("#position", Input).focus()
+
     def _pos(self, hid: str) -> str:
         p = self.humans.get(hid)
-        return " ".join(f"{c:g}" for c in p) if p else ""
+        return " ".join(f"{round(c, 3):g}" for c in p) if p else ""
 
     def _valid(self, text: str) -> bool:
         p = _xyz(text)

@@ -53,7 +53,7 @@ class TaskForm(ModalScreen[None]):
                                  id="type", compact=True)
                 with Horizontal(classes="row"):
                     yield Label("Id", classes="field-label")
-                    yield Input(d.get("id", ""), placeholder="task_1", id="id", compact=True)
+                    yield Input(d.get("id", ""), placeholder="a new id adds, an existing one changes", id="id", compact=True)
                 with Horizontal(classes="row inspect"):
                     yield Label("Waypoints", classes="field-label")
                     yield Input(d.get("waypoints", ""), placeholder="x,y,z; x,y,z; …", id="waypoints", compact=True)
@@ -63,10 +63,10 @@ class TaskForm(ModalScreen[None]):
                                  compact=True)
                 with Horizontal(classes="row monitor"):
                     yield Label("Distance m", classes="field-label")
-                    yield Input(d.get("distance", ""), placeholder="1.5", id="distance", compact=True)
+                    yield Input(d.get("distance", ""), placeholder="metres, e.g. 1.5", id="distance", compact=True)
                 with Horizontal(classes="row monitor"):
                     yield Label("Number", classes="field-label")
-                    yield Input(d.get("number", ""), placeholder="2", id="number", compact=True)
+                    yield Input(d.get("number", ""), placeholder="agents, e.g. 2", id="number", compact=True)
                 with Horizontal(classes="row deliver"):
                     yield Label("Tool", classes="field-label")
                     yield Select(tools, value=d.get("tool") or tools[0][1], allow_blank=False, id="tool", compact=True)
