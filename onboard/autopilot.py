@@ -25,13 +25,15 @@ try:  # imported lazily by tests that only use the fake
     from mavsdk import ComponentType, Configuration, LogLevel, log_subscribe
     from mavsdk.asyncio import Mavsdk
     from mavsdk.plugins.action import Action, ActionError
+    from mavsdk.plugins.param import Param
     from mavsdk.plugins.telemetry import FlightMode, LandedState, Telemetry
 except ImportError:  # pragma: no cover - mavsdk is a declared dependency
     Mavsdk = None  # type: ignore[assignment,misc]
 
 # Flight modes the companion never commands: seeing one means PX4's own failsafe took over.
 FAILSAFE_MODES = {"RETURN_TO_LAUNCH"}
-# MAVSDK's system is "disconnected" after ~3 s without heartbeats.
+# PX4's default BAT_CRIT_THR, used when the parameter cannot be read.
+DEFAULT_CRITICAL_LEVEL = 0.07
 
 
 class MavsdkAutopilot:
@@ -51,6 +53,8 @@ class MavsdkAutopilot:
         self.landed_state = ""
         self.health_ok = False
         self.sysid = 0
+        # PX4's BAT_CRIT_THR (read at connect): at or below it PX4's own failsafe owns the vehicle.
+        self.critical_level = DEFAULT_CRITICAL_LEVEL
         self._landing_commanded = False
         self._mavsdk: Any = None
         self._system: Any = None
@@ -98,6 +102,18 @@ class MavsdkAutopilot:
         t.subscribe_landed_state(self._on_landed_state)
         t.subscribe_health(self._on_health)
         raw.subscribe_is_connected(self._on_connected)
+        await self._read_critical_level(raw)
+
+    async def _read_critical_level(self, raw: Any) -> None:
+        """Best effort: PX4 (and the stub) have BAT_CRIT_THR; keep the default otherwise."""
+        loop = asyncio.get_running_loop()
+        try:
+            param = Param(raw)
+            value = await asyncio.wait_for(loop.run_in_executor(self._cmd, param.get_param_float, "BAT_CRIT_THR"), 5.0)
+            if math.isfinite(value) and 0.0 <= value < 0.5:
+                self.critical_level = float(value)
+        except Exception as e:  # noqa: BLE001 - a missing parameter is not an error
+            self._emit("param_unavailable", name="BAT_CRIT_THR", error=str(e))
 
     async def wait_ready(self, timeout: float = 60.0) -> None:
         """Wait for position, battery and PX4's armable health (global position and home)."""

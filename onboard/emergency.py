@@ -88,6 +88,10 @@ def check_failsafe(ctx: AgentContext) -> bool:
     reason = ap.failsafe
     if not reason and ap.battery is not None and ap.battery <= 0.0:
         reason = "battery empty"
+    critical = getattr(ap, "critical_level", 0.0)
+    if not reason and ap.battery is not None and ap.battery <= critical:
+        # PX4 lands on critical battery: commanding anything now would fight it.
+        reason = f"battery critical ({ap.battery:.0%} <= {critical:.0%})"
     if not reason and not ap.connected:
         reason = "autopilot lost"
     if reason:

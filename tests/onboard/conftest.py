@@ -17,10 +17,24 @@ import pytest
 import yaml
 
 from acw.config import fleet_to_dict, parse_planner
+from acw.link.codec import unpack_bt_states
 from acw.link.keys import load_key
+from onboard.bt.loader import default_tree_path, load_tree
+from onboard.bt.nodes import registry
+from onboard.bt.status import tree_hash
 from sitl_stub.control import set_param
 from sitl_stub.server import Stub, StubConfig
 from tests.onboard.gcs_standin import GcsStandIn
+
+TREE = load_tree(default_tree_path(), registry(None))  # node order of ACW_BT_STATUS
+
+
+class _Msg:
+    """codec.unpack_bt_states wants message attributes; the stand-in records dicts."""
+
+    def __init__(self, f: dict[str, Any]) -> None:
+        self.node_count, self.first, self.states = f["node_count"], f["first"], f["states"]
+
 
 SPEEDUP = 20.0
 # At K=20 the thesis's 5 s planner time-out is 0.25 wall seconds: a busy 2-core machine stalls
@@ -105,6 +119,9 @@ class Rig:
     def lines(self) -> list[str]:
         return [e["text"] for e in self.events("console")]
 
+    def lines_since(self, mark: int) -> list[str]:
+        return [e["text"] for e in self.events()[mark:] if e["event"] == "console"]
+
     def mark(self) -> int:
         """Position in the journal, to wait only for what happens next."""
         return len(self.events())
@@ -128,6 +145,31 @@ class Rig:
 
     def tail(self, n: int = 40) -> str:
         return "\n".join(self.lines()[-n:])
+
+    # -- the tree, as the GCS sees it (ACW_BT_STATUS) ------------------------------------
+
+    def running_nodes(self, msg: dict[str, Any] | None = None) -> list[str]:
+        """Names of the RUNNING nodes (root first) in the last BT status the GCS received."""
+        msg = msg or self.gcs.messages("ACW_BT_STATUS")[-1]
+        assert msg["tree_hash"] == tree_hash(TREE) and msg["node_count"] == len(TREE.nodes)
+        states = unpack_bt_states(_Msg(msg))
+        return [n.name for n, st in zip(TREE.nodes, states) if st == 1]
+
+    async def wait_running(self, *names: str, timeout: float = 30.0) -> list[str]:
+        """Wait until the GCS's view of the tree has all `names` RUNNING; the running branch."""
+        start = 0
+        loop = asyncio.get_running_loop()
+        deadline = loop.time() + timeout
+        while True:
+            msgs = self.gcs.messages("ACW_BT_STATUS")
+            for m in msgs[start:]:
+                branch = self.running_nodes(m)
+                if all(n in branch for n in names):
+                    return branch
+            start = len(msgs)
+            if loop.time() > deadline:
+                raise TimeoutError(f"{names} not all RUNNING within {timeout} s; last: {self.running_nodes()}")
+            await asyncio.sleep(0.05)
 
     # -- the vehicle, as the stub sees it --------------------------------------------------
 

@@ -81,6 +81,13 @@ class GcsStandIn:
         self.mission_over = True
         await self.ep.send_acked(codec.make("ACW_MISSION_OVER", reason="operator"), (sysid, COMPANION_COMPID))
 
+    async def move_human(self, human: str, pos: tuple[float, float, float]) -> None:
+        """Human-target poses (thesis's Human Tracker), to every companion, a few times."""
+        for _ in range(3):
+            self.ep.broadcast(codec.make("ACW_HUMAN_POSE", time_usec=int(self.clock.now() * 1e6), human_id=human,
+                                         x=pos[0], y=pos[1], z=pos[2]), compid=COMPANION_COMPID)
+            await asyncio.sleep(0.02)
+
     def messages(self, name: str, pred: Callable[[dict], bool] | None = None) -> list[dict]:
         return [f for n, f in self.received if n == name and (pred is None or pred(f))]
 

@@ -33,6 +33,8 @@ async def test_three_tasks_in_order(rig) -> None:
     sysid = rig.vehicle.sysid
     await rig.gcs.send_queue(sysid, 1, [deliver(), inspect(), monitor()])
     await rig.wait_line("[GoNearStation] Moving near Tool...")
+    branch = await rig.wait_running("DeliverToolTree", "PickTool")
+    assert branch[:4] == ["MainTree", "KeepRunning", "MissionFallback", "WorkSequence"]
     await rig.wait_line("[PickTool] PICK TOOL FINISHED")
     await rig.wait_line("[DeliverTool] DELIVER TOOL TASK FINISHED (true)")
     r1 = await rig.gcs.wait_for("ACW_TASK_RESULT", lambda f: f["task_id"] == "task_1")
@@ -44,9 +46,20 @@ async def test_three_tasks_in_order(rig) -> None:
     assert r2["outcome"] == 0
     assert [e["waypoint"] for e in rig.events("image")] == [list(w) for w in WPS]
     await rig.wait_line("[MonitorHumanTarget] Calling Lower-level controllers...")
+    await rig.wait_running("MonitorTree", "MonitorHumanTarget")
     await rig.stub.run_for(15)
-    assert rig.distance_to((1.5, 10.0)) < 1.0 and rig.sim.in_air
-    print("\n".join(rig.lines()))
+    assert rig.distance_to((1.5, 10.0)) < 1.0 and rig.sim.in_air  # its slot: 1.5 m east of the human
+    # The human steps 0.8 m north: the monitoring controller follows, holding its slot.
+    mark = rig.mark()
+    await rig.gcs.move_human("human_target_1", (0.0, 10.8, 1.85))
+    await rig.stub.wait_until(lambda: rig.distance_to((1.5, 10.8)) < 0.2, timeout=20)
+    assert "MonitorHumanTarget" in rig.running_nodes()
+    assert not any("halt requested" in line for line in rig.lines_since(mark))
+    # The human walks 4 m away: out of reach, GoNearHuman takes over, then monitoring again.
+    await rig.gcs.move_human("human_target_1", (0.0, 14.8, 1.85))
+    await rig.wait_line("[GoNearHumanTarget] Moving near HT...", since=mark)
+    await rig.stub.wait_until(lambda: rig.distance_to((1.5, 14.8)) < 0.3, timeout=20)
+    await rig.wait_running("MonitorHumanTarget")
 
 
 HALTED, SUCCESS, FAILURE = 2, 0, 1
@@ -126,6 +139,8 @@ async def test_battery_dropped_then_restored(rig) -> None:
     assert r["outcome"] == HALTED and r["cause"] == "battery"
     await rig.wait_line("[Recharge] Calling land", since=mark)
     await rig.wait_line("[Recharge] Charging...", since=mark)
+    branch = await rig.wait_running("RestFallback", "RechargeTree", "Recharge")
+    assert "WorkSequence" not in branch  # the emergency branch, not a task
     await rig.stub.wait_until(lambda: on_pad(rig), timeout=20)
     await rig.gcs.send_queue(sysid, 2, [])  # the planner's replan: nothing for this agent
     # Code 5.7
@@ -170,6 +185,7 @@ async def test_mission_over(rig) -> None:
     await rig.gcs.send_mission_over(rig.vehicle.sysid)
     await rig.wait_line("[MonitorHumanTarget] halt requested", since=mark)
     await rig.wait_line("[BackToStation] Emptying the Queue...", since=mark)
+    assert (await rig.wait_running("MissionOverSequence", "BackToStation"))[0] == "MainTree"
     await rig.wait_line("[BackToStation] Moving to station", since=mark)
     await rig.wait_line("[BackToStation] Calling land", since=mark)
     assert await asyncio.wait_for(rig.proc.wait(), 30) == 0
@@ -195,3 +211,24 @@ async def test_delivery_without_permission_returns_the_tool(rig) -> None:
     assert rig.gcs.messages("ACW_AGENT_BEACON", lambda f: f["tool"] == "hammer")  # it held the tool
     start = len(rig.gcs.received)
     await rig.gcs.wait_for("ACW_AGENT_BEACON", lambda f: f["tool"] == "", start=start, timeout=10)
+
+
+async def test_vehicle_failsafe_is_reported_not_fought(rig) -> None:
+    """The battery drops below PX4's critical level in flight: the stub's failsafe lands the
+    vehicle where it is; the companion reports it and sends no command until mission over."""
+    await start_monitoring(rig)
+    mark = rig.mark()
+    await rig.set_param("SIM_BAT_LEVEL", 0.06)
+    await rig.wait_line("[Failsafe] The vehicle's own failsafe took over", since=mark, timeout=20)
+    low = await rig.gcs.wait_for("ACW_BATTERY_ENOUGH", lambda f: f["enough"] == 0)
+    assert low["remaining"] < 0.07
+    r = await rig.gcs.wait_for("ACW_TASK_RESULT", lambda f: f["task_id"] == "task_3")
+    assert r["outcome"] == HALTED and r["cause"] == "failsafe"
+    await rig.stub.wait_until(lambda: not rig.sim.in_air, timeout=30)
+    landed_at = tuple(rig.sim.pos)
+    await rig.stub.run_for(20)
+    assert rig.distance_to(landed_at) < 0.1 and not rig.sim.in_air  # left alone, not flown to a pad
+    assert not any(k in line for line in rig.lines_since(mark) for k in ("Calling take_off", "Moving to"))
+    await rig.gcs.send_mission_over(rig.vehicle.sysid)
+    assert await asyncio.wait_for(rig.proc.wait(), 30) == 0
+    assert rig.events("mission_over_done")[-1]["reached_station"] is False
