@@ -63,6 +63,8 @@ class Answer:
 # Task-result causes (the link layer's cause text/enum, normalised to these words).
 CAUSE_BATTERY = "battery"
 CAUSE_REPLAN = "replan"
+# Causes after which the companion holds an empty queue (onboard/emergency.py).
+EMPTYING_CAUSES = frozenset({"battery", "planner_lost", "failsafe"})
 
 
 class GcsService:
@@ -285,12 +287,23 @@ class GcsService:
             self.request_replan("task_succeeded")
             return
         # FAILURE or HALTED (Code 4.5 step 3)
+        if cause in EMPTYING_CAUSES and agent is not None:
+            # The emergency protocol emptied the companion's queue: mirror it, so the next
+            # plan's diff is against what it really holds.
+            agent.queue = ()
         if cause == CAUSE_BATTERY:
             self.log("INFO", f"[taskResultCB] {task_id} ({tname}) in {agent_id} FAILED due to low battery.")
             self.journal.event("task_halted", id=task_id, agent=agent_id, cause=cause)
             return  # planned, or handled by the battery-enough callback (Code 4.4)
+        if cause in EMPTYING_CAUSES:
+            # It lost the planner (or its autopilot failed safe) but we hear it: give it its work back.
+            self.log("WARN", f"[taskResultCB] {task_id} ({tname}) in {agent_id} halted ({cause}): "
+                             "its queue was emptied")
+            self.journal.event("task_halted", id=task_id, agent=agent_id, cause=cause)
+            self.request_replan("agent_emptied_queue")
+            return
         front = bool(queue) and queue[0].id == task_id
-        if outcome is TaskOutcome.HALTED or cause == CAUSE_REPLAN or not front:
+        if outcome is TaskOutcome.HALTED or cause.startswith(CAUSE_REPLAN) or not front:
             self.log("INFO", f"[taskResultCB] {task_id} ({tname}) in {agent_id} FAILED but seems to be planned")
             self.journal.event("task_halted", id=task_id, agent=agent_id, cause=cause or "replan")
             return
