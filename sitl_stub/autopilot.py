@@ -172,7 +172,14 @@ class Autopilot:
     def _param_value(self, name: str, link: Link, addr: Addr, bypass: bool, to_all: bool = False) -> None:
         p = self.vehicle.params
         msg = tm.param_value(name, p[name], len(p), p.index_of(name))
-        if to_all and not bypass:
+        if name.startswith("SIM_"):
+            # The control channel: the requester always gets its answer, even through a
+            # cut this very PARAM_SET just made (acw sitl-ctl waits for this echo).
+            link.send(msg, reply_to=addr, bypass=True)
+            if to_all and not bypass:
+                for other in self.links.values():
+                    other.send(msg)
+        elif to_all:
             for other in self.links.values():
                 other.send(msg, reply_to=addr if other is link else None)
         else:
@@ -208,6 +215,7 @@ class Autopilot:
             self.say(M.MAV_SEVERITY_WARNING, f"[pm] unknown param: {name}")
             self._flush_texts()
             return
+        was_cut = v.params["SIM_LINK_CUT"] >= 1
         try:
             v.set_param(name, value)
         except ParamError as e:
@@ -216,23 +224,26 @@ class Autopilot:
             self._param_value(name, link, addr, control_only)
             self._flush_texts()
             return
-        self._param_side_effects(name)
+        self._param_side_effects(name, was_cut)
         self._param_value(name, link, addr, control_only, to_all=True)
 
-    def _param_side_effects(self, name: str) -> None:
+    def _param_side_effects(self, name: str, was_cut: bool) -> None:
+        """Fault parameters; events only on a change (a resent PARAM_SET is a no-op)."""
         v, now = self.vehicle, self.now()
         if name == "SIM_CUT_FOR":
             secs = v.params["SIM_CUT_FOR"]
             if secs > 0:
                 self.cut_until = now + secs
                 v.params.put("SIM_LINK_CUT", 1)
-                self._event({"event": "link_cut", "vehicle": v.id, "for_s": secs})
+                if not was_cut:
+                    self._event({"event": "link_cut", "vehicle": v.id, "for_s": secs})
         elif name == "SIM_LINK_CUT":
             cut = v.params["SIM_LINK_CUT"] >= 1
             if not cut:
                 self.cut_until = None
                 v.params.put("SIM_CUT_FOR", 0.0)
-            self._event({"event": "link_cut" if cut else "link_restored", "vehicle": v.id})
+            if cut != was_cut:
+                self._event({"event": "link_cut" if cut else "link_restored", "vehicle": v.id})
         self._apply_faults()
 
     # offboard --------------------------------------------------------------
