@@ -39,6 +39,11 @@ def plan(snapshot: Snapshot, policy: str = "default") -> Plan:
         from gcs.planner.default import plan_default
 
         cursors, pending, notes = plan_default(snapshot, ctx)
+        queues = {a.id: cursors[a.id].entries for a in snapshot.agents}
+        # Its queues are feasible by construction, so the timeline it built is the one a
+        # replay would give (tests check evaluate() agrees): no need to replay it.
+        steps = [s for a in snapshot.agents for s in cursors[a.id].steps]
+        return finish(snapshot, ctx, policy, queues, pending, notes, steps)
     queues = {a.id: cursors[a.id].entries for a in snapshot.agents}
     return finish(snapshot, ctx, policy, queues, pending, notes)
 
@@ -53,8 +58,9 @@ def evaluate(snapshot: Snapshot, queues: Mapping[str, Sequence[Assignment]], pol
 
 
 def finish(snapshot: Snapshot, ctx: Context, policy: str, queues: dict[str, tuple[Assignment, ...]],
-           pending: list[tuple[str, str]], notes: list[tuple[str, str]]) -> Plan:
-    steps = replay(ctx, snapshot, queues)
+           pending: list[tuple[str, str]], notes: list[tuple[str, str]], steps: list[Step] | None = None) -> Plan:
+    if steps is None:
+        steps = replay(ctx, snapshot, queues)
     total, parts = objective(snapshot, queues, steps)
     dropped = {s.task_id for s in steps if s.dropped and s.type is not TaskType.RECHARGE}
     notes = list(notes) + [(t, "an agent's battery cannot reach it (emergency recharge first)") for t in sorted(dropped)]

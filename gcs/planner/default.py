@@ -28,7 +28,7 @@ from acw.tasks import Assignment, Task, TaskType, can_execute
 
 from gcs.planner.model import AgentState, Snapshot
 from gcs.planner.objective import INTERRUPT_S, PENDING_S, WEIGHTS, ENERGY_WEIGHT, objective
-from gcs.planner.routes import balanced_split, chain, order_route
+from gcs.planner.routes import balanced_split, chain, dist
 from gcs.planner.sim import Context, Cursor, recharge_task, replay, start_cursor, step, step_with_recharge
 from gcs.planner.slots import best_slots, slot_points
 from gcs.planner.thesis import inspector_count
@@ -188,13 +188,16 @@ class Builder:
         if task.type is TaskType.INSPECT:
             if same and sorted(w for a in choice for w in prev[a].waypoints) == sorted(task.waypoints):
                 shares = [prev[a].waypoints for a in choice]
-            elif len(choice) == 1:
-                shares = [order_route(cursors[choice[0]].pos, task.waypoints)]
             else:
-                starts = [(cursors[a].pos, cursors[a].time) for a in choice]
                 if task.id not in self.tours:
                     self.tours[task.id] = chain(task.waypoints)
-                shares = balanced_split(task.waypoints, starts, model, self.tours[task.id])
+                tour = self.tours[task.id]
+                if len(choice) == 1:  # the chained tour, entered from its nearer end
+                    pos = cursors[choice[0]].pos
+                    shares = [tuple(tour) if dist(pos, tour[0]) <= dist(pos, tour[-1]) else tuple(reversed(tour))]
+                else:
+                    starts = [(cursors[a].pos, cursors[a].time) for a in choice]
+                    shares = balanced_split(task.waypoints, starts, model, tour)
             return [Assignment(task, agents=choice, waypoints=s) for s in shares]
         human = self.ctx.humans[task.human]
         formation, slots = slot_points(human, len(choice), task.distance)
@@ -303,8 +306,11 @@ class Builder:
 
     def kept(self) -> Outcome | None:
         """The plan that keeps every previous choice still possible (new tasks greedily)."""
-        prev = {t.id: c for t in self.tasks if (c := self.prev_choice(t)) is not None}
+        prev = self.prev_choices()
         return self.build(prev) if prev else None
+
+    def prev_choices(self) -> dict[str, Choice]:
+        return {t.id: c for t in self.tasks if (c := self.prev_choice(t)) is not None}
 
     def why_pending(self, task: Task, cursors: dict[str, Cursor]) -> str:
         if not self.agents:
@@ -364,7 +370,8 @@ def plan_default(snap: Snapshot, ctx: Context):
         return {}, [(t.id, "no agent connected") for t in snap.tasks], []
     out = b.build()
     out = b.improve(out, SEARCH_REBUILDS)
-    kept = b.kept()
+    prev = b.prev_choices()
+    kept = None if all(out.choices.get(t) == c for t, c in prev.items()) else b.kept()
     if kept is not None and kept.choices != out.choices:
         # No churn: keep the previous choices unless the new plan is clearly better.
         fresh, old = b.total(out), b.total(kept)

@@ -1,0 +1,173 @@
+"""Planner benchmark (issue 3): replan time and plan quality.
+
+    python -m benchmarks.bench_planner [--quick] [--out docs/bench/planner.md]
+
+Time: median and p99 of `plan()` for 5 agents × 10 tasks, 20 × 50 and 50 × 200 (targets
+2, 20, 200 ms), both the first plan of a scene and the replan of the same scene once the
+agents hold that plan (the common case in a run: the no-churn check included).
+Quality: on 200 random 3 × 5 instances, the default policy's objective against the
+exhaustive optimum (target: within 5 % on 95 % of them) and against the thesis policy.
+Seeded and deterministic except for the timings; takes well under a minute.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime as dt
+import os
+import platform
+import random
+import statistics
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+from acw import paths
+from acw.config import load_planner, load_world
+
+from benchmarks.exhaustive import solve
+from benchmarks.planner_instances import random_snapshot
+from gcs.planner import plan
+
+SIZES = [(5, 10, 2.0), (20, 50, 20.0), (50, 200, 200.0)]  # agents, tasks, target ms
+
+
+def percentile(xs: list[float], q: float) -> float:
+    xs = sorted(xs)
+    k = min(len(xs) - 1, max(0, int(round(q / 100 * (len(xs) - 1)))))
+    return xs[k]
+
+
+def time_plans(world, config, n_agents: int, n_tasks: int, instances: int, repeats: int, policy: str):
+    rng = random.Random(1000 * n_agents + n_tasks)
+    first, again, cpu = [], [], []
+    pending = 0
+    for _ in range(instances):
+        snap = random_snapshot(rng, world, n_agents, n_tasks, config, max_wps=8, spread=50.0)
+        for _ in range(repeats):
+            t0, c0 = time.perf_counter(), time.thread_time()
+            p = plan(snap, policy)
+            first.append((time.perf_counter() - t0) * 1e3)
+            cpu.append((time.thread_time() - c0) * 1e3)
+        held = replace(snap, agents=tuple(replace(a, queue=p.queues[a.id]) for a in snap.agents))
+        for _ in range(repeats):
+            t0, c0 = time.perf_counter(), time.thread_time()
+            plan(held, policy)
+            again.append((time.perf_counter() - t0) * 1e3)
+            cpu.append((time.thread_time() - c0) * 1e3)
+        pending += len(p.pending)
+    return first, again, cpu, pending / instances
+
+
+def quality(world, config, n: int):
+    rng = random.Random(20261212)
+    opt_ratio, thesis_ratio, thesis_opt = [], [], []
+    leaves = 0
+    for _ in range(n):
+        snap = random_snapshot(rng, world, 3, 5, config)
+        best, _, k = solve(snap)
+        leaves += k
+        d = plan(snap, "default").objective
+        t = plan(snap, "thesis").objective
+        opt_ratio.append(d / best)
+        thesis_ratio.append(t / d)
+        thesis_opt.append(t / best)
+    return opt_ratio, thesis_ratio, thesis_opt, leaves
+
+
+def machine() -> str:
+    cpu = platform.processor() or "unknown CPU"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return f"{cpu}, {os.cpu_count()} logical CPUs, {platform.system()} {platform.release()}, Python {platform.python_version()}"
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="fewer instances (a smoke run)")
+    ap.add_argument("--out", type=Path, default=paths.ROOT / "docs" / "bench" / "planner.md")
+    ap.add_argument("--no-write", action="store_true", help="print only")
+    args = ap.parse_args(argv)
+    world, config = load_world(), load_planner()
+    counts = {5: (100, 5), 20: (30, 3), 50: (10, 3)} if not args.quick else {5: (20, 2), 20: (5, 2), 50: (2, 2)}
+    n_quality = 200 if not args.quick else 30
+
+    plan(random_snapshot(random.Random(0), world, 5, 10, config), "default")  # warm up imports
+    rows = []
+    for n_agents, n_tasks, target in SIZES:
+        inst, rep = counts[n_agents]
+        for policy in ("default", "thesis"):
+            first, again, cpu, pend = time_plans(world, config, n_agents, n_tasks, inst, rep, policy)
+            rows.append((n_agents, n_tasks, policy, target, first, again, cpu, pend))
+            print(f"{n_agents}x{n_tasks} {policy}: first plan median {statistics.median(first):.2f} ms "
+                  f"p99 {percentile(first, 99):.2f} ms; replan median {statistics.median(again):.2f} ms "
+                  f"p99 {percentile(again, 99):.2f} ms; CPU median {statistics.median(cpu):.2f} ms "
+                  f"p99 {percentile(cpu, 99):.2f} ms (target {target:g} ms)", flush=True)
+    t0 = time.perf_counter()
+    opt_ratio, thesis_ratio, thesis_opt, leaves = quality(world, config, n_quality)
+    q_time = time.perf_counter() - t0
+    within = sum(r <= 1.05 + 1e-9 for r in opt_ratio) / len(opt_ratio)
+    exact = sum(r <= 1 + 1e-9 for r in opt_ratio) / len(opt_ratio)
+    print(f"quality on {n_quality} 3x5 instances: default within 5 % of optimum on {within:.1%} "
+          f"(exactly optimal {exact:.1%}), mean default/optimum {statistics.mean(opt_ratio):.4f}, "
+          f"worst {max(opt_ratio):.3f}; mean thesis/default {statistics.mean(thesis_ratio):.3f}; "
+          f"mean thesis/optimum {statistics.mean(thesis_opt):.3f} ({q_time:.1f} s, {leaves} leaves)")
+    if args.no_write:
+        return 0
+    lines = [
+        "# Planner benchmark",
+        "",
+        f"- Date: {dt.datetime.now(dt.timezone.utc).strftime('%Y-%m-%d %H:%M UTC')}",
+        f"- Machine: {machine()} (shared with other jobs while measured)",
+        f"- Command: `python -m benchmarks.bench_planner{' --quick' if args.quick else ''}`",
+        "- Instances: `benchmarks/planner_instances.py` (seeded): random agent types, half on their pads and",
+        "  half in the air, batteries 0.25–1 (10 % with battery_enough false), tasks 30 % Deliver, 40 % Inspect",
+        "  (1–8 waypoints), 30 % Monitor (1–3 agents); one charging pad per agent.",
+        "- *first plan*: agents hold no queue; *replan*: the same scene with the agents holding that plan",
+        "  (the usual case in a run; includes the no-churn comparison with the previous choices).",
+        "",
+        "## Replan time (ms)",
+        "",
+        "Wall-clock time of `plan()`, and the CPU time of the planning thread over both (the machine's",
+        "other jobs inflate wall-clock p99s; the CPU time is what the planner itself costs).",
+        "",
+        "| agents × tasks | policy | first plan median | first plan p99 | replan median | replan p99 | CPU median | CPU p99 | target | pending / plan |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for n_agents, n_tasks, policy, target, first, again, cpu, pend in rows:
+        lines.append(f"| {n_agents} × {n_tasks} | {policy} | {statistics.median(first):.2f} | {percentile(first, 99):.2f} | "
+                     f"{statistics.median(again):.2f} | {percentile(again, 99):.2f} | {statistics.median(cpu):.2f} | "
+                     f"{percentile(cpu, 99):.2f} | < {target:g} | {pend:.1f} |")
+    lines += [
+        "",
+        f"## Quality on {n_quality} random 3 agents × 5 tasks instances",
+        "",
+        "Objective of docs/planner.md (lower is better); the optimum is `benchmarks/exhaustive.py` over the",
+        "default policy's whole choice space (which agents deliver, inspect, monitor).",
+        "",
+        "| measure | value |",
+        "|---|---|",
+        f"| default within 5 % of the optimum | {within:.1%} of instances (target ≥ 95 %) |",
+        f"| default exactly optimal | {exact:.1%} |",
+        f"| mean default / optimum | {statistics.mean(opt_ratio):.4f} |",
+        f"| worst default / optimum | {max(opt_ratio):.4f} |",
+        f"| mean thesis / default | {statistics.mean(thesis_ratio):.3f} |",
+        f"| median thesis / default | {statistics.median(thesis_ratio):.3f} |",
+        f"| mean thesis / optimum | {statistics.mean(thesis_opt):.3f} |",
+        f"| exhaustive search | {leaves} leaves in {q_time:.1f} s (with the two policies) |",
+        "",
+    ]
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text("\n".join(lines))
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
