@@ -3,7 +3,8 @@
 A .tlog is just, for every frame, an 8-byte big-endian timestamp (µs since the Unix epoch)
 followed by the raw frame. `TlogWriter` writes one; `read_tlog` reads one back with the acw
 dialect; `use_acw_dialect_in_mavutil()` lets pymavlink's mavutil (and so mavlogdump run
-in-process) decode the acw messages too.
+in-process) decode the acw messages too; `python -m acw.link.dump FILE [mavlogdump options]`
+runs pymavlink's mavlogdump that way.
 """
 
 from __future__ import annotations
@@ -71,8 +72,24 @@ def read_tlog(path: str | Path) -> Iterator[tuple[float, Any]]:
 
 def use_acw_dialect_in_mavutil() -> None:
     """Make pymavlink.mavutil decode with the acw dialect (e.g. before
-    `mavutil.mavlink_connection("run.tlog")`), as `mavutil.set_dialect` would for a bundled one."""
+    `mavutil.mavlink_connection("run.tlog")`), as `mavutil.set_dialect` would for a bundled one.
+    Later set_dialect calls (mavutil makes one when it meets a MAVLink 2 frame, mavlogdump one
+    for its --dialect) keep the acw dialect: it includes common.xml anyway."""
+    import os
+
     from pymavlink import mavutil
 
+    os.environ["MAVLINK20"] = "1"
     mavutil.mavlink = mavlink
     mavutil.current_dialect = "acw"
+    mavutil.set_dialect = lambda *a, **k: None
+
+
+def main(argv: list[str] | None = None) -> None:
+    """mavlogdump with the acw dialect: `python -m acw.link.dump run.tlog --types ACW_TASK_RESULT`."""
+    import runpy
+    import sys
+
+    use_acw_dialect_in_mavutil()
+    sys.argv = ["mavlogdump.py", *(sys.argv[1:] if argv is None else argv)]
+    runpy.run_module("pymavlink.tools.mavlogdump", run_name="__main__")

@@ -151,7 +151,7 @@ class ListTransfers:
         seen = -1
         try:
             while True:
-                if out.activity == seen:  # the receiver said nothing since the last COUNT
+                if out.activity == seen or seen < 0:  # first COUNT, or the receiver said nothing since the last
                     if seen >= 0:
                         ep.stats.retries += 1
                     ep.send(count, peer)
@@ -301,7 +301,7 @@ class ListTransfers:
         items = [inc.items[i] for i in range(inc.count)]
         try:
             payload: Any = codec.items_to_entries(items) if inc.kind == QUEUE else codec.items_to_task(items)
-        except codec.CodecError as e:
+        except Exception as e:  # noqa: BLE001 - CodecError, or garbage we did not foresee
             log.warning("%s: list %s from %s is invalid: %s", self.ep.name, inc.version, inc.peer, e)
             self._send_ack(inc.peer, inc.kind, inc.version, mavlink.ACW_LIST_RESULT_INVALID)
             return
