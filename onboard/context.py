@@ -252,7 +252,7 @@ class AgentContext:
 
     def set_queue(self, version: int, entries: list[Assignment]) -> None:
         """A new queue from the planner (thesis `newTaskList`)."""
-        self._report_preempted(entries[0] if entries else None, "replanned")
+        self._report_preempted(entries[0] if entries else None, "replan")
         old_keys = {(e.id, e.type.value) for e in entries}
         for key in list(self.visited):
             if key not in old_keys:

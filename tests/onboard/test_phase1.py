@@ -103,7 +103,7 @@ async def test_delivery_preempts_monitoring_then_reused_id(rig) -> None:
     await rig.wait_line("[MonitorHumanTarget] halt requested", since=mark)
     await rig.wait_line("[MonitorHumanTarget] MONITOR TASK FINISHED (false)", since=mark)
     r = await rig.gcs.wait_for("ACW_TASK_RESULT", lambda f: f["task_id"] == "task_3")
-    assert r["outcome"] == HALTED and r["cause"] == "replanned"
+    assert r["outcome"] == HALTED and r["cause"] == "replan"
     await rig.wait_line("[GoNearStation] Moving near Tool...", since=mark)
     await rig.wait_line("[PickTool] Calling Lower-level controllers...", since=mark)
     station = rig.world.tool_position("hammer")

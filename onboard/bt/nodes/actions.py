@@ -150,7 +150,7 @@ class DeliverTool(AsyncAction):
         if entry is None or entry.type is not TaskType.DELIVER or ctx.held_tool != entry.task.tool:
             return False
         ctx.log.info(self.tag, "Calling Lower-level controllers")
-        ctx.permissions.pop(entry.id, None)
+        # A grant may come ahead of the request (the GCS's auto-permit, an early operator): keep it.
         ctx.log.info(self.tag, f"Asking the operator's permission to hand {entry.task.tool} to {entry.task.human}")
         ctx.log.event("permission_request", task=entry.id, tool=entry.task.tool, human=entry.task.human)
         ctx.uplink.permission_request(entry.id, entry.task.tool, entry.task.human)
@@ -167,9 +167,11 @@ class DeliverTool(AsyncAction):
         if not ctx.permissions.get(entry.id):
             ctx.log.warn(self.tag, "The operator refused the hand-over: returning the tool")
             ctx.log.info(self.tag, "DELIVER TOOL TASK FINISHED (false)")
+            ctx.permissions.pop(entry.id, None)
             ctx.finish_task(entry, TaskOutcome.FAILURE, "permission refused")
             return False
         await ctx.clock.sleep(_controller_time(ctx))
+        ctx.permissions.pop(entry.id, None)
         ctx.held_tool = ""
         ctx.log.event("tool_delivered", tool=entry.task.tool, human=entry.task.human, task=entry.id)
         ctx.log.info(self.tag, "DELIVER TOOL TASK FINISHED (true)")
