@@ -36,7 +36,7 @@ from gcs.planner.thesis import inspector_count
 Choice = tuple[str, ...]  # the agents serving a task, in connection order
 
 KEEP_MARGIN_ABS = 1.0  # keep the previous choice if at most this much worse (objective units)
-KEEP_MARGIN_REL = 0.02  # ... or this fraction of the best increase
+KEEP_MARGIN_REL = 0.02  # ... plus this fraction of the best (per task, and for the whole plan)
 SMALL = 20  # coordinate descent only on instances with at most this many agent-task pairs
 SEARCH_REBUILDS = 200  # ... and at most this many rebuilds (a count, not a clock: deterministic)
 POOL = 4  # greedy: exact trials of the best few agents by a cheap estimate
