@@ -41,7 +41,7 @@ Handler = Callable[[Any], Any]  # called with the message; may return an awaitab
 GCS_SYSID, GCS_COMPID = 255, 190  # MAV_COMP_ID_MISSIONPLANNER
 COMPANION_COMPID = 191  # MAV_COMP_ID_ONBOARD_COMPUTER; sysid = the vehicle's sysid
 AUTOPILOT_COMPID = 1
-TOOL_SYSID = 250  # operator tools (acw task, acw status, dashboard): compid 190 + random
+TOOL_SYSID = 250  # operator tools (acw task, acw status, dashboard): a compid of their own each
 
 
 @dataclass(frozen=True)

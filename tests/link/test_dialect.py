@@ -83,3 +83,14 @@ def test_changed_xml_recompiles(tmp_path: Path):
     second = dialect.compiled(xml, cache)
     assert second != first and "ACW_TEST_EXTRA" in second.read_text()
     assert list(cache.glob("acw_*.py")) == [second]  # the stale one is gone
+
+
+def test_protocol_doc_lists_every_message_as_in_the_xml():
+    from acw.dialect.doc import render
+
+    doc = (Path(__file__).resolve().parents[2] / "docs" / "protocol.md").read_text()
+    begin, end = "<!-- messages:begin -->\n", "<!-- messages:end -->"
+    generated = doc[doc.index(begin) + len(begin):doc.index(end)]
+    assert generated == render(), "docs/protocol.md is stale: regenerate with `python -m acw.dialect.doc`"
+    for name in MESSAGE_IDS:
+        assert f"`{name}`" in doc
