@@ -6,6 +6,7 @@ import argparse
 import asyncio
 from pathlib import Path
 
+from acw.config import with_port_offset
 from acw.cliutil import add_speedup, add_world_options, die, host_port, load_configs, positive_float
 from acw.link.keys import add_signing_options, resolve_signing
 from acw.tasks import AcwType
@@ -29,6 +30,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--autopilot", default=None, metavar="URL",
                    help="MAVSDK connection URL of the autopilot (default: udpin://0.0.0.0:API_PORT of the "
                         "vehicle, 14540+instance as PX4)")
+    p.add_argument("--port-offset", type=int, default=None, metavar="N",
+                   help="shift every port of the fleet by N, as `acw sitl` and `acw gcs` (default: the fleet "
+                        "file's port_offset)")
     p.add_argument("--gcs", type=host_port, default=None, metavar="HOST:PORT",
                    help="GCS address (default: the fleet file's, 127.0.0.1:14550)")
     add_speedup(p)
@@ -51,6 +55,10 @@ def main(args: argparse.Namespace) -> int:
 
     world, fleet, planner = load_configs(args)
     assert fleet is not None and planner is not None
+    if args.port_offset is not None:
+        if not 0 <= args.port_offset <= 14000:
+            die(f"--port-offset must be between 0 and 14000, got {args.port_offset}")
+        fleet = with_port_offset(fleet, args.port_offset)
     if args.id not in fleet.ids():
         die(f"{fleet.source}: no vehicle {args.id!r} (vehicles: {', '.join(fleet.ids())})")
     key = resolve_signing(args)
