@@ -1,7 +1,8 @@
-# Every battery drops to 18 % at the same moment while the fleet works: every companion
-# empties its queue and flies to a free pad (five pads for five drones), the GCS keeps
-# answering (a task sent meanwhile is accepted and left pending, nothing blocks), and the
-# work resumes as the pads bring the batteries back up.
+# Every battery drops to 18 % at the same moment while the fleet works: a busy companion
+# finds its battery not enough, empties its queue and flies to a free pad; an idle one gets
+# a planned Recharge task first (five pads for five drones). The GCS keeps answering (a
+# task sent meanwhile is accepted and waits, nothing blocks), and the work resumes as the
+# pads bring the batteries back up.
 name: faults_all_low
 description: All vehicles low at once; nothing blocks, tasks resume after recharging.
 policy: default
@@ -19,14 +20,13 @@ timeline:
   - after: 5
     name: every battery drops at once
     set_battery: {vehicle: all, level: 0.18}
-  - expect: {agent: all, battery_enough: false}
-    within: 15
+  - name: every agent goes to recharge (its own emergency or a planned Recharge task)
+    expect: {agent: all, branch: Recharge}
+    within: 20
   - name: the GCS still takes tasks; with no battery anywhere they wait
     add_task: {id: task_3, type: deliver, tool: wrench, human: human_target_2}
   - expect: {task: task_3, state: pending}
     within: 10
-  - expect: {agent: all, idle: true}
-    within: 20
   - expect: {vehicle: all, landed_on: pad}
     within: 150
   - name: recharged on the pads, every agent is back

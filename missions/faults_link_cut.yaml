@@ -4,15 +4,14 @@
 # rejoins, takes a new queue, and the inspection completes.
 name: faults_link_cut
 description: A link cut longer than the beacon time-out, then restored.
+vehicles: [uav_2, uav_3]      # two inspectors for six waypoints: uav_2 surely inspects
 policy: default
 speedup: 10
 time_limit: 1200
 
 timeline:
   - at: 0
-    add_task:
-      - {id: task_1, type: inspect, waypoints: [[-20, 0, 3], [-20, 30, 3], [20, 30, 3], [20, 0, 3], [0, -10, 3], [0, 35, 3]]}
-      - {id: task_2, type: monitor, human: human_target_2, distance: 2, number: 2}
+    add_task: {id: task_1, type: inspect, waypoints: [[-20, 0, 3], [-20, 30, 3], [20, 30, 3], [20, 0, 3], [0, -10, 3], [0, 35, 3]]}
   - wait_until: {agent: uav_2, executing: task_1}
     timeout: 120
   - after: 3
@@ -24,7 +23,8 @@ timeline:
   - name: and on the GCS's side
     expect: {agent: uav_2, connected: false}
     within: 15
-  - expect: {task: task_1, assigned: 2}
+  - name: uav_3 takes the whole inspection over
+    expect: {queue: {uav_3: [task_1]}}
     within: 15
   - after: 12
     restore_link: {vehicle: uav_2, link: gcs}

@@ -192,7 +192,7 @@ def _plots(out: Path, sc: Scenario, obs: Any) -> list[Path]:
     ax.set_title(f"{sc.name}: trajectories (top-down)")
     ax.set_aspect("equal", adjustable="datalim")
     ax.grid(True, alpha=0.3)
-    if len(vids) <= 12:
+    if len(vids) <= 12 and any(by_v.values()):
         ax.legend(loc="best", fontsize=7)
     fig.tight_layout()
     files.append(out / "trajectories.png")
@@ -201,9 +201,11 @@ def _plots(out: Path, sc: Scenario, obs: Any) -> list[Path]:
 
     # Battery over time with events marked.
     fig, ax = plt.subplots(figsize=(10, 4.5))
+    plotted = 0
     for v, ss in by_v.items():
         pts = [(s.t, s.battery * 100) for s in ss if s.battery is not None]
         if pts:
+            plotted += 1
             ax.plot([p[0] for p in pts], [p[1] for p in pts], "-", lw=1.2, color=colour.get(v), label=v)
     reserve = sc.planner.energy.reserve * 100 if hasattr(sc.planner.energy, "reserve") else None
     if reserve:
@@ -217,7 +219,7 @@ def _plots(out: Path, sc: Scenario, obs: Any) -> list[Path]:
     ax.set_xlabel("sim time (s)")
     ax.set_ylabel("battery (%)")
     ax.set_title(f"{sc.name}: battery of every vehicle", pad=70)
-    if len(vids) <= 12:
+    if plotted and len(vids) <= 12:
         ax.legend(loc="lower left", fontsize=7)
     ax.grid(True, alpha=0.3)
     fig.tight_layout()

@@ -1,0 +1,69 @@
+"""The shipped campaigns, run through the real `acw campaign` command (real processes, UDP).
+
+The thesis's Phase I and Phase II and three fault campaigns are in the default suite; the
+longer ones are marked slow (`pytest -m slow`). The speedup is `$ACW_CAMPAIGN_SPEEDUP`
+(default 8, reliable on two shared cores).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from acw import paths
+
+SPEEDUP = os.environ.get("ACW_CAMPAIGN_SPEEDUP", "8")
+M = paths.MISSIONS_DIR
+
+DEFAULT = [
+    "phase1_nominal", "phase1_idle_recharge", "phase1_preemption", "phase1_reused_id",
+    "phase1_battery", "phase1_gcs_killed", "phase1_mission_over", "phase2",
+    "faults_gcs_restart", "faults_link_cut", "faults_rogue_intake",
+]
+SLOW = ["phase2_default", "faults_packet_loss", "faults_agent_restart", "faults_all_low", "stress"]
+WALL_LIMIT = {"stress": 3000, "faults_packet_loss": 900, "faults_all_low": 900, "phase2_default": 600}
+
+
+def run_campaign(name: str, tmp_path: Path) -> dict:
+    report = tmp_path / "report"
+    cmd = [sys.executable, "-m", "acw.cli", "campaign", str(M / f"{name}.yaml"), "--report", str(report),
+           "--speedup", SPEEDUP]
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=WALL_LIMIT.get(name, 420))
+    rj = report / name / "report.json"
+    data = json.loads(rj.read_text()) if rj.exists() else {}
+    if p.returncode != 0:
+        bad = [f"step {s['index'] + 1} (line {s['line']}) {s['verdict']}: {s['description']}: {s['detail']}"
+               for s in data.get("steps", []) if s["verdict"] in ("fail", "error")]
+        bad += [f"invariant {v['invariant']} at {v['t']} s: {v['detail']}" for v in data.get("violations", [])]
+        pytest.fail(f"acw campaign {name} exited {p.returncode}: {data.get('error', '')}\n" + "\n".join(bad)
+                    + f"\n--- output tail ---\n{p.stdout[-3000:]}\n{p.stderr[-2000:]}", pytrace=False)
+    for f in ("report.md", "trajectories.png", "battery.png", "gantt.png", "logs/gcs.log", "journals/gcs.jsonl", "gcs.tlog"):
+        assert (report / name / f).exists(), f
+    assert data["verdict"] == "pass" and all(s["verdict"] == "pass" for s in data["steps"])
+    return data
+
+
+@pytest.mark.timeout(600)
+@pytest.mark.parametrize("name", DEFAULT)
+def test_campaign(name: str, tmp_path: Path) -> None:
+    data = run_campaign(name, tmp_path)
+    if name == "phase2":
+        # The five agents were planned as the corrected Code 5.12 says, and uav_4 rejoined.
+        starts = {p["name"]: p["starts"] for p in data["processes"]}
+        assert starts["uav_4"] == 2 and starts["gcs"] == 1
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(3600)
+@pytest.mark.parametrize("name", SLOW)
+def test_slow_campaign(name: str, tmp_path: Path) -> None:
+    run_campaign(name, tmp_path)
+
+
+def test_every_mission_is_in_a_test() -> None:
+    assert sorted(DEFAULT + SLOW) == sorted(p.stem for p in M.glob("*.yaml"))
