@@ -9,12 +9,11 @@ from __future__ import annotations
 import argparse
 import asyncio
 import os
-import sys
-import tempfile
 from pathlib import Path
 
 from acw.cliutil import add_world_options, die, host_port, load_configs, positive_float
 from acw.config import Fleet, World, with_port_offset
+from gcs.dashboard.gcs_child import GcsChild
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -34,7 +33,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     k.add_argument("--key", type=Path, default=None, metavar="FILE", help="MAVLink signing key (default: acw keygen's path)")
     k.add_argument("--insecure", action="store_true", help="unsigned frames (only with a GCS run with --insecure)")
     p.add_argument("--start-gcs", action="store_true",
-                   help="start `acw gcs` on that port first (and stop it on exit)")
+                   help="start `acw gcs` on that port first, restart it on the same database if it crashes, "
+                        "stop it on exit")
     p.add_argument("--db", type=Path, default=None, metavar="PATH", help="with --start-gcs: the GCS database")
     p.add_argument("--poll", type=positive_float, default=0.5, metavar="S", help="refresh period (default: %(default)s s)")
     p.add_argument("--timeout", type=positive_float, default=2.0, metavar="S",
@@ -52,31 +52,13 @@ def gcs_address(gcs: tuple[str, int] | None, fleet: Fleet | None) -> tuple[str, 
     return (fleet.gcs_host if fleet else "127.0.0.1"), (fleet.gcs_port if fleet else 14550)
 
 
-async def start_gcs(world_file: Path, fleet_file: Path, port: int, *, db: Path | None = None,
-                    key_path: Path | None = None, insecure: bool = False,
-                    port_offset: int | None = None) -> asyncio.subprocess.Process:
-    """`acw gcs` as a child, its console lines in a log file next to its database."""
-    db = db or Path(tempfile.gettempdir()) / f"acw-dashboard-gcs-{port}.db"
-    cmd = [sys.executable, "-m", "acw.cli", "gcs", "--world", str(world_file), "--fleet", str(fleet_file),
-           "--port", str(port), "--db", str(db), "--quiet"]
-    if port_offset is not None:
-        cmd += ["--port-offset", str(port_offset)]
-    if insecure:
-        cmd.append("--insecure")
-    elif key_path:
-        cmd += ["--key", str(key_path)]
-    with open(db.with_suffix(".log"), "ab") as log:
-        return await asyncio.create_subprocess_exec(*cmd, stdout=log, stderr=log, stdin=asyncio.subprocess.DEVNULL,
-                                                    start_new_session=True)
-
-
 async def run_dashboard_async(world: World, fleet: Fleet | None, *, gcs: tuple[str, int] | None = None,
                               key_path: Path | None = None, insecure: bool = False, sim: bool = True,
                               poll: float = 0.5, timeout: float = 2.0,
-                              gcs_child: asyncio.subprocess.Process | None = None) -> int:
+                              gcs_child: "GcsChild | None" = None) -> int:
     """Run the dashboard in the current event loop until the operator quits.
 
-    `gcs_child`, if given, is a GCS process the dashboard owns: it is stopped on exit.
+    `gcs_child`, if given, is a GCS the dashboard owns (started): it is stopped on exit.
     """
     from gcs.dashboard.app import DashboardApp
     from gcs.dashboard.gcs_source import GcsSource
@@ -95,13 +77,8 @@ async def run_dashboard_async(world: World, fleet: Fleet | None, *, gcs: tuple[s
     controls = StubSimControls(fleet, key=key) if sim and fleet is not None else None
 
     async def stop_child() -> None:
-        proc = gcs_child
-        if proc is not None and proc.returncode is None:
-            proc.terminate()
-            try:
-                await asyncio.wait_for(proc.wait(), 5)
-            except asyncio.TimeoutError:
-                proc.kill()
+        if gcs_child is not None:
+            await gcs_child.stop()
 
     app = DashboardApp(source, world, sim=controls, poll_interval=poll, timeout=timeout, on_exit=stop_child)
     await app.run_async()
@@ -122,8 +99,9 @@ def main(args: argparse.Namespace) -> int:
     async def run() -> int:
         child = None
         if args.start_gcs:
-            child = await start_gcs(args.world, args.fleet, port, db=args.db, key_path=args.key,
-                                    insecure=args.insecure, port_offset=args.port_offset)
+            child = GcsChild(args.world, args.fleet, port, db=args.db, key_path=args.key, insecure=args.insecure,
+                             port_offset=args.port_offset)
+            await child.start()
         return await run_dashboard_async(world, fleet, gcs=(host, port), key_path=args.key, insecure=args.insecure,
                                          sim=not args.no_sim, poll=args.poll, timeout=args.timeout, gcs_child=child)
 

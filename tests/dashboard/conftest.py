@@ -22,7 +22,7 @@ def fake() -> FakeSource:
 @pytest.fixture
 def make_app(world):
     def make(source, **kw) -> DashboardApp:
-        kw.setdefault("poll_interval", 0.05)
+        kw.setdefault("poll_interval", 0.2)
         kw.setdefault("timeout", 0.5)
         return DashboardApp(source, world, **kw)
     return make

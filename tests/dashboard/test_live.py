@@ -16,7 +16,7 @@ from gcs.dashboard.screens.confirm import Confirm
 from gcs.dashboard.screens.prompt import SetBattery
 from gcs.dashboard.screens.task_form import TaskForm
 from gcs.dashboard.sim import StubSimControls
-from gcs.dashboard.widgets import BTView, FleetTable, TasksTable
+from gcs.dashboard.widgets import BTView
 from screen_text import screen_text
 from system import System
 

@@ -118,13 +118,16 @@ async def test_form_validates_as_you_type_and_shows_answer(fake, make_app):
         await wait_for(pilot, lambda: isinstance(app.screen, TaskForm))
         form = app.screen
         assert form.query_one("#id").value == "task_3"  # next free id
-        form.query_one("#waypoints").focus()
-        await pilot.press(*"0,0,2; 99,0,2")
+        wps = form.query_one("#waypoints")
+        wps.value = "0,0,2; 99,0,"
+        wps.focus()
         await pilot.pause(0.1)
-        check = str(form.query_one("#check").render())
-        assert "outside the world's bounds" in check
-        await pilot.press(*["backspace"] * 6, *"9,0,2")
+        await pilot.press("end", "2")  # typed: the check follows every key
         await pilot.pause(0.1)
+        assert "outside the world's bounds" in str(form.query_one("#check").render())
+        await pilot.press("home", "right", "right", "right", "right", "right", "right", "right", "delete")
+        await pilot.pause(0.1)
+        assert wps.value == "0,0,2; 9,0,2"
         assert "✓" in str(form.query_one("#check").render())
         await pilot.press("ctrl+s")
         await wait_for(pilot, lambda: form.last_answer is not None)
@@ -199,3 +202,57 @@ async def test_screenshot_120x40(fake, make_app, tmp_path):
     assert svg.startswith("<svg")
     for needle in ("Fleet", "Tasks", "Map", "Behaviour&#160;tree", "Events", "uav_1", "uav_5", "task_1", "GCS&#160;connected"):
         assert needle in svg, needle
+
+
+async def test_palette_runs_actions(fake, make_app):
+    app = make_app(fake)
+    async with app.run_test(size=(100, 30)) as pilot:
+        await wait_for(pilot, lambda: app.gcs_connected is True)
+        await pilot.press("ctrl+p")
+        await pilot.pause(0.3)
+        await pilot.press(*"missi")
+        await pilot.pause(0.5)
+        await pilot.press("enter")
+        await wait_for(pilot, lambda: isinstance(app.screen, Confirm))
+
+
+async def test_event_filters_and_timeline(fake, make_app):
+    from gcs.dashboard.model import EventView, Severity
+
+    app = make_app(fake)
+    async with app.run_test(size=(120, 40)) as pilot:
+        await wait_for(pilot, lambda: len(app.events.events) >= 2)
+        log = app.events
+        log.add([EventView(10, "[x] uav_2 warn", Severity.WARNING, "uav_2"),
+                 EventView(11, "[x] uav_3 error", Severity.ERROR, "uav_3")])
+        shown = lambda: [e.text for e in log.events if log.passes(e)]  # noqa: E731
+        await pilot.press("s", "s", "s")  # debug → info → warning → error
+        await pilot.pause(0.1)
+        assert log.min_severity is Severity.ERROR and shown() == ["[x] uav_3 error"]
+        await pilot.press("s")  # back to debug
+        app.selected_agent = "uav_2"
+        await pilot.press("f")
+        await pilot.pause(0.1)
+        assert shown() == ["[x] uav_2 warn"]
+        assert "agent uav_2" in str(log.border_subtitle)
+        await pilot.press("f")
+        assert len(shown()) == 4
+        # The plan's timeline in the tasks table.
+        assert str(app.tasks.get_row("task_1")[4]) == "0s→40s"
+
+
+async def test_change_task_prefills_the_form(fake, make_app):
+    app = make_app(fake)
+    async with app.run_test(size=(120, 40)) as pilot:
+        await wait_for(pilot, lambda: app.tasks.row_count == 2)
+        app.tasks.focus()
+        app.tasks.move_cursor(row=app.tasks.get_row_index("task_2"))
+        await pilot.press("e")
+        await wait_for(pilot, lambda: isinstance(app.screen, TaskForm))
+        form = app.screen
+        assert form.fields()["type"] == "deliver" and form.fields()["tool"] == "hammer"
+        assert form.query_one("#id").value == "task_2"
+        await pilot.press("ctrl+s")
+        await wait_for(pilot, lambda: form.last_answer is not None)
+        assert fake.sent[-1] == ("add_task", {"id": "task_2", "type": "deliver", "tool": "hammer",
+                                              "human": "human_target_1"})
