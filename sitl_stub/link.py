@@ -13,6 +13,7 @@ from __future__ import annotations
 import asyncio
 import logging
 import random
+import socket
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -79,6 +80,12 @@ class Link(asyncio.DatagramProtocol):
 
     def connection_made(self, transport) -> None:  # type: ignore[override]
         self.transport = transport
+        sock = transport.get_extra_info("socket")
+        if sock is not None:  # room for bursts (a GCS's PARAM_REQUEST_LIST, a fuzzer)
+            try:
+                sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
+            except OSError:
+                pass
 
     def close(self) -> None:
         if self.transport:

@@ -17,6 +17,20 @@ from sitl_stub.battery import voltage
 from sitl_stub.vehicle import SimVehicle
 
 _enc = mavlink.MAVLink(None)  # only its *_encode constructors are used (no state)
+
+
+def _i(x: float, bits: int = 32) -> int:
+    """x as a signed integer field, clamped (a value out of range must never fail a pack)."""
+    lim = 1 << (bits - 1)
+    if not math.isfinite(x):
+        return 0
+    return max(-lim, min(lim - 1, int(round(x))))
+
+
+def _u(x: float, bits: int = 16) -> int:
+    if not math.isfinite(x):
+        return 0
+    return max(0, min((1 << bits) - 1, int(round(x))))
 _UINT16_MAX = 0xFFFF
 _NAN = float("nan")
 
@@ -38,8 +52,8 @@ def sys_status(v: SimVehicle, drop_rate: int = 0) -> mavlink.MAVLink_sys_status_
         health |= px4.PREARM
     present = px4.SENSORS | px4.PREARM
     return _enc.sys_status_encode(
-        present, present, health, 250, int(voltage(v.level) * 1000), int(v.current_a * 100),
-        int(round(v.level * 100)), min(drop_rate, 10000), 0, 0, 0, 0, 0,
+        present, present, health, 250, _u(voltage(v.level) * 1000), _i(v.current_a * 100, 16),
+        _i(v.level * 100, 8), min(drop_rate, 10000), 0, 0, 0, 0, 0,
     )
 
 
@@ -57,11 +71,11 @@ def battery_status(v: SimVehicle) -> mavlink.MAVLink_battery_status_message:
         state = mavlink.MAV_BATTERY_CHARGE_STATE_LOW
     else:
         state = mavlink.MAV_BATTERY_CHARGE_STATE_OK
-    volts = [int(voltage(v.level) * 1000)] + [_UINT16_MAX] * 9
+    volts = [_u(voltage(v.level) * 1000)] + [_UINT16_MAX] * 9
     capacity_mah = 5000
     return _enc.battery_status_encode(
         0, mavlink.MAV_BATTERY_FUNCTION_ALL, mavlink.MAV_BATTERY_TYPE_LIPO, 0x7FFF, volts,
-        int(v.current_a * 100), int((1.0 - v.level) * capacity_mah), -1, int(round(v.level * 100)),
+        _i(v.current_a * 100, 16), _i((1.0 - v.level) * capacity_mah), -1, _i(v.level * 100, 8),
         0, state,
     )
 
@@ -73,10 +87,10 @@ def extended_sys_state(v: SimVehicle) -> mavlink.MAVLink_extended_sys_state_mess
 def global_position_int(v: SimVehicle, origin: GeoOrigin, boot_ms: int) -> mavlink.MAVLink_global_position_int_message:
     lat, lon, alt = origin.to_geodetic((v.pos[0], v.pos[1], v.pos[2]))
     rel = v.pos[2] - v.home[2]
-    hdg = int(math.degrees(v.yaw) % 360 * 100)
+    hdg = math.degrees(v.yaw) % 360 * 100
     return _enc.global_position_int_encode(
-        boot_ms, int(round(lat * 1e7)), int(round(lon * 1e7)), int(round(alt * 1000)), int(round(rel * 1000)),
-        int(v.vel[1] * 100), int(v.vel[0] * 100), int(-v.vel[2] * 100), hdg,
+        boot_ms, _i(lat * 1e7), _i(lon * 1e7), _i(alt * 1000), _i(rel * 1000),
+        _i(v.vel[1] * 100, 16), _i(v.vel[0] * 100, 16), _i(-v.vel[2] * 100, 16), _u(hdg),
     )
 
 
@@ -101,7 +115,7 @@ def home_position(v: SimVehicle, origin: GeoOrigin, time_usec: int) -> mavlink.M
     lat, lon, alt = origin.to_geodetic(v.home)
     e, n, u = v.home
     return _enc.home_position_encode(
-        int(round(lat * 1e7)), int(round(lon * 1e7)), int(round(alt * 1000)), n, e, -u,
+        _i(lat * 1e7), _i(lon * 1e7), _i(alt * 1000), n, e, -u,
         [1.0, 0.0, 0.0, 0.0], _NAN, _NAN, _NAN, time_usec,
     )
 
@@ -109,10 +123,10 @@ def home_position(v: SimVehicle, origin: GeoOrigin, time_usec: int) -> mavlink.M
 def gps_raw_int(v: SimVehicle, origin: GeoOrigin, time_usec: int) -> mavlink.MAVLink_gps_raw_int_message:
     lat, lon, alt = origin.to_geodetic((v.pos[0], v.pos[1], v.pos[2]))
     speed = math.hypot(v.vel[0], v.vel[1])
-    cog = int(math.degrees(math.atan2(v.vel[0], v.vel[1])) % 360 * 100) if speed > 0.1 else _UINT16_MAX
+    cog = math.degrees(math.atan2(v.vel[0], v.vel[1])) % 360 * 100 if speed > 0.1 else _UINT16_MAX
     return _enc.gps_raw_int_encode(
-        time_usec, mavlink.GPS_FIX_TYPE_3D_FIX, int(round(lat * 1e7)), int(round(lon * 1e7)),
-        int(round(alt * 1000)), 70, 100, int(speed * 100), cog, 12,
+        time_usec, mavlink.GPS_FIX_TYPE_3D_FIX, _i(lat * 1e7), _i(lon * 1e7),
+        _i(alt * 1000), 70, 100, _u(speed * 100), _u(cog), 12,
     )
 
 
@@ -125,7 +139,7 @@ def gps_global_origin(origin: GeoOrigin, time_usec: int) -> mavlink.MAVLink_gps_
 
 def vfr_hud(v: SimVehicle, origin: GeoOrigin) -> mavlink.MAVLink_vfr_hud_message:
     speed = math.hypot(v.vel[0], v.vel[1])
-    return _enc.vfr_hud_encode(speed, speed, int(math.degrees(v.yaw) % 360), 50 if v.in_air else 0,
+    return _enc.vfr_hud_encode(speed, speed, _i(math.degrees(v.yaw) % 360, 16), 50 if v.in_air else 0,
                                origin.alt + v.pos[2], v.vel[2])
 
 

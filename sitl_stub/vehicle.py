@@ -32,6 +32,7 @@ TAKING_OFF = mavlink.MAV_LANDED_STATE_TAKEOFF
 LANDING = mavlink.MAV_LANDED_STATE_LANDING
 
 AIRBORNE_Z = 0.3  # above this height an offboard climb counts as in the air
+MAX_RANGE = 10_000.0  # m: positions (setpoints, home, the vehicle) stay inside this box
 GRAVITY = 9.81
 
 
@@ -156,6 +157,8 @@ class SimVehicle:
         if self.in_air and self.mode is not Mode.TAKEOFF:
             return ACCEPTED  # PX4 ignores a takeoff in the air; a resend must not fail
         h = self.params["MIS_TAKEOFF_ALT"] if alt_rel is None or not math.isfinite(alt_rel) else alt_rel
+        if h > self.params.spec("MIS_TAKEOFF_ALT").hi:
+            return DENIED
         self._set_mode(Mode.TAKEOFF)
         self.target = [self.pos[0], self.pos[1], max(0.5, h)]
         return ACCEPTED
@@ -224,13 +227,17 @@ class SimVehicle:
 
     def set_home(self, pos: Vec3 | None = None) -> int:
         p = pos if pos is not None else (self.pos[0], self.pos[1], self.pos[2])
-        if not all(math.isfinite(c) for c in p):
+        if not all(math.isfinite(c) and abs(c) <= MAX_RANGE for c in p):
             return DENIED
         self.home = (float(p[0]), float(p[1]), float(p[2]))
         return ACCEPTED
 
-    def offboard_setpoint(self, sp: Setpoint) -> None:
+    def offboard_setpoint(self, sp: Setpoint) -> bool:
+        """Take a setpoint unless an axis is absurd (PX4 would fly off; the sim stays sane)."""
+        if any(c is not None and not (math.isfinite(c) and abs(c) <= MAX_RANGE) for c in sp.pos + sp.vel):
+            return False
         self.setpoint = sp
+        return True
 
     def _set_mode(self, mode: Mode) -> None:
         if mode is not self.mode:
@@ -290,6 +297,8 @@ class SimVehicle:
         self._set_state(x, y, z, vx, vy, vz)
 
     def _set_state(self, x: float, y: float, z: float, vx: float, vy: float, vz: float) -> None:
+        x, y = max(-MAX_RANGE, min(MAX_RANGE, x)), max(-MAX_RANGE, min(MAX_RANGE, y))
+        z = min(MAX_RANGE, z)
         if z <= 0.0:
             z, vz = 0.0, max(0.0, vz)
         self.pos[:] = (x, y, z)
