@@ -15,7 +15,9 @@ from __future__ import annotations
 
 from typing import Mapping, Sequence
 
-from acw.tasks import Assignment, TaskType
+from dataclasses import replace
+
+from acw.tasks import Assignment, TaskError, TaskType, validate_task
 
 from gcs.planner.model import AgentState, Plan, Snapshot, Step
 from gcs.planner.objective import objective
@@ -30,6 +32,11 @@ def plan(snapshot: Snapshot, policy: str = "default") -> Plan:
     """Queues for every agent of `snapshot` under `policy` ("thesis" or "default")."""
     if policy not in POLICIES:
         raise ValueError(f"unknown policy {policy!r} (choose from {', '.join(POLICIES)})")
+    order = {t.id: i for i, t in enumerate(snapshot.tasks)}
+    snapshot, refused = _valid_only(snapshot)
+    if refused:
+        p = plan(snapshot, policy)
+        return replace(p, pending=tuple(sorted(p.pending + tuple(refused), key=lambda x: order.get(x[0], -1))))
     ctx = make_context(snapshot)
     if policy == "thesis":
         from gcs.planner.thesis import plan_thesis
@@ -46,6 +53,24 @@ def plan(snapshot: Snapshot, policy: str = "default") -> Plan:
         return finish(snapshot, ctx, policy, queues, pending, notes, steps)
     queues = {a.id: cursors[a.id].entries for a in snapshot.agents}
     return finish(snapshot, ctx, policy, queues, pending, notes)
+
+
+def _valid_only(snapshot: Snapshot) -> tuple[Snapshot, list[tuple[str, str]]]:
+    """Tasks that fail validation (a caller that skipped it) are left pending, not raised."""
+    refused, keep = [], []
+    for t in snapshot.tasks:
+        if t.type is TaskType.RECHARGE:
+            refused.append((t.id, "invalid: recharge tasks are created by the planner only"))
+            continue
+        try:
+            validate_task(t, snapshot.world, max_monitor_number=snapshot.config.max_monitor_number)
+        except TaskError as e:
+            refused.append((t.id, f"invalid: {e}"))
+            continue
+        keep.append(t)
+    if not refused:
+        return snapshot, []
+    return replace(snapshot, tasks=tuple(keep)), refused
 
 
 def evaluate(snapshot: Snapshot, queues: Mapping[str, Sequence[Assignment]], policy: str = "given") -> Plan:

@@ -150,11 +150,11 @@ class Builder:
 
             ranked = sorted(able, key=lambda a: (est(a), self.index[a]))
             kmax = self.max_inspectors(task, len(able))
-            opts = [(a,) for a in ranked[:POOL]]
+            opts = [(a,) for a in ranked[: POOL - 1]]  # teams below add more
             for k in range(2, kmax + 1):  # teams from the best few: 3 pairs, 1 trio
                 pool = ranked[: min(len(ranked), 3)]
                 opts += list(itertools.combinations(pool, k))
-            spare = [(a,) for a in ranked[POOL:]]
+            spare = [(a,) for a in ranked[POOL - 1 :]]
         else:
             human = self.ctx.humans[task.human]
             ranked = sorted(able, key=lambda a: (cursors[a].time + model.flight_time(cursors[a].pos, human), self.index[a]))

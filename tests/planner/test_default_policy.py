@@ -147,3 +147,13 @@ def test_no_churn_after_a_task_succeeds_as_expected(scene, load_scene):
 def test_unknown_policy_is_refused(world, planner_config):
     with pytest.raises(ValueError, match="unknown policy"):
         plan(Snapshot((), (), world, planner_config), "fastest")
+
+
+def test_an_unvalidated_bad_task_is_pending_not_raised(world, planner_config):
+    bad = Task("m", TaskType.MONITOR, human="nobody", distance=2.0, number=1)
+    ok = Task("i", TaskType.INSPECT, waypoints=WPS)
+    snap = Snapshot((agent(1),), (bad, ok), world, planner_config)
+    for policy in ("thesis", "default"):
+        p = plan(snap, policy)
+        assert p.pending[0][0] == "m" and p.pending[0][1].startswith("invalid: unknown human 'nobody'")
+        assert p.queue_ids() == {"uav_1": ["i"]}
