@@ -13,9 +13,8 @@ See docs/planner.md.
 
 from __future__ import annotations
 
-from typing import Mapping, Sequence
-
 from dataclasses import replace
+from typing import Mapping, Sequence
 
 from acw.tasks import Assignment, TaskError, TaskType, validate_task
 

@@ -143,7 +143,10 @@ def step_with_recharge(ctx: Context, cur: Cursor, entry: Assignment) -> Cursor |
         return got[0]
     if cur.battery >= ctx.recharge_target or (cur.entries and cur.entries[-1].type is TaskType.RECHARGE):
         return None
+    taken = {e.id for e in cur.entries}
     n = sum(1 for e in cur.entries if e.type is TaskType.RECHARGE) + 1
+    while f"recharge_{n}" in taken:
+        n += 1
     rc = Assignment(recharge_task(n, ctx.home_pads[cur.agent], ctx.recharge_target), agents=(cur.agent,))
     got = step(ctx, cur, rc)
     if got is None:

@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from acw.config import ConfigError, PlannerConfig, World, _Reader
-from acw.tasks import AcwType, Assignment, Task, TaskError, TaskType, task_from_dict
+from acw.tasks import AcwType, Assignment, Task, TaskError, task_from_dict
 
 from gcs.planner.model import AgentState, Snapshot
 
