@@ -57,7 +57,12 @@ def plan(snapshot: Snapshot, policy: str = "default") -> Plan:
 def _valid_only(snapshot: Snapshot) -> tuple[Snapshot, list[tuple[str, str]]]:
     """Tasks that fail validation (a caller that skipped it) are left pending, not raised."""
     refused, keep = [], []
+    seen: set[str] = set()
     for t in snapshot.tasks:
+        if t.id in seen:
+            refused.append((t.id, "invalid: duplicate task id (an update replaces the task, Code 4.2)"))
+            continue
+        seen.add(t.id)
         if t.type is TaskType.RECHARGE:
             refused.append((t.id, "invalid: recharge tasks are created by the planner only"))
             continue

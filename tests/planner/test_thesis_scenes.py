@@ -32,6 +32,8 @@ EXPECTED = {
     "phase2_code5_19": {"uav_1": ["task_3"], "uav_2": [], "uav_3": [], "uav_4": ["task_3"], "uav_5": ["task_3"]},
     "phase2_code5_20": ALL5,
     "phase2_code5_21": {"uav_1": ["task_3"], "uav_2": ["task_3"], "uav_3": ["task_3"], "uav_5": ["task_3"]},
+    "phase2_code5_22": {"uav_1": ["task_3"], "uav_2": ["task_3"], "uav_3": ["task_3"], "uav_5": ["task_3"],
+                        "uav_4": ["task_3"]},  # uav_4 reconnected last
 }
 
 
