@@ -8,12 +8,12 @@ import pytest
 
 from acw.link import COMPANION_COMPID, Endpoint, PeerLost, codec
 
-from .conftest import GCS, LOCAL, beacons, introduce
+from .conftest import GCS, LOCAL, beacons, introduce, timings_for
 
 
 @pytest.mark.parametrize("loss", [0.0, 0.3, 0.5])
 async def test_acked_messages_arrive_exactly_once(make_endpoints, loss):
-    gcs, (agent,), relay = await make_endpoints(loss_up=loss, loss_down=loss, seed=3)
+    gcs, (agent,), relay = await make_endpoints(loss_up=loss, loss_down=loss, seed=3, timings=timings_for(loss))
     beacons(gcs, [agent])
     got = []
     gcs.subscribe("ACW_TASK_RESULT", lambda m: got.append(codec.text(m, "task_id")))

@@ -12,7 +12,7 @@ from acw.link import ListTransfers, Superseded
 from acw.link import codec
 from acw.tasks import Assignment, Task, TaskType
 
-from .conftest import GCS, beacons, introduce
+from .conftest import GCS, beacons, introduce, timings_for
 
 
 def big_inspection(n: int = 500, seed: int = 0) -> Assignment:
@@ -39,7 +39,8 @@ def queue_of(n: int, seed: int = 1) -> list[Assignment]:
 
 
 async def transfer_queue(make_endpoints, entries, loss_up, loss_down, seed=1):
-    gcs, (agent,), relay = await make_endpoints(loss_up=loss_up, loss_down=loss_down, seed=seed)
+    gcs, (agent,), relay = await make_endpoints(loss_up=loss_up, loss_down=loss_down, seed=seed,
+                                                timings=timings_for(max(loss_up, loss_down)))
     beacons(gcs, [agent])
     await introduce(gcs, agent)
     g, a = ListTransfers(gcs), ListTransfers(agent)
@@ -181,7 +182,7 @@ async def test_silent_receiver_raises_peer_lost(make_endpoints):
 
 @pytest.mark.parametrize("loss", [0.0, 0.3])
 async def test_task_intake_tool_to_gcs(make_endpoints, loss):
-    gcs, (tool,), _ = await make_endpoints(loss_up=loss, loss_down=loss)
+    gcs, (tool,), _ = await make_endpoints(loss_up=loss, loss_down=loss, timings=timings_for(loss))
     beacons(gcs, [tool])
     g, t = ListTransfers(gcs), ListTransfers(tool)
     got = []
