@@ -38,6 +38,7 @@ Choice = tuple[str, ...]  # the agents serving a task, in connection order
 KEEP_MARGIN_ABS = 1.0  # keep the previous choice if at most this much worse (objective units)
 KEEP_MARGIN_REL = 0.02  # ... plus this fraction of the best (per task, and for the whole plan)
 SMALL = 20  # coordinate descent only on instances with at most this many agent-task pairs
+SMALL_WAYPOINTS = 40  # ... and at most this many waypoints in all
 SEARCH_REBUILDS = 200  # ... and at most this many rebuilds (a count, not a clock: deterministic)
 POOL = 4  # greedy: exact trials of the best few agents by a cheap estimate
 
@@ -337,7 +338,8 @@ class Builder:
 
     def improve(self, outcome: Outcome, budget: int) -> Outcome:
         """Coordinate descent: try every choice of every task, keep strict improvements."""
-        rebuilds = budget if len(self.tasks) * len(self.agents) <= SMALL else 0
+        n_wps = sum(len(t.waypoints) for t in self.tasks)
+        rebuilds = budget if len(self.tasks) * len(self.agents) <= SMALL and n_wps <= SMALL_WAYPOINTS else 0
         if rebuilds <= 0:
             return outcome
         best, best_val = outcome, self.total(outcome)
