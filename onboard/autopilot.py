@@ -63,6 +63,8 @@ class MavsdkAutopilot:
         self._loop: asyncio.AbstractEventLoop | None = None
         self._cmd = ThreadPoolExecutor(max_workers=1, thread_name_prefix="mavsdk-cmd")
         self._takeoff_alt: float | None = None
+        self._param: Any = None
+        self._payload_param = True  # False once the autopilot turned SIM_PAYLOAD_KG down (a real PX4)
 
     # -- connection ----------------------------------------------------------------
 
@@ -108,7 +110,7 @@ class MavsdkAutopilot:
         """Best effort: PX4 (and the stub) have BAT_CRIT_THR; keep the default otherwise."""
         loop = asyncio.get_running_loop()
         try:
-            param = Param(raw)
+            param = self._param = Param(raw)
             value = await asyncio.wait_for(loop.run_in_executor(self._cmd, param.get_param_float, "BAT_CRIT_THR"), 5.0)
             if math.isfinite(value) and 0.0 <= value < 0.5:
                 self.critical_level = float(value)
@@ -204,6 +206,19 @@ class MavsdkAutopilot:
             raise FlightError(f"{what}: {e.result.name}") from None
         except RuntimeError as e:
             raise FlightError(f"{what}: {e}") from None
+
+    async def set_payload(self, kg: float) -> None:
+        """Tell the stub the tool's mass (SIM_PAYLOAD_KG drains the battery per kg, as the shared
+        energy model assumes). A real PX4 has no such parameter: tried once, then left alone."""
+        if self._param is None or not self._payload_param:
+            return
+        loop = asyncio.get_running_loop()
+        try:
+            await asyncio.wait_for(asyncio.shield(loop.run_in_executor(
+                self._cmd, self._param.set_param_float, "SIM_PAYLOAD_KG", float(kg))), 5.0)
+        except Exception as e:  # noqa: BLE001 - optional
+            self._payload_param = False
+            self._emit("param_unavailable", name="SIM_PAYLOAD_KG", error=str(e))
 
     async def takeoff(self, altitude: float) -> None:
         """Arm and take off to `altitude` metres above home (PX4 Takeoff mode)."""

@@ -8,6 +8,7 @@ wherever they are triggered (finishing a task, emptying the queue).
 
 from __future__ import annotations
 
+import asyncio
 import math
 from dataclasses import dataclass, field
 from typing import Protocol
@@ -84,6 +85,7 @@ class AgentContext:
     flight_retry_at: float = 0.0  # sim time before which no new flight is tried (after a failure)
     _started: tuple[str, str] | None = None  # (id, type) of the head task once a node worked on it
     _flight_failures: int = 0
+    _background: set = field(default_factory=set)
 
     def __post_init__(self) -> None:
         if not self.humans:
@@ -211,6 +213,16 @@ class AgentContext:
         return nearest_pad(self.world, pos, self.free_pads()) if pos else None
 
     # -- writing -------------------------------------------------------------------
+
+    def set_held_tool(self, tool: str) -> None:
+        """Pick, drop or hand over: the autopilot may want the payload (the stub's battery model)."""
+        self.held_tool = tool
+        setter = getattr(self.autopilot, "set_payload", None)
+        if setter is not None:
+            mass = self.world.tools[tool].mass if tool in self.world.tools else 0.0
+            task = asyncio.get_running_loop().create_task(setter(mass))
+            self._background.add(task)
+            task.add_done_callback(self._background.discard)
 
     def mark_started(self) -> None:
         """A node began working on the head task: from now on losing it is a HALTED result."""

@@ -232,3 +232,24 @@ async def test_vehicle_failsafe_is_reported_not_fought(rig) -> None:
     await rig.gcs.send_mission_over(rig.vehicle.sysid)
     assert await asyncio.wait_for(rig.proc.wait(), 30) == 0
     assert rig.events("mission_over_done")[-1]["reached_station"] is False
+
+
+async def test_planner_recharge_task(rig) -> None:
+    """DESIGN §4: a Recharge task made by the planner: fly to its pad, land, charge to its target,
+    report success, go on with the queue. Picking a tool tells the stub the payload."""
+    await rig.start()
+    await rig.set_param("SIM_BAT_LEVEL", 0.5)
+    pad = "charging_station_2"
+    task = Assignment(Task("r_1", TaskType.RECHARGE, pad=pad, target_level=0.6))
+    await rig.gcs.send_queue(rig.vehicle.sysid, 1, [task, deliver("task_5")])
+    await rig.wait_line("[Recharge] Moving to recharging station")
+    await rig.wait_running("RechargeBranch", "Recharge")
+    await rig.wait_line("[Recharge] Charging...")
+    await rig.stub.wait_until(lambda: on_pad(rig, pad), timeout=10)
+    assert rig.events("charging")[-1]["pad"] == pad
+    await rig.wait_line("[Recharge] RECHARGE FINISHED", timeout=60)
+    assert rig.sim.level >= 0.6
+    r = await rig.gcs.wait_for("ACW_TASK_RESULT", lambda f: f["task_id"] == "r_1")
+    assert r["outcome"] == SUCCESS
+    await rig.wait_line("[PickTool] PICK TOOL FINISHED")
+    await rig.stub.wait_until(lambda: rig.sim.params["SIM_PAYLOAD_KG"] == pytest.approx(1.5), timeout=10)

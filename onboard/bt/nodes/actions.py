@@ -113,7 +113,7 @@ class PickTool(AsyncAction):
             return False
         ctx.log.info(self.tag, "Calling Lower-level controllers...")
         await ctx.clock.sleep(_controller_time(ctx))
-        ctx.held_tool = entry.task.tool
+        ctx.set_held_tool(entry.task.tool)
         ctx.log.event("tool_picked", tool=entry.task.tool, task=entry.id)
         ctx.log.info(self.tag, "PICK TOOL FINISHED")
         return True
@@ -134,7 +134,7 @@ class DropTool(AsyncAction):
             return True
         ctx.log.info(self.tag, "Calling Lower-level controllers...")
         await ctx.clock.sleep(_controller_time(ctx))
-        ctx.held_tool = ""
+        ctx.set_held_tool("")
         ctx.log.event("tool_dropped", tool=tool)
         ctx.log.info(self.tag, "DROP TOOL FINISHED")
         return True
@@ -172,7 +172,7 @@ class DeliverTool(AsyncAction):
             return False
         await ctx.clock.sleep(_controller_time(ctx))
         ctx.permissions.pop(entry.id, None)
-        ctx.held_tool = ""
+        ctx.set_held_tool("")
         ctx.log.event("tool_delivered", tool=entry.task.tool, human=entry.task.human, task=entry.id)
         ctx.log.info(self.tag, "DELIVER TOOL TASK FINISHED (true)")
         ctx.finish_task(entry, TaskOutcome.SUCCESS)
