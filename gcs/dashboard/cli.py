@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import asyncio
 import os
+import signal
 from pathlib import Path
 
 from acw.cliutil import add_world_options, die, host_port, load_configs, positive_float
@@ -81,7 +82,18 @@ async def run_dashboard_async(world: World, fleet: Fleet | None, *, gcs: tuple[s
             await gcs_child.stop()
 
     app = DashboardApp(source, world, sim=controls, poll_interval=poll, timeout=timeout, on_exit=stop_child)
-    await app.run_async()
+    loop = asyncio.get_running_loop()
+    try:  # `acw demo` ends the dashboard with SIGTERM: leave the terminal as it was
+        loop.add_signal_handler(signal.SIGTERM, app.exit)
+    except (NotImplementedError, RuntimeError):
+        pass
+    try:
+        await app.run_async()
+    finally:
+        try:
+            loop.remove_signal_handler(signal.SIGTERM)
+        except (NotImplementedError, RuntimeError):
+            pass
     return 0
 
 

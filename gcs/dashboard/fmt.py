@@ -44,6 +44,8 @@ def position(p: Vec3 | None) -> str:
 def link(a: AgentView, cut: bool = False) -> Text:
     if a.connected:
         t = Text(f"● {age(a.since_beacon)}", style="green")
+    elif a.since_beacon is None and a.battery is None:
+        t = Text("○ not yet", style="dim")  # in the fleet file, never heard
     else:
         t = Text(f"✗ LOST {age(a.since_beacon)}", style="bold white on red")
     if a.telemetry_age is not None and a.telemetry_age > 3:

@@ -28,6 +28,7 @@ STYLES = {
     "waypoint": Style(color="cyan", bold=True),
     "human": Style(color="magenta", bold=True),
     "drone": Style(color="black", bgcolor="bright_white", bold=True),
+    "landed": Style(color="black", bgcolor="grey62"),
     "selected": Style(color="black", bgcolor="yellow", bold=True),
     "lost": Style(color="white", bgcolor="red", bold=True),
     "grid": Style(color="grey30"),
@@ -140,7 +141,8 @@ def render_map(world: World, snap: Snapshot, width: int, height: int, selected: 
     for hid, p in humans.items():
         put(p, "H" + short_id(hid), STYLES["human"])
     for a in snap.agents:
-        style = STYLES["selected"] if a.id == selected else STYLES["lost"] if not a.connected else STYLES["drone"]
+        style = (STYLES["selected"] if a.id == selected else STYLES["lost"] if not a.connected
+                 else STYLES["landed"] if a.flight == "landed" else STYLES["drone"])
         put(a.position, short_id(a.id), style)
     text = Text()
     for r, row in enumerate(grid):

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import time
+from dataclasses import replace
+
 from rich.text import Text
 from textual.widgets import DataTable
 
@@ -19,6 +22,7 @@ class FleetTable(DataTable):
 
     def __init__(self, **kwargs) -> None:
         super().__init__(cursor_type="row", zebra_stripes=True, **kwargs)
+        self._heard: dict[str, float] = {}  # agent → wall time of its last beacon we know of
 
     def on_mount(self) -> None:
         for key, label in COLUMNS:
@@ -37,7 +41,12 @@ class FleetTable(DataTable):
         present = {str(k.value) for k in self.rows}
         for gone in present - set(ids):
             self.remove_row(gone)
+        now = time.monotonic()
         for a in snap.agents:
+            if a.connected:
+                self._heard[a.id] = now - (a.since_beacon or 0.0)
+            elif a.since_beacon is None and a.id in self._heard:
+                a = replace(a, since_beacon=now - self._heard[a.id])  # the GCS forgot it; we did not
             name = Text(a.id, style="bold red" if not a.connected else "bold yellow" if a.low_battery else "bold")
             if a.waiting_permission:
                 name.append(" ✋", style="bold magenta")
