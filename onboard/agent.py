@@ -204,6 +204,22 @@ class Agent:
         self.log.close()
 
 
+def agent_command(agent_id: str, *, python: str | None = None, **options: Any) -> list[str]:
+    """argv to start a companion as its own process (campaign runner), e.g.
+    ``agent_command("uav_1", speedup=20, key="k.key", journal="runs/uav_1.jsonl", port_offset=100)``.
+    Option names are `acw agent`'s long options with underscores; True adds a flag
+    (``insecure=True``), None or False leaves the option out."""
+    import sys
+
+    argv = [python or sys.executable, "-m", "onboard", "--id", agent_id]
+    for name, value in options.items():
+        if value is None or value is False:
+            continue
+        flag = "--" + name.replace("_", "-")
+        argv += [flag] if value is True else [flag, str(value)]
+    return argv
+
+
 async def run_agent(opts: AgentOptions, *, autopilot: AutopilotPort | None = None) -> int:
     """Run one companion until mission over (exit 0) or a signal; for `acw agent` and tests."""
     agent = Agent(opts, autopilot=autopilot)

@@ -9,6 +9,7 @@ import json
 import math
 import os
 import signal
+from dataclasses import replace
 import sys
 from pathlib import Path
 from typing import Any, Callable
@@ -63,9 +64,12 @@ class Rig:
         self.planner_file.write_text(yaml.safe_dump(data))
         self.planner = parse_planner(data, self.planner_file)
 
-    async def start(self, *, permit: bool | None = True, agent_args: list[str] | None = None) -> "Rig":
+    async def start(self, *, permit: bool | None = True, agent_args: list[str] | None = None,
+                    battery: float | None = None) -> "Rig":
         self.stub = await Stub(StubConfig(self.world, self.fleet, key=self.key, speedup=self.speedup,
                                           vehicles=1)).start()
+        if battery is not None:  # before the companion starts (Code 5.1's initial state)
+            self.sim.set_param("SIM_BAT_LEVEL", battery)
         self.gcs = await self.start_gcs(permit)
         await self.start_agent(agent_args or [])
         await self.gcs.wait_agent(self.vehicle.sysid, timeout=30)
@@ -186,7 +190,11 @@ class Rig:
 
 
 @pytest.fixture
-async def rig(world, fleet, planner_config, key_file, tmp_path):
+async def rig(world, fleet, planner_config, key_file, tmp_path, request):
+    start = getattr(request, "param", None)  # parametrize(indirect) with a start place
+    if start:
+        v = replace(fleet.vehicles[0], start=world.place(start), start_place=start)
+        fleet = replace(fleet, vehicles=(v, *fleet.vehicles[1:]))
     r = Rig(world, fleet, planner_config, key_file, tmp_path)
     try:
         yield r

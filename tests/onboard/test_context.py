@@ -144,3 +144,13 @@ def test_failsafe_critical_battery(ctx) -> None:
     assert not check_failsafe(ctx)
     ctx.autopilot.failsafe = "RETURN_TO_LAUNCH mode"
     assert check_failsafe(ctx)
+
+
+def test_agent_command_builds_acw_agent_argv() -> None:
+    import sys
+
+    from onboard.agent import agent_command
+
+    argv = agent_command("uav_2", speedup=20, port_offset=300, insecure=True, journal=None)
+    assert argv == [sys.executable, "-m", "onboard", "--id", "uav_2", "--speedup", "20", "--port-offset", "300",
+                    "--insecure"]

@@ -27,6 +27,20 @@ def monitor(tid: str = "task_3") -> Assignment:
                       agents=("uav_1",), formation="line", slot=0)
 
 
+@pytest.mark.parametrize("rig", ["station_1"], indirect=True)
+async def test_initialised_away_from_its_pad_goes_to_recharge(rig) -> None:
+    """Code 5.1: initialised, no task yet and not full: take off, fly to the pad, land, charge."""
+    await rig.start(battery=0.7)
+    for line in ("[AgentNode] uav_1 initialized. State: 0", "[Recharge] Calling take_off",
+                 "[Recharge] Moving to recharging station", "[Recharge] Calling land", "[Recharge] Charging..."):
+        await rig.wait_line(line)
+    await rig.stub.wait_until(lambda: on_pad(rig), timeout=20)
+    await rig.gcs.send_queue(rig.vehicle.sysid, 1, [deliver()])
+    mark = rig.mark()
+    await rig.wait_line("[Recharge] halt requested", since=mark)
+    await rig.wait_line("[GoNearStation] Moving near Tool...", since=mark)
+
+
 async def test_three_tasks_in_order(rig) -> None:
     """Code 5.3: DeliverTool, Inspect, Monitor, executed in order; results reach the GCS."""
     await rig.start()
