@@ -77,3 +77,22 @@ def test_replanning_an_unchanged_scene_changes_nothing(world, planner_config):
         assert q.changed_agents(p.queues) == []
 
     run()
+
+
+def test_replans_with_held_queues_keep_every_rule(world, planner_config):
+    """Agents hold an earlier plan while tasks finish or arrive: rules still hold."""
+
+    @settings(max_examples=40, deadline=None)
+    @given(snapshots(world, planner_config), st.integers(0, 2**31), st.sampled_from(["thesis", "default"]))
+    def run(snap, seed, first_policy):
+        rng = random.Random(seed)
+        p = plan(snap, first_policy)
+        gone = {t.id for t in snap.tasks if rng.random() < 0.4}
+        extra = random_snapshot(rng, world, 0, 3, planner_config).tasks
+        extra = tuple(replace(t, id=f"new_{t.id}") for t in extra)
+        agents = tuple(replace(a, queue=tuple(e for e in p.queues[a.id] if e.id not in gone)) for a in snap.agents)
+        later = replace(snap, agents=agents, tasks=tuple(t for t in snap.tasks if t.id not in gone) + extra)
+        check_plan(later, plan(later, "default"), feasible=True)
+        check_plan(later, plan(later, "thesis"), feasible=False)
+
+    run()
