@@ -313,7 +313,31 @@ class Autopilot:
             link.send(M.MAVLink_timesync_message(int(self.now() * 1e9), msg.ts1), reply_to=addr)
 
 
+FTP_NAK, FTP_ERR_UNKNOWN_COMMAND = 129, 7
+
+
+def _ftp(self: Autopilot, msg, link, addr, _control) -> None:
+    """MAVLink FTP is not simulated: NAK every request at once, so MAVProxy and QGroundControl
+    fall back to the parameter protocol instead of waiting for a time-out."""
+    if msg.target_system not in (0, self.vehicle.sysid) or msg.target_component not in (0, 1):
+        return
+    req = bytes(msg.payload)
+    if len(req) < 12:
+        return
+    seq = int.from_bytes(req[0:2], "little")
+    reply = bytearray(251)
+    reply[0:2] = ((seq + 1) & 0xFFFF).to_bytes(2, "little")
+    reply[2] = req[2]  # session
+    reply[3] = FTP_NAK
+    reply[4] = 1  # size: one error byte
+    reply[5] = req[3]  # the request's opcode
+    reply[12] = FTP_ERR_UNKNOWN_COMMAND
+    link.send(M.MAVLink_file_transfer_protocol_message(0, msg.get_srcSystem(), msg.get_srcComponent(), list(reply)),
+              reply_to=addr)
+
+
 _HANDLERS = {
+    "FILE_TRANSFER_PROTOCOL": _ftp,
     "COMMAND_LONG": Autopilot._command,
     "COMMAND_INT": Autopilot._command,
     "PARAM_REQUEST_READ": Autopilot._param_read,
