@@ -45,6 +45,9 @@ POOL = 4  # greedy: exact trials of the best few agents by a cheap estimate
 
 @dataclass
 class Outcome:
+    """One built plan: final cursors (queues and timeline), pending, notes, and the choice
+    (agents) made for every served task."""
+
     cursors: dict[str, Cursor]
     pending: list[tuple[str, str]]
     notes: list[tuple[str, str]]
@@ -88,10 +91,10 @@ class Builder:
             cur = start_cursor(a)
             run = self.running.get(a.id)
             if not a.battery_enough:
-                pad = run.task.pad if run is not None and run.type is TaskType.RECHARGE else self.ctx.home_pads[a.id]
-                rid = run.id if run is not None and run.type is TaskType.RECHARGE else "recharge_1"
-                task = recharge_task(1, pad, self.ctx.recharge_target)
-                task = Task(rid, TaskType.RECHARGE, pad=task.pad, target_level=task.target_level)
+                if run is not None and run.type is TaskType.RECHARGE:
+                    task = run.task  # keep the recharge it is executing
+                else:
+                    task = recharge_task(1, self.ctx.home_pads[a.id], self.ctx.recharge_target)
                 got = step(self.ctx, cur, Assignment(task, agents=(a.id,)))
                 if got is None:  # cannot even reach its pad: plan nothing for it
                     self.stranded.add(a.id)
