@@ -90,7 +90,9 @@ class Builder:
         for a in self.agents:
             cur = start_cursor(a)
             run = self.running.get(a.id)
-            if not a.battery_enough:
+            if not a.battery_enough and a.id not in self.ctx.home_pads:
+                self.stranded.add(a.id)  # no pad of its own to plan a recharge on
+            elif not a.battery_enough:
                 if run is not None and run.type is TaskType.RECHARGE:
                     task = run.task  # keep the recharge it is executing
                 else:

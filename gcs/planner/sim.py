@@ -42,7 +42,7 @@ class Context:
     world: World
     humans: dict[str, Vec3]
     models: dict[str, EnergyModel]  # per agent, scaled by its learned drain ratio
-    home_pads: dict[str, str]
+    home_pads: dict[str, str]  # agents without one (more agents than pads) get no recharge
     recharge_target: float
     pad_at: dict[str, Vec3]  # home pad positions
 
@@ -56,17 +56,19 @@ def make_context(snap: Snapshot) -> Context:
 
 
 def home_pads(snap: Snapshot) -> dict[str, str]:
-    """One pad per vehicle: an agent's own `home_pad` if it has one, else (in connection
-    order) the nearest pad nobody has. With more agents than pads, pads are shared.
+    """One pad per vehicle: an agent's own `home_pad` if nobody before it (connection
+    order) claimed it, else the nearest pad nobody has. With more agents than pads the
+    last ones get none: the planner never plans them a recharge (they would share a pad).
     """
     pads = snap.world.charging_pads
-    out: dict[str, str] = {a.id: a.home_pad for a in snap.agents if a.home_pad in pads}
+    out: dict[str, str] = {}
+    for a in snap.agents:
+        if a.home_pad in pads and a.home_pad not in out.values():
+            out[a.id] = a.home_pad
     taken: set[str] = set(out.values())
     for a in snap.agents:
-        if a.id in out:
+        if a.id in out or len(taken) == len(pads):
             continue
-        if len(taken) == len(pads):
-            taken = set()
         name = min((p for p in pads if p not in taken), key=lambda p: (_d2(a.position, pads[p]), p))
         taken.add(name)
         out[a.id] = name
@@ -114,7 +116,7 @@ def step(ctx: Context, cur: Cursor, entry: Assignment, *, pad_check: str | None 
         level = cur.battery - est.energy
         ok = True
         if pad_check is not None:
-            if pad_check == "home":
+            if pad_check == "home" and cur.agent in ctx.pad_at:
                 pad = ctx.pad_at[cur.agent]
             else:
                 pad = min(ctx.world.charging_pads.values(), key=lambda p: _d2(est.end, p))
@@ -141,7 +143,9 @@ def step_with_recharge(ctx: Context, cur: Cursor, entry: Assignment) -> Cursor |
     got = step(ctx, cur, entry)
     if got is not None:
         return got[0]
-    if cur.battery >= ctx.recharge_target or (cur.entries and cur.entries[-1].type is TaskType.RECHARGE):
+    if cur.agent not in ctx.home_pads or cur.battery >= ctx.recharge_target or (
+        cur.entries and cur.entries[-1].type is TaskType.RECHARGE
+    ):
         return None
     taken = {e.id for e in cur.entries}
     n = sum(1 for e in cur.entries if e.type is TaskType.RECHARGE) + 1

@@ -157,3 +157,16 @@ def test_an_unvalidated_bad_task_is_pending_not_raised(world, planner_config):
         p = plan(snap, policy)
         assert p.pending[0][0] == "m" and p.pending[0][1].startswith("invalid: unknown human 'nobody'")
         assert p.queue_ids() == {"uav_1": ["i"]}
+
+
+def test_more_agents_than_pads_never_share_a_planned_pad(world, planner_config):
+    agents = tuple(AgentState(f"a{i}", AcwType.SAFETY, (float(i), 0.0, 5.0), battery=0.2) for i in range(8))
+    tasks = tuple(Task(f"i{j}", TaskType.INSPECT, waypoints=((float(j), 30.0, 5.0),)) for j in range(8))
+    snap = Snapshot(agents, tasks, world, planner_config)
+    pads = home_pads(snap)
+    assert len(pads) == len(world.charging_pads) and len(set(pads.values())) == len(pads)
+    p = plan(snap, "default")
+    check_plan(snap, p, feasible=True)
+    used = [(aid, e.task.pad) for aid, q in p.queues.items() for e in q if e.type is TaskType.RECHARGE]
+    assert used and all(pads[aid] == pad for aid, pad in used)
+    assert len({pad for _, pad in used}) == len(used)
