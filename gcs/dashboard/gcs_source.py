@@ -34,6 +34,8 @@ class GcsSource:
         self.since = 0
         self.pages = 10
         self._reconnected = False
+        self._plan_version: int | None = -1
+        self._queues: dict[str, list] = {}
 
     async def start(self) -> None:
         pass  # connect lazily: the GCS may not be up yet
@@ -76,16 +78,37 @@ class GcsSource:
             except (NoAnswer, OSError, asyncio.TimeoutError, ConnectionError) as e:
                 self.last_error = str(e) or type(e).__name__
                 self._reconnected = True
+                self._plan_version = -1
                 await self._drop()
                 raise SourceError(self.last_error) from None
 
     async def status(self) -> Snapshot:
         raw = await self._call(lambda c: c.status())
         snap = Snapshot.from_status(raw)
+        snap = await self._with_routes(snap)
         events = await self._events()
         if events is None:  # a GCS without the events query: describe the changes ourselves
             events = self.derive(snap)
         return replace(snap, events=snap.events + tuple(events)) if events else snap
+
+    async def _with_routes(self, snap: Snapshot) -> Snapshot:
+        """Each inspector's own waypoints, in flying order, from the saved plan (fetched again
+        only when the plan version changes)."""
+        if snap.plan_version != self._plan_version:
+            try:
+                doc = await self._call(lambda c: c.query("plan"))
+            except SourceError:
+                return snap
+            self._plan_version = snap.plan_version
+            self._queues = doc.get("queues", {}) if isinstance(doc, dict) else {}
+        agents = []
+        for a in snap.agents:
+            entry = next((e for e in self._queues.get(a.id, []) if isinstance(e, dict) and e.get("id") == a.current), None)
+            wps = entry.get("assigned_waypoints") if entry else None
+            if wps and not a.route:
+                a = replace(a, route=tuple(tuple(float(c) for c in w) for w in wps))  # type: ignore[arg-type]
+            agents.append(a)
+        return replace(snap, agents=tuple(agents))
 
     async def _events(self) -> list[EventView] | None:
         """New journal records, a few pages per refresh. After a reconnection the journal is

@@ -91,6 +91,27 @@ def _line(a: tuple[int, int], b: tuple[int, int]) -> Iterable[tuple[int, int]]:
         yield round(c0 + (c1 - c0) * i / n), round(r0 + (r1 - r0) * i / n)
 
 
+def _task_route(world: World, snap: Snapshot, task_id: str, held_tool: str) -> list[Vec3]:
+    """Where a task takes its agent: the waypoints, or (tool station →) the human."""
+    t = snap.task(task_id)
+    if t is None:
+        return []
+    if t.waypoints:
+        return list(t.waypoints)
+    route: list[Vec3] = []
+    tool = t.params.get("tool")
+    if t.type == "deliver" and tool in world.tools and held_tool != tool:
+        station = world.tools[tool].station
+        if station in world.tool_stations:
+            route.append(world.tool_stations[station])
+    humans = dict(snap.humans) or dict(world.humans)
+    if t.params.get("human") in humans:
+        route.append(humans[t.params["human"]])
+    if t.type == "recharge" and t.params.get("pad") in world.charging_pads:
+        route.append(world.charging_pads[t.params["pad"]])
+    return route
+
+
 def render_map(world: World, snap: Snapshot, width: int, height: int, selected: str = "") -> Text:
     """The map as `height` lines of `width` cells."""
     width, height = max(width, 4), max(height, 2)
@@ -114,11 +135,7 @@ def render_map(world: World, snap: Snapshot, width: int, height: int, selected: 
     for a in snap.agents:
         route = list(a.route)
         if not route and a.current:
-            t = snap.task(a.current)
-            if t:
-                route = list(t.waypoints)
-                if not route and t.params.get("human") in snap.humans:
-                    route = [snap.humans[t.params["human"]]]
+            route = _task_route(world, snap, a.current, a.tool)
         if a.position and route:
             cells = [proj.cell(p) for p in [a.position, *route]]
             for c0, c1 in zip(cells, cells[1:]):

@@ -92,6 +92,9 @@ async def test_task_through_form_is_assigned_and_bt_changes(system, tmp_path):
         await until(pilot, lambda: (t := app.snapshot.task("dash_inspect")) is not None and bool(t.agents)
                     and t.state in ("assigned", "running"), what="task assigned")
         agent = app.snapshot.task("dash_inspect").agents[0]
+        # The map's route is the agent's own share of the waypoints, from the saved plan.
+        await until(pilot, lambda: len(app.snapshot.agent(agent).route) > 0, 10, "route from the plan")
+        assert set(app.snapshot.agent(agent).route) <= {(-4.0, 4.0, 3.0), (4.0, 4.0, 3.0)}
         row = app.tasks.get_row("dash_inspect")
         assert agent in str(row[3]) and str(row[2]).startswith(("assigned", "running"))
         # The BT of the agent doing it: the inspect branch lights up (Groot: green/orange).

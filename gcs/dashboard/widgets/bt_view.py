@@ -68,10 +68,19 @@ class BTView(Tree[BTNode]):
             if self._root:
                 self._add_children(self.root, self._root)
                 self.root.expand_all()
-            self.border_subtitle = agent.id
         self._offset = self._index_offset()
+        self._check_count(agent)
         self._recolour(self.root)
         self._follow_running()
+
+    def _check_count(self, agent: AgentView) -> None:
+        """Warn when the companion's tree is not the XML we draw (other node count)."""
+        subtitle = agent.id
+        if self._root and self._states and all(k.isdigit() for k in self._states):
+            n = sum(1 for node in self._root.walk() if node.index >= 0)
+            if len(self._states) not in (n, n + 1):
+                subtitle += f" · ⚠ companion tree has {len(self._states)} nodes, {self.trees_dir.name}/ has {n}"
+        self.border_subtitle = subtitle
 
     def _index_offset(self) -> int:
         """0 when state i is node index i; 1 when the list counts from Groot2's uid 1 with a slot 0."""

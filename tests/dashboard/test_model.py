@@ -1,0 +1,74 @@
+"""The dashboard's data layer on real structures: the GCS status document, journal records,
+the client's replies, the form's parsing."""
+
+from __future__ import annotations
+
+import pytest
+
+from acw.tasks import IntakeResult, TaskError
+from gcs.client import Reply
+from gcs.dashboard.derive import EventDeriver
+from gcs.dashboard.form_data import check, parse_waypoints
+from gcs.dashboard.journal_lines import journal_event
+from gcs.dashboard.model import Answer, NodeState, Severity, Snapshot
+from fake_source import phase2_status
+
+
+def test_answer_from_the_clients_reply():
+    assert Answer.parse(Reply(IntakeResult.REPLACED, "task_1 was an Inspect")) == Answer("replaced", "task_1 was an Inspect")
+    assert not Answer.parse(Reply(IntakeResult.REJECTED, "unknown tool 'saw'")).ok
+    assert Answer.parse(Reply(IntakeResult.UPDATED, "")).ok
+
+
+def test_status_document_parsing():
+    st = phase2_status()
+    st["gcs"] = {"plan_version": 7, "mission_over": False, "time": 12.5}
+    st["agents"][1].update(landed_state=2, permission_waiting="task_2", holding="hammer",
+                           bt={"tree_hash": 1, "node_count": 3, "states": [1, 2, 3]})
+    st["agents"][1].pop("flight")
+    st["plan"] = {"timeline": [{"agent": "uav_1", "id": "task_2", "start": 5.0, "finish": 9.0},
+                               {"agent": "uav_2", "id": "task_2", "start": 3.0, "finish": 11.0}]}
+    del st["plan_version"]
+    snap = Snapshot.from_status(st)
+    a = snap.agent("uav_2")
+    assert a.flight == "in air" and a.waiting_permission and a.tool == "hammer"
+    assert a.bt == {"0": NodeState.RUNNING, "1": NodeState.SUCCESS, "2": NodeState.FAILURE}
+    assert snap.plan_version == 7 and snap.time == 12.5
+    t = snap.task("task_2")
+    assert (t.start, t.end) == (3.0, 11.0) and t.priority == 3
+
+
+def test_journal_lines():
+    e = journal_event({"seq": 4, "sim": 2.0, "event": "agent_connected", "id": "uav_3", "type": "safety"})
+    assert e.text == "[beaconCallback] New Agent connected: uav_3" and e.agent == "uav_3" and e.seq == 4
+    e = journal_event({"seq": 5, "event": "battery_enough", "id": "uav_1", "enough": False})
+    assert e.severity is Severity.WARNING and "NOT enough" in e.text
+    e = journal_event({"seq": 6, "event": "task_succeeded", "id": "task_1", "agent": "uav_1"})
+    assert "SUCCEEDED. Reallocating just in case..." in e.text
+    e = journal_event({"seq": 7, "event": "something_new", "x": 1})
+    assert e.text == "[something_new] x=1"
+
+
+def test_derived_events_describe_changes():
+    d = EventDeriver()
+    st = phase2_status()
+    assert d(Snapshot.from_status(st)) == []
+    st["agents"][0]["connected"] = False
+    st["tasks"][1]["state"] = "assigned"
+    lines = [e.text for e in d(Snapshot.from_status(st))]
+    assert any("Connection lost with uav_1" in x for x in lines)
+    assert any("task_2: pending → assigned" in x for x in lines)
+
+
+def test_form_parsing():
+    assert parse_waypoints("(0, 0, 2) (10, 10, 2)") == [[0, 0, 2], [10, 10, 2]]
+    with pytest.raises(TaskError):
+        parse_waypoints("1,2")
+    from acw.config import load_world
+
+    world = load_world()
+    data, task, why = check({"type": "monitor", "id": "m", "human": "human_target_1", "distance": "1.5",
+                             "number": "0"}, world)
+    assert task is None and "at least 1" in why and data is not None
+    data, task, why = check({"type": "deliver", "id": "d", "tool": "hammer", "human": "human_target_2"}, world)
+    assert task is not None and data == {"id": "d", "type": "deliver", "tool": "hammer", "human": "human_target_2"}
