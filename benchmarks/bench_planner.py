@@ -62,18 +62,20 @@ def time_plans(world, config, n_agents: int, n_tasks: int, instances: int, repea
 
 def quality(world, config, n: int):
     rng = random.Random(20261212)
-    opt_ratio, thesis_ratio, thesis_opt = [], [], []
+    opt_ratio, thesis_ratio, thesis_opt, clean = [], [], [], []
     leaves = 0
     for _ in range(n):
         snap = random_snapshot(rng, world, 3, 5, config)
         best, _, k = solve(snap)
         leaves += k
-        d = plan(snap, "default").objective
-        t = plan(snap, "thesis").objective
-        opt_ratio.append(d / best)
-        thesis_ratio.append(t / d)
-        thesis_opt.append(t / best)
-    return opt_ratio, thesis_ratio, thesis_opt, leaves
+        d = plan(snap, "default")
+        t = plan(snap, "thesis")
+        opt_ratio.append(d.objective / best)
+        thesis_ratio.append(t.objective / d.objective)
+        thesis_opt.append(t.objective / best)
+        if t.breakdown["pending"] == 0 and d.breakdown["pending"] == 0:
+            clean.append(t.objective / d.objective)  # both serve everything: time and energy only
+    return opt_ratio, thesis_ratio, thesis_opt, clean, leaves
 
 
 def machine() -> str:
@@ -110,14 +112,16 @@ def main(argv: list[str] | None = None) -> int:
                   f"p99 {percentile(again, 99):.2f} ms; CPU median {statistics.median(cpu):.2f} ms "
                   f"p99 {percentile(cpu, 99):.2f} ms (target {target:g} ms)", flush=True)
     t0 = time.perf_counter()
-    opt_ratio, thesis_ratio, thesis_opt, leaves = quality(world, config, n_quality)
+    opt_ratio, thesis_ratio, thesis_opt, clean, leaves = quality(world, config, n_quality)
     q_time = time.perf_counter() - t0
     within = sum(r <= 1.05 + 1e-9 for r in opt_ratio) / len(opt_ratio)
     exact = sum(r <= 1 + 1e-9 for r in opt_ratio) / len(opt_ratio)
     print(f"quality on {n_quality} 3x5 instances: default within 5 % of optimum on {within:.1%} "
           f"(exactly optimal {exact:.1%}), mean default/optimum {statistics.mean(opt_ratio):.4f}, "
           f"worst {max(opt_ratio):.3f}; mean thesis/default {statistics.mean(thesis_ratio):.3f}; "
-          f"mean thesis/optimum {statistics.mean(thesis_opt):.3f} ({q_time:.1f} s, {leaves} leaves)")
+          f"mean thesis/optimum {statistics.mean(thesis_opt):.3f}; where both serve everything "
+          f"({len(clean)}) thesis/default {statistics.mean(clean) if clean else float('nan'):.3f} "
+          f"({q_time:.1f} s, {leaves} leaves)")
     if args.no_write:
         return 0
     lines = [
@@ -160,6 +164,8 @@ def main(argv: list[str] | None = None) -> int:
         f"| mean thesis / default | {statistics.mean(thesis_ratio):.3f} |",
         f"| median thesis / default | {statistics.median(thesis_ratio):.3f} |",
         f"| mean thesis / optimum | {statistics.mean(thesis_opt):.3f} |",
+        f"| mean thesis / default where both serve every task ({len(clean)} instances) | "
+        f"{statistics.mean(clean) if clean else float('nan'):.3f} |",
         f"| exhaustive search | {leaves} leaves in {q_time:.1f} s (with the two policies) |",
         "",
     ]
