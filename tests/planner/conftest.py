@@ -2,11 +2,17 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import pytest
 
 from acw import paths
+
+# The tests share benchmarks/exhaustive.py and benchmarks/planner_instances.py: make the
+# source tree importable however pytest was started (`pytest`, `python -m pytest`).
+if str(paths.ROOT) not in sys.path:
+    sys.path.insert(0, str(paths.ROOT))
 
 SNAPSHOTS = paths.MISSIONS_DIR / "snapshots"
 
