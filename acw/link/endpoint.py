@@ -137,6 +137,8 @@ class Endpoint:
         self._tasks: set[asyncio.Task] = set()
         self._next_link_id = 1
         self.closed = False
+        # Round-trip estimators by peer key (reliable.RttEstimator), used for retry intervals.
+        self.rtt: dict[Any, Any] = {}
         from acw.link.reliable import AckTracker  # noqa: PLC0415 (reliable imports this module)
 
         self.acks = AckTracker(self)

@@ -35,13 +35,60 @@ ACKED_MESSAGE_IDS: frozenset[int] = frozenset(
 DEDUP_WINDOW = 1024
 
 
-def backoff_delays(ep: "Endpoint"):
-    """Wall-second retry intervals: retry, ×backoff each time, capped at retry_max (sim s)."""
+class RttEstimator:
+    """Smoothed round-trip time to one peer (RFC 6298), in wall seconds.
+
+    Retry intervals start at srtt + 4·rttvar instead of the configured `retry`, so a fast
+    link (loopback, Wi-Fi) repairs a loss in milliseconds; `retry` (sim seconds) stays the
+    upper bound, `min_wall` the lower one. Samples come only from exchanges answered on
+    their first try (Karn's rule), so retries never shrink the estimate.
+    """
+
+    def __init__(self) -> None:
+        self.srtt: float | None = None
+        self.rttvar = 0.0
+        self.samples = 0
+
+    def sample(self, rtt: float) -> None:
+        if rtt < 0:
+            return
+        self.samples += 1
+        if self.srtt is None:
+            self.srtt, self.rttvar = rtt, rtt / 2
+        else:
+            self.rttvar = 0.75 * self.rttvar + 0.25 * abs(self.srtt - rtt)
+            self.srtt = 0.875 * self.srtt + 0.125 * rtt
+
+    def rto(self, ceiling: float, floor: float) -> float:
+        if self.srtt is None:
+            return max(ceiling, floor)
+        return max(floor, min(ceiling, self.srtt + 4 * self.rttvar))
+
+
+def rtt_of(ep: "Endpoint", peer: "PeerKey | None") -> RttEstimator:
+    """The estimator for `peer` (client endpoints: the remote's), created on first use."""
+    key = peer if peer is not None else ("remote",)
+    est = ep.rtt.get(key)
+    if est is None:
+        est = ep.rtt[key] = RttEstimator()
+    return est
+
+
+FLAT_TRIES = 3  # tries at the base interval before backing off: random loss is not congestion
+
+
+def backoff_delays(ep: "Endpoint", peer: "PeerKey | None" = None):
+    """Wall-second retry intervals: the peer's RTO (at most `retry`) for the first
+    FLAT_TRIES tries, then ×backoff after each unanswered one, capped at `retry_max`
+    (sim seconds), never under `min_wall`."""
     t = ep.timings
-    interval = t.retry
+    interval = rtt_of(ep, peer).rto(ep.clock.wall(t.retry), t.min_wall)
+    cap = max(ep.clock.wall(t.retry_max), t.min_wall)
+    for _ in range(FLAT_TRIES - 1):
+        yield interval
     while True:
-        yield max(ep.clock.wall(interval), t.min_wall)
-        interval = min(interval * t.backoff, t.retry_max)
+        yield interval
+        interval = min(interval * t.backoff, cap)
 
 
 class AckTracker:
@@ -69,16 +116,20 @@ class AckTracker:
         fut = asyncio.get_running_loop().create_future()
         self._pending[key] = fut
         start = ep.clock.now()
-        delays = backoff_delays(ep)
-        first = True
+        delays = backoff_delays(ep, peer)
+        tries = 0
+        loop = asyncio.get_running_loop()
         try:
             while True:
-                if not first:
+                if tries:
                     ep.stats.retries += 1
-                first = False
+                tries += 1
+                sent = loop.time()
                 ep.send(msg, peer)
                 try:
                     await asyncio.wait_for(asyncio.shield(fut), next(delays))
+                    if tries == 1:
+                        rtt_of(ep, peer).sample(loop.time() - sent)
                     return
                 except asyncio.TimeoutError:
                     pass

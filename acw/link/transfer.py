@@ -30,7 +30,7 @@ from typing import TYPE_CHECKING, Any, Callable, Sequence
 
 from acw.dialect import mavlink
 from acw.link import codec
-from acw.link.reliable import backoff_delays
+from acw.link.reliable import backoff_delays, rtt_of
 from acw.tasks import Assignment, Task
 
 if TYPE_CHECKING:
@@ -69,6 +69,7 @@ class _Outgoing:
     items: list[Any]
     done: asyncio.Future
     activity: int = 0  # bumped by every request from the receiver
+    count_sent: float | None = None  # loop time of the first COUNT, until its answer
 
 
 @dataclass
@@ -80,6 +81,7 @@ class _Incoming:
     items: dict[int, Any] = field(default_factory=dict)
     progress: asyncio.Event = field(default_factory=asyncio.Event)
     task: asyncio.Task | None = None
+    request_sent: float | None = None  # loop time of a first-try request, until its first item
 
 
 Delivered = Callable[["PeerKey", int, Any], Any]
@@ -147,16 +149,18 @@ class ListTransfers:
         self._out[(peer, kind)] = out
         count = mavlink.MAVLink_acw_list_count_message(peer[0], peer[1], kind, version, len(items))
         start = ep.clock.now()
-        delays = backoff_delays(ep)
+        out.count_sent = asyncio.get_running_loop().time()
+        delays = backoff_delays(ep, peer)
         seen = -1
         try:
             while True:
-                if out.activity == seen or seen < 0:  # first COUNT, or the receiver said nothing since the last
+                if seen < 0 or out.activity == seen:  # first COUNT, or the receiver said nothing since the last
                     if seen >= 0:
                         ep.stats.retries += 1
+                        out.count_sent = None  # Karn: an answer now may be to either COUNT
                     ep.send(count, peer)
                 else:
-                    delays = backoff_delays(ep)  # it is working: start the back-off afresh
+                    delays = backoff_delays(ep, peer)  # it is working: start the back-off afresh
                 seen = out.activity
                 try:
                     await asyncio.wait_for(asyncio.shield(out.done), next(delays))
@@ -179,6 +183,9 @@ class ListTransfers:
                 peer[0], peer[1], msg.list_kind, msg.version, mavlink.ACW_LIST_RESULT_NOT_SERVING), peer)
             return
         out.activity += 1
+        if out.count_sent is not None:  # first answer to our first COUNT: one RTT sample
+            rtt_of(self.ep, peer).sample(asyncio.get_running_loop().time() - out.count_sent)
+            out.count_sent = None
         mask = msg.mask
         for bit in range(MASK_BITS):
             if mask >> bit & 1:
@@ -242,13 +249,18 @@ class ListTransfers:
         if inc is None or inc.version != msg.version or msg.seq >= inc.count or msg.seq in inc.items:
             return
         inc.items[msg.seq] = msg
+        if inc.request_sent is not None:  # first item answering a first-try request
+            rtt_of(self.ep, peer).sample(asyncio.get_running_loop().time() - inc.request_sent)
+            inc.request_sent = None
         inc.progress.set()
 
     async def _receive(self, inc: _Incoming) -> None:
         ep = self.ep
         key = (inc.peer, inc.kind)
         last_progress = ep.clock.now()
-        delays = backoff_delays(ep)
+        delays = backoff_delays(ep, inc.peer)
+        retrying = False
+        loop = asyncio.get_running_loop()
         try:
             while len(inc.items) < inc.count:
                 missing = [i for i in range(inc.count) if i not in inc.items]
@@ -259,9 +271,9 @@ class ListTransfers:
                         break
                     mask |= 1 << (i - first)
                 wanted = {i for i in missing[:self.window] if i - first < MASK_BITS}
+                inc.request_sent = None if retrying else loop.time()
                 ep.send(mavlink.MAVLink_acw_list_request_message(
                     inc.peer[0], inc.peer[1], inc.kind, inc.version, first, mask), inc.peer)
-                loop = asyncio.get_running_loop()
                 deadline = loop.time() + next(delays)
                 got_any = False
                 while not wanted <= inc.items.keys():
@@ -274,14 +286,16 @@ class ListTransfers:
                         got_any = True
                         # The answer to a request comes as one burst: once items flow, a
                         # short pause means the rest were lost, so ask again soon.
-                        deadline = min(deadline, loop.time() + self._gap())
+                        deadline = min(deadline, loop.time() + self._gap(inc.peer))
                     except asyncio.TimeoutError:
                         break
                 if got_any or wanted <= inc.items.keys():
                     last_progress = ep.clock.now()
-                    delays = backoff_delays(ep)
+                    delays = backoff_delays(ep, inc.peer)
+                    retrying = False
                 else:
                     ep.stats.retries += 1
+                    retrying = True
                     # Give up only when the sender has been silent too (no items, no COUNT
                     # retries, no beacons) for the loss time-out: it is gone.
                     if ep.silent_for(inc.peer, last_progress) > ep.timings.loss_timeout:
@@ -293,9 +307,11 @@ class ListTransfers:
             if self._in.get(key) is inc:
                 del self._in[key]
 
-    def _gap(self) -> float:
+    def _gap(self, peer: "PeerKey") -> float:
+        """How long a pause in a burst of items means the rest were lost (wall s)."""
         t = self.ep.timings
-        return max(self.ep.clock.wall(t.retry) / 5, t.min_wall / 2)
+        rto = rtt_of(self.ep, peer).rto(self.ep.clock.wall(t.retry), t.min_wall)
+        return max(t.min_wall / 2, min(rto / 2, self.ep.clock.wall(t.retry) / 5))
 
     def _finish(self, inc: _Incoming) -> None:
         items = [inc.items[i] for i in range(inc.count)]

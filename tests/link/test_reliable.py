@@ -114,3 +114,28 @@ async def test_timeout_and_non_acked_messages(make_endpoints):
         await agent.send_acked(codec.make("ACW_TASK_RESULT", task_id="t"), (9, 9), timeout=0.5)
     with pytest.raises(ValueError):
         await agent.send_acked(codec.make("ACW_AGENT_BEACON"), GCS)
+
+
+def test_rtt_estimator_bounds_retry_intervals():
+    from acw.link.reliable import RttEstimator
+
+    est = RttEstimator()
+    assert est.rto(0.25, 0.01) == 0.25  # no sample yet: the configured retry
+    for _ in range(20):
+        est.sample(0.002)
+    assert 0.002 <= est.srtt < 0.003 and est.rto(0.25, 0.01) == 0.01  # floor: min_wall
+    for _ in range(50):
+        est.sample(0.1)
+    assert 0.1 < est.rto(0.25, 0.01) <= 0.25  # never above the configured retry
+
+
+async def test_backoff_is_flat_then_grows_to_the_cap(make_endpoints):
+    from acw.link.reliable import FLAT_TRIES, backoff_delays
+
+    gcs, _, _ = await make_endpoints(agents=0)
+    d = backoff_delays(gcs, (1, 191))
+    got = [next(d) for _ in range(12)]
+    base = gcs.clock.wall(gcs.timings.retry)
+    assert got[:FLAT_TRIES] == [base] * FLAT_TRIES
+    assert got[FLAT_TRIES] == base * gcs.timings.backoff
+    assert got[-1] == gcs.clock.wall(gcs.timings.retry_max)

@@ -1,0 +1,284 @@
+"""Link-layer benchmark (issue 4): `python -m benchmarks.bench_link`.
+
+1. Latency of a 10-task queue transfer on loopback, GCS → companion, signed, at 1x sim time
+   (the default timings a real run uses): 0 % loss (direct) and 30 % loss each way (through
+   a LossyRelay socket). Measured from `send_queue` to the companion holding the whole
+   queue ("delivered") and to the GCS receiving the ACK ("acknowledged").
+2. Frames per second one endpoint sustains on one core:
+   - receive path in-process (parse, signature check, peer update, dispatch), per CPU second;
+   - over UDP from a flooding sender in another process, per wall second and per CPU
+     second of the receiving process;
+   - send path (pack, sign, sendto).
+
+Results are printed and written to docs/bench/link.md (unless --no-write).
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import os
+import platform
+import random
+import socket
+import statistics
+import subprocess
+import sys
+import time
+from datetime import datetime, timezone
+from pathlib import Path
+
+from acw.dialect import mavlink
+from acw.link import COMPANION_COMPID, GCS_COMPID, GCS_SYSID, Endpoint, ListTransfers, codec
+from acw.link.lossy import LossyRelay
+from acw.link.signing import Signer
+from acw.simclock import SimClock
+from acw.tasks import Assignment, Task, TaskType
+
+LOCAL = ("127.0.0.1", 0)
+OUT = Path(__file__).resolve().parent.parent / "docs" / "bench" / "link.md"
+
+
+def ten_tasks(seed: int = 0) -> list[Assignment]:
+    """A realistic 10-entry queue: inspections with 5-25 waypoints, monitorings, deliveries."""
+    rng = random.Random(seed)
+    out = []
+    for i in range(10):
+        if i % 3 == 0:
+            wps = tuple((rng.uniform(0, 80), rng.uniform(0, 80), rng.uniform(5, 25)) for _ in range(rng.randint(5, 25)))
+            out.append(Assignment(Task(f"task_{i}", TaskType.INSPECT, waypoints=wps), agents=("uav_1", "uav_2"),
+                                  waypoints=wps[::2]))
+        elif i % 3 == 1:
+            out.append(Assignment(Task(f"task_{i}", TaskType.MONITOR, human="human_target_1", distance=2.0, number=3),
+                                  agents=("uav_1", "uav_2", "uav_3"), formation="triangle", slot=1))
+        else:
+            out.append(Assignment(Task(f"task_{i}", TaskType.DELIVER, tool="hammer", human="human_target_2")))
+    return out
+
+
+def pct(xs: list[float], p: float) -> float:
+    xs = sorted(xs)
+    k = min(len(xs) - 1, max(0, round(p / 100 * (len(xs) - 1))))
+    return xs[k]
+
+
+async def queue_latency(loss: float, reps: int, key: bytes, speedup: float) -> dict[str, object]:
+    clock = SimClock(speedup)
+    gcs = await Endpoint.server(LOCAL, sysid=GCS_SYSID, compid=GCS_COMPID, signing_key=key, clock=clock)
+    relay = None
+    target = gcs.local_address
+    if loss:
+        relay = LossyRelay(target, loss, loss, seed=42)
+        target = await relay.start()
+    agent = await Endpoint.client(target, bind=LOCAL, sysid=1, compid=COMPANION_COMPID, signing_key=key, clock=clock)
+    # Beacons both ways, as in a real run: they keep each side's view of the other alive.
+    gcs.every(1.0, lambda: gcs.broadcast(codec.make("ACW_PLANNER_BEACON")))
+    agent.every(1.0, lambda: agent.send(codec.make("ACW_AGENT_BEACON", agent_id="uav_1")))
+    while (1, COMPANION_COMPID) not in gcs.peers:
+        await gcs.wait_for("ACW_AGENT_BEACON", timeout=10)
+    g, a = ListTransfers(gcs), ListTransfers(agent)
+    arrived: dict[int, float] = {}
+    a.on_queue(lambda peer, version, entries: arrived.__setitem__(version, time.perf_counter()))
+    entries = ten_tasks()
+    items = len(codec.entries_to_items(entries))
+    delivered, acked, failures = [], [], 0
+    for v in range(1, reps + 1):
+        t0 = time.perf_counter()
+        try:
+            await g.send_queue((1, COMPANION_COMPID), v, entries)
+        except Exception:  # noqa: BLE001 - counted, reported
+            failures += 1
+            continue
+        t1 = time.perf_counter()
+        acked.append(t1 - t0)
+        delivered.append(arrived.get(v, t1) - t0)
+    await agent.close()
+    await gcs.close()
+    if relay:
+        relay.close()
+    return {"loss": loss, "reps": reps, "items": items, "failures": failures,
+            "delivered_median": statistics.median(delivered), "delivered_p99": pct(delivered, 99),
+            "acked_median": statistics.median(acked), "acked_p99": pct(acked, 99),
+            "retries": gcs.stats.retries + agent.stats.retries}
+
+
+def signed_frames(key: bytes | None, n: int, sysid: int = 1) -> list[bytes]:
+    """n distinct frames (fresh signing timestamps), a mix of beacons and waypoint items."""
+    tx = mavlink.MAVLink(None, srcSystem=sysid, srcComponent=COMPANION_COMPID)
+    signer = Signer(key) if key else None
+    if signer:
+        signer.setup(tx, 0)
+    beacon = codec.make("ACW_AGENT_BEACON", agent_id="uav_1", acw_type=1, queue_version=7, tool="hammer")
+    wps = codec.make("ACW_LIST_WAYPOINTS", target_system=GCS_SYSID, version=1, n=10, xyz=[float(i) for i in range(30)])
+    out = []
+    for i in range(n):
+        if signer:
+            signer.stamp(tx)
+        out.append(bytes((beacon if i % 2 else wps).pack(tx)))
+        tx.seq = (tx.seq + 1) % 256
+    return out
+
+
+async def receive_path(key: bytes | None, n: int) -> float:
+    """Frames per CPU second through Endpoint._receive (no socket)."""
+    ep = await Endpoint.server(LOCAL, sysid=GCS_SYSID, compid=GCS_COMPID, signing_key=key)
+    ep.subscribe("ACW_AGENT_BEACON", lambda m: None)
+    frames = signed_frames(key, n)
+    addr = ("127.0.0.1", 40000)
+    t0 = time.process_time()
+    for f in frames:
+        ep._receive(f, addr)
+    dt = time.process_time() - t0
+    assert ep.stats.frames_in == n, ep.stats
+    await ep.close()
+    return n / dt
+
+
+async def send_path(key: bytes | None, n: int) -> float:
+    sink = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sink.bind(LOCAL)
+    sink.setblocking(False)
+    ep = await Endpoint.client(sink.getsockname(), bind=LOCAL, sysid=1, compid=COMPANION_COMPID, signing_key=key)
+    msg = codec.make("ACW_AGENT_BEACON", agent_id="uav_1", acw_type=1, queue_version=7)
+    t0 = time.process_time()
+    for i in range(n):
+        ep.send(msg)
+        if i % 64 == 0:  # drain the sink so the kernel does not drop
+            try:
+                while True:
+                    sink.recv(4096)
+            except BlockingIOError:
+                pass
+            await asyncio.sleep(0)
+    dt = time.process_time() - t0
+    await ep.close()
+    sink.close()
+    return n / dt
+
+
+async def udp_flood(key: bytes | None, n: int) -> dict[str, float]:
+    """A sender process floods the endpoint; how many frames per second get through it."""
+    ep = await Endpoint.server(LOCAL, sysid=GCS_SYSID, compid=GCS_COMPID, signing_key=key)
+    sock = ep._transport.get_extra_info("socket")
+    try:
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4 << 20)
+    except OSError:
+        pass
+    env = dict(os.environ)
+    cmd = [sys.executable, "-m", "benchmarks.bench_link", "--blast", str(ep.local_address[1]), str(n),
+           key.hex() if key else "-"]
+    proc = await asyncio.create_subprocess_exec(*cmd, env=env, stdout=subprocess.PIPE)
+    line = await proc.stdout.readline()  # "ready": frames prepared, about to send
+    assert line.strip() == b"ready", line
+    c0, w0 = time.process_time(), time.perf_counter()
+    await proc.wait()
+    # Let the socket drain what is queued.
+    last = -1
+    while ep.stats.datagrams_in != last:
+        last = ep.stats.datagrams_in
+        await asyncio.sleep(0.05)
+    cpu, wall = time.process_time() - c0, time.perf_counter() - w0 - 0.05
+    got = ep.stats.frames_in
+    await ep.close()
+    return {"sent": n, "received": got, "per_wall_s": got / wall, "per_cpu_s": got / max(cpu, 1e-9)}
+
+
+def blast(port: int, n: int, key_hex: str) -> None:
+    key = None if key_hex == "-" else bytes.fromhex(key_hex)
+    frames = signed_frames(key, n, sysid=2)
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    print("ready", flush=True)
+    for f in frames:
+        while True:
+            try:
+                s.sendto(f, ("127.0.0.1", port))
+                break
+            except (BlockingIOError, OSError):
+                time.sleep(0.0001)
+
+
+def machine() -> str:
+    cpu = platform.processor() or ""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return f"{cpu}, {os.cpu_count()} CPUs, Linux {platform.release()}, Python {platform.python_version()}"
+
+
+async def run(args: argparse.Namespace) -> str:
+    key = bytes(random.Random(1).randrange(256) for _ in range(32))
+    lat = [await queue_latency(0.0, args.reps, key, args.speedup),
+           await queue_latency(0.3, args.lossy_reps, key, args.speedup)]
+    recv = {name: await receive_path(k, args.frames) for name, k in (("signed", key), ("insecure", None))}
+    send = {name: await send_path(k, args.frames) for name, k in (("signed", key), ("insecure", None))}
+    flood = {name: await udp_flood(k, args.frames) for name, k in (("signed", key), ("insecure", None))}
+    ms = lambda s: f"{s * 1000:.1f} ms"  # noqa: E731
+    lines = [
+        "# Link-layer benchmark",
+        "",
+        f"- date: {datetime.now(timezone.utc).strftime('%Y-%m-%d %H:%M UTC')}",
+        f"- machine: {machine()} (shared with other jobs while measured)",
+        f"- command: `python -m benchmarks.bench_link {' '.join(sys.argv[1:])}`".rstrip(),
+        f"- pymavlink {__import__('pymavlink').__version__}, MAVLink 2, signing on unless said",
+        "",
+        "## 10-task queue transfer, GCS → companion, loopback",
+        "",
+        f"Default timings (retry 0.25 s, back-off ×2 to 1 s, window 32) at {args.speedup:g}x sim time; "
+        f"the queue is {lat[0]['items']} list items. 30 % loss is applied to each direction by a "
+        "relay socket, with seeded randomness.",
+        "",
+        "| loss each way | transfers | failed | delivered median | delivered p99 | acknowledged median | acknowledged p99 | retries |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in lat:
+        lines.append(f"| {r['loss']:.0%} | {r['reps']} | {r['failures']} | {ms(r['delivered_median'])} | "
+                     f"{ms(r['delivered_p99'])} | {ms(r['acked_median'])} | {ms(r['acked_p99'])} | {r['retries']} |")
+    lines += [
+        "",
+        "At 0 % loss a transfer is three round trips (COUNT, one REQUEST answered by one burst, ACK). "
+        "With loss, time goes to waiting: a lost COUNT or REQUEST costs one retry interval "
+        "(0.25 s first), a partly lost burst a fifth of it; the p99 is a few back-offs in a row.",
+        "",
+        "## Frames per second on one core",
+        "",
+        f"{args.frames} frames each (half ACW_AGENT_BEACON, half 253-byte ACW_LIST_WAYPOINTS).",
+        "",
+        "| path | signed | insecure |",
+        "|---|---|---|",
+        f"| receive, in-process (parse + verify + dispatch), per CPU s | {recv['signed']:,.0f} | {recv['insecure']:,.0f} |",
+        f"| receive over UDP from a flooding process, per wall s | {flood['signed']['per_wall_s']:,.0f} | {flood['insecure']['per_wall_s']:,.0f} |",
+        f"| same, per CPU s of the receiving process | {flood['signed']['per_cpu_s']:,.0f} | {flood['insecure']['per_cpu_s']:,.0f} |",
+        f"| same, frames accepted / sent | {flood['signed']['received']}/{flood['signed']['sent']} | {flood['insecure']['received']}/{flood['insecure']['sent']} |",
+        f"| send (pack + sign + sendto), per CPU s | {send['signed']:,.0f} | {send['insecure']:,.0f} |",
+        "",
+        "For scale: a fleet of 20 vehicles at the stub's default streams sends the GCS a few "
+        "hundred frames per second, beacons and feedback included.",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def main() -> None:
+    if len(sys.argv) > 1 and sys.argv[1] == "--blast":
+        blast(int(sys.argv[2]), int(sys.argv[3]), sys.argv[4])
+        return
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--reps", type=int, default=200, help="transfers at 0 %% loss (default %(default)s)")
+    p.add_argument("--lossy-reps", type=int, default=100, help="transfers at 30 %% loss (default %(default)s)")
+    p.add_argument("--speedup", type=float, default=1.0, help="sim-time speedup of the timings (default 1)")
+    p.add_argument("--frames", type=int, default=20000, help="frames per throughput measurement")
+    p.add_argument("--no-write", action="store_true", help=f"print only, do not write {OUT}")
+    args = p.parse_args()
+    report = asyncio.run(run(args))
+    print(report)
+    if not args.no_write:
+        OUT.parent.mkdir(parents=True, exist_ok=True)
+        OUT.write_text(report)
+
+
+if __name__ == "__main__":
+    main()
