@@ -38,9 +38,11 @@ async def test_link_cut_loses_and_regains_mavsdk(world, fleet, key, gcs):
             await connection_changes(d.system, False, 10)
             tx = stub.link(v.id, "api").stats.tx_dropped
             assert tx > 0
-            # The other vehicle is untouched.
-            hb = await gcs.wait_for(lambda m: m.get_type() == "HEARTBEAT", 5)
-            assert hb.get_srcSystem() == fleet.vehicles[0].sysid or hb.get_srcSystem() != v.sysid
+            # The other vehicle is untouched; the cut one is silent on the GCS link too.
+            gcs.drain()
+            hbs: list[int] = []
+            await gcs.wait_for(lambda m: m.get_type() == "HEARTBEAT" and (hbs.append(m.get_srcSystem()) or hbs.count(1) >= 3), 5)
+            assert v.sysid not in hbs
             assert await ctl.get(v, "SIM_LINK_CUT") == 1
             await ctl.set(v, "SIM_LINK_CUT", 0)
             await connection_changes(d.system, True, 10)

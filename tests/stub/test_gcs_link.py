@@ -120,10 +120,13 @@ async def test_battery_faker_visible_in_battery_status(world, fleet, key, gcs):
         await set_param(v, "SIM_BAT_LEVEL", 0.0, key=key)
         await stub.run_for(0.1)
         assert stub.vehicle(v.id).dead
-        hb = await gcs.wait_for(lambda m: m.get_type() == "HEARTBEAT" and m.get_srcSystem() == v.sysid, 5)
-        assert hb.system_status == M.MAV_STATE_EMERGENCY
-        st = await gcs.wait_for(lambda m: m.get_type() == "SYS_STATUS" and m.get_srcSystem() == v.sysid)
-        assert not st.onboard_control_sensors_health & M.MAV_SYS_STATUS_PREARM_CHECK
+        # (Messages sent before the kill may still be queued: wait for the new state.)
+        await gcs.wait_for(lambda m: m.get_type() == "HEARTBEAT" and m.get_srcSystem() == v.sysid
+                           and m.system_status == M.MAV_STATE_EMERGENCY, 5)
+        await gcs.wait_for(lambda m: m.get_type() == "SYS_STATUS" and m.get_srcSystem() == v.sysid
+                           and not m.onboard_control_sensors_health & M.MAV_SYS_STATUS_PREARM_CHECK, 5)
+        await gcs.wait_for(lambda m: m.get_type() == "BATTERY_STATUS" and m.get_srcSystem() == v.sysid
+                           and m.charge_state == M.MAV_BATTERY_CHARGE_STATE_FAILED, 5)
         assert any(e["event"] == "battery_dead" for e in stub.journal.events)
         with pytest.raises(ControlError):
             await set_param(v, "SIM_BAT_LEVEL", 2.0, key=key)  # refused locally: out of range

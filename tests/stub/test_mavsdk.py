@@ -30,6 +30,10 @@ async def sortie(stub, world, vehicle, target_enu) -> None:
         assert await d.action.get_takeoff_altitude() == pytest.approx(2.5)
         await d.action.set_takeoff_altitude(4.0)
         assert await d.action.get_takeoff_altitude() == pytest.approx(4.0)
+        # The battery faker through MAVSDK's param API: no recharging, so the level after the
+        # flight can be compared (on its pad it would charge 20 %/s of wall time at 20x).
+        await d.param.set_param_float("SIM_BAT_MODE", 3.0)
+        assert await d.param.get_param_float("SIM_BAT_MODE") == 3.0
         home = await d.first(t.subscribe_home)
         assert math.dist(enu_of(world, home), vehicle.start) < 0.05
 
@@ -55,9 +59,8 @@ async def sortie(stub, world, vehicle, target_enu) -> None:
         assert math.dist(sim.pos, vehicle.start) < 0.05, (sim.pos, sim.landed_state, sim.mode, sim.home)
         await d.action.disarm()  # PX4 auto-disarms too; either way it must end disarmed
         assert not await d.first(t.subscribe_armed, lambda a: not a)
-        bat = await d.first(t.subscribe_battery)
-        assert bat.remaining_percent == pytest.approx(sim.level * 100, abs=1.0)
-        assert bat.remaining_percent < 100
+        bat = await d.first(t.subscribe_battery, lambda b: abs(b.remaining_percent - sim.level * 100) <= 0.5)
+        assert 80 < bat.remaining_percent < 99.5
 
         # A second, short flight ended by LAND.
         await d.action.arm()
