@@ -39,6 +39,8 @@ from onboard.log import AgentLog, TransitionLog
 MIN_TICK_WALL = 0.02
 # BT status goes out on change, at most this often (wall seconds), and at least every second (sim).
 BT_STATUS_MIN_WALL = 0.1
+# Unchanged status is repeated every sim second, but not more often than this (wall seconds).
+BT_STATUS_REPEAT_WALL = 0.5
 
 
 @dataclass
@@ -173,7 +175,7 @@ class Agent:
             tracker.update()
             wall, sim = time.monotonic(), self.clock.now()
             if self.link and ((tracker.changed and wall - last_sent_wall >= BT_STATUS_MIN_WALL)
-                              or sim - last_sent_sim >= 1.0):
+                              or (sim - last_sent_sim >= 1.0 and wall - last_sent_wall >= BT_STATUS_REPEAT_WALL)):
                 self.link.send_bt_status(tracker.states, tracker.hash)
                 tracker.changed = False
                 last_sent_wall, last_sent_sim = wall, sim

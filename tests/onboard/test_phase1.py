@@ -262,7 +262,7 @@ async def test_planner_recharge_task(rig) -> None:
     await rig.stub.wait_until(lambda: on_pad(rig, pad), timeout=10)
     assert rig.events("charging")[-1]["pad"] == pad
     await rig.wait_line("[Recharge] RECHARGE FINISHED", timeout=60)
-    assert rig.sim.level >= 0.6
+    assert rig.sim.level >= 0.59  # BATTERY_STATUS carries whole percents
     r = await rig.gcs.wait_for("ACW_TASK_RESULT", lambda f: f["task_id"] == "r_1")
     assert r["outcome"] == SUCCESS
     await rig.wait_line("[PickTool] PICK TOOL FINISHED")
