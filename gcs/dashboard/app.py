@@ -9,7 +9,7 @@ from typing import Any, Awaitable, Callable
 from textual import on, work
 from textual.app import App, ComposeResult
 from textual.binding import Binding
-from textual.containers import Container
+from textual.containers import Container, Vertical
 from textual.reactive import reactive
 from textual.widgets import DataTable, Footer
 
@@ -23,7 +23,7 @@ from gcs.dashboard.screens.help import HelpScreen
 from gcs.dashboard.screens.prompt import MoveHuman, SetBattery
 from gcs.dashboard.screens.task_form import TaskForm
 from gcs.dashboard.source import DashboardSource, SimControls, SourceError
-from gcs.dashboard.widgets import BTView, EventLog, FleetTable, GcsStatus, TasksTable, WorldMap
+from gcs.dashboard.widgets import BTView, EventLog, FleetTable, GcsStatus, TasksTable, Timeline, WorldMap
 
 PANES = ("tasks", "map", "bt", "events")
 SEVERITIES = [Severity.DEBUG, Severity.INFO, Severity.WARNING, Severity.ERROR]
@@ -65,7 +65,9 @@ class DashboardApp(App[None]):
         yield GcsStatus(id="gcs-status")
         with Container(id="panes"):
             yield FleetTable(id="fleet")
-            yield TasksTable(id="tasks", classes="pane")
+            with Vertical(id="tasks", classes="pane"):
+                yield TasksTable(id="tasks-table")
+                yield Timeline(id="timeline")
             yield WorldMap(self.world, id="map", classes="pane")
             yield EventLog(id="events", classes="pane")
             yield BTView(self.trees_dir, id="bt", classes="pane")
@@ -75,11 +77,13 @@ class DashboardApp(App[None]):
         # References, not queries: a modal screen on top must not hide the panes from updates.
         self.fleet = self.query_one(FleetTable)
         self.tasks = self.query_one(TasksTable)
+        self.timeline = self.query_one(Timeline)
         self.map = self.query_one(WorldMap)
         self.bt = self.query_one(BTView)
         self.events = self.query_one(EventLog)
         self.gcs_status = self.query_one(GcsStatus)
         self.main_screen = self.screen
+        self.main_screen.query_one("#tasks").border_title = "Tasks"
         self._layout(self.size.width, self.size.height)
         self.watch_view(self.view)
         self.events.set_filters()
@@ -141,6 +145,7 @@ class DashboardApp(App[None]):
         if not self.selected_agent and snap.agents:
             self.selected_agent = fleet.selected_agent or snap.agents[0].id
         self.tasks.show(snap)
+        self.timeline.show(snap)
         self.map.show(snap)
         self.bt.show(snap.agent(self.selected_agent))
         self.events.add(snap.events)
@@ -298,7 +303,8 @@ class DashboardApp(App[None]):
     def action_view(self, pane: str) -> None:
         if pane in PANES:
             self.view = pane
-            self.main_screen.query_one(f"#{pane}").focus()
+            target = self.tasks if pane == "tasks" else self.main_screen.query_one(f"#{pane}")
+            target.focus()
 
     def action_help(self) -> None:
         self.push_screen(HelpScreen())

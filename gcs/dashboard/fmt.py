@@ -71,11 +71,8 @@ def flight(a: AgentView) -> str:
     return " ".join(parts)
 
 
-def task_state(state: str, reason: str = "") -> Text:
-    t = Text(state, style=STATE_STYLES.get(state, ""))
-    if reason:
-        t.append(f" ({reason})", style="italic")
-    return t
+def task_state(state: str) -> Text:
+    return Text(state, style=STATE_STYLES.get(state, ""))
 
 
 def seconds(s: float | None) -> str:

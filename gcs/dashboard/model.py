@@ -271,6 +271,17 @@ class EventView:
 
 
 @dataclass(frozen=True)
+class Step:
+    """One entry of an agent's planned timeline (sim seconds from the last replan)."""
+
+    agent: str
+    task: str
+    type: str
+    start: float
+    finish: float
+
+
+@dataclass(frozen=True)
 class Snapshot:
     """Everything the dashboard shows at one instant."""
 
@@ -281,6 +292,7 @@ class Snapshot:
     plan_version: int | None = None
     mission_over: bool = False
     time: float | None = None  # GCS sim time
+    timeline: tuple[Step, ...] = ()
 
     def agent(self, aid: str) -> AgentView | None:
         return next((a for a in self.agents if a.id == aid), None)
@@ -301,7 +313,8 @@ class Snapshot:
         gcs = _get(status, "gcs", "planner", default={}) or {}
         plan = _get(status, "plan", default={}) or {}
         tasks = [TaskView.from_dict(t) for t in _get(status, "tasks", default=()) or ()]
-        tasks = _with_timeline(tasks, plan.get("timeline", ()) if isinstance(plan, Mapping) else ())
+        raw_steps = plan.get("timeline", ()) if isinstance(plan, Mapping) else ()
+        tasks = _with_timeline(tasks, raw_steps)
         return cls(
             agents=tuple(AgentView.from_dict(a) for a in _get(status, "agents", default=()) or ()),
             tasks=tuple(tasks),
@@ -310,7 +323,21 @@ class Snapshot:
             plan_version=_get(status, "plan_version", default=gcs.get("plan_version")),
             mission_over=bool(_get(status, "mission_over", default=gcs.get("mission_over", False))),
             time=_float(_get(status, "time", "sim_time", default=gcs.get("time"))),
+            timeline=_steps(raw_steps),
         )
+
+
+def _steps(raw: Any) -> tuple[Step, ...]:
+    out = []
+    for s in raw or ():
+        if not isinstance(s, Mapping):
+            continue
+        start, finish = _float(s.get("start")), _float(_get(s, "finish", "end"))
+        if start is None:
+            continue
+        out.append(Step(str(s.get("agent", "")), str(_get(s, "id", "task_id", "task", default="")),
+                        str(s.get("type", "")), start, finish if finish is not None else start))
+    return tuple(out)
 
 
 def _with_timeline(tasks: list[TaskView], timeline: Any) -> list[TaskView]:

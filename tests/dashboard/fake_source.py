@@ -23,7 +23,7 @@ def phase2_status() -> dict[str, Any]:
         "agents": agents,
         "tasks": [
             {"id": "task_1", "type": "inspect", "state": "running", "agents": ["uav_1"],
-             "waypoints": [[0, 0, 2], [10, 10, 2]], "start": 0, "end": 40},
+             "waypoints": [[0, 0, 2], [10, 10, 2]]},
             {"id": "task_2", "type": "deliver", "state": "pending", "agents": [], "tool": "hammer",
              "human": "human_target_1", "reason": "no Physical-ACW with enough battery"},
         ],
@@ -31,6 +31,9 @@ def phase2_status() -> dict[str, Any]:
         "events": [{"seq": 1, "text": "[beaconCallback] New Agent connected: uav_1", "agent": "uav_1"},
                    {"seq": 2, "text": "[agentLost] uav_4 lost", "agent": "uav_4", "severity": "warning"}],
         "plan_version": 3,
+        "plan": {"timeline": [{"agent": "uav_1", "id": "task_1", "type": "inspect", "start": 0, "finish": 40},
+                              {"agent": "uav_1", "id": "recharge_uav_1", "type": "recharge", "start": 40,
+                               "finish": 90}]},
     }
 
 

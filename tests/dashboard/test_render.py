@@ -80,7 +80,8 @@ async def test_fleet_tasks_and_bt_fill(fake, make_app):
         assert "LOW" in fleet.get_row("uav_5")[3].plain
         tasks = app.query_one(TasksTable)
         assert tasks.row_count == 2
-        assert "no Physical-ACW" in tasks.get_row("task_2")[2].plain
+        assert tasks.get_row("task_2")[2].plain == "pending"
+        assert "no Physical-ACW" in tasks.get_row("task_2")[7].plain
         bt = app.query_one(BTView)
         states = bt.states_by_name()
         assert states["GoNearWP"] is NodeState.RUNNING and states["MissionOver"] is NodeState.FAILURE
@@ -237,8 +238,11 @@ async def test_event_filters_and_timeline(fake, make_app):
         assert "agent uav_2" in str(log.border_subtitle)
         await pilot.press("f")
         assert len(shown()) == 4
-        # The plan's timeline in the tasks table.
+        # The plan's timeline: in the tasks table, and one bar per agent below it.
         assert str(app.tasks.get_row("task_1")[4]) == "0s→40s"
+        bars = app.timeline.render().plain.splitlines()
+        assert bars[0].startswith("uav_1") and "task_1" in bars[0] and "recharge" in bars[0]
+        assert len(bars) == 6 and bars[-1].strip().endswith("90 s")
 
 
 async def test_change_task_prefills_the_form(fake, make_app):

@@ -9,14 +9,13 @@ from gcs.dashboard import fmt
 from gcs.dashboard.model import Snapshot
 
 COLUMNS = [("id", "Task"), ("type", "Type"), ("state", "State"), ("agents", "Agents"), ("eta", "Timeline"),
-           ("prio", "Pri"), ("params", "Parameters")]
+           ("prio", "Pri"), ("params", "Parameters"), ("why", "Why")]
 _ORDER = {"running": 0, "assigned": 1, "pending": 2, "failed": 3, "succeeded": 4, "cancelled": 5}
 
 
 class TasksTable(DataTable):
     """Every task of the GCS, open ones first."""
 
-    BORDER_TITLE = "Tasks"
 
     def __init__(self, **kwargs) -> None:
         super().__init__(cursor_type="row", zebra_stripes=True, **kwargs)
@@ -41,11 +40,12 @@ class TasksTable(DataTable):
             rows.append((t.id, (
                 Text(t.id, style="bold"),
                 t.type,
-                fmt.task_state(t.state, t.reason),
+                fmt.task_state(t.state),
                 " ".join(t.agents),
                 eta,
                 str(t.priority) if t.priority is not None else "",
                 t.describe_params(),
+                Text(t.reason if t.state in ("pending", "failed", "cancelled") else "", style="italic"),
             )))
         plain = [(k, tuple(str(c) for c in cells)) for k, cells in rows]
         if plain == self._shown:
@@ -58,4 +58,5 @@ class TasksTable(DataTable):
         if selected and selected in {k for k, _ in rows}:
             self.move_cursor(row=self.get_row_index(selected))
         open_ = sum(t.state in ("pending", "assigned", "running") for t in tasks)
-        self.border_subtitle = f"{open_} open / {len(tasks)}"
+        if self.parent is not None:
+            self.parent.border_subtitle = f"{open_} open / {len(tasks)}"
