@@ -80,7 +80,8 @@ async def held_after(gcs: GcsProcess, comps: dict[str, ScriptedCompanion], mark:
     return max(comps[a].received_at[v] for a, v in latest.items() if a in comps) - t0
 
 
-async def run_fleet(n: int, port_offset: int, samples: dict[str, int], tmp: Path) -> dict[str, Any]:
+async def run_fleet(n: int, port_offset: int, samples: dict[str, int], tmp: Path,
+                    policy: str = "default") -> dict[str, Any]:
     world = load_world()
     fleet = with_port_offset(load_fleet(world=world), port_offset) if n == 5 else synthetic_fleet(world, n, port_offset)
     fleet_file = tmp / f"fleet-{n}.yaml"
@@ -92,7 +93,7 @@ async def run_fleet(n: int, port_offset: int, samples: dict[str, int], tmp: Path
     if not key_file.exists():
         generate_key(key_file)
     key = load_key(key_file)
-    gcs = GcsProcess(tmp, fleet.gcs_port, key_file=key_file, speedup=1.0, policy="default",
+    gcs = GcsProcess(tmp, fleet.gcs_port, key_file=key_file, speedup=1.0, policy=policy,
                      db=tmp / f"gcs-{n}.db", planner_config=planner_file,
                      extra=["--fleet", str(fleet_file), "--quiet"]).start()
     comps: dict[str, ScriptedCompanion] = {}
@@ -126,8 +127,10 @@ async def run_fleet(n: int, port_offset: int, samples: dict[str, int], tmp: Path
 
             # Battery-enough false, then true again, on a busy agent.
             ids = list(comps)
+            # Busy agents only: an idle agent's battery or death changes no plan (nothing sent).
+            busy = [a for a in ids if comps[a].queue] or ids
             for i in range(samples["battery"]):
-                c = comps[ids[i % len(ids)]]
+                c = comps[busy[i % len(busy)]]
                 for enough, key_name in ((False, "battery_false"), (True, "battery_true")):
                     mark = gcs.mark()
                     t0 = time.time()
@@ -138,7 +141,8 @@ async def run_fleet(n: int, port_offset: int, samples: dict[str, int], tmp: Path
 
             # Agent killed: latency from the GCS's loss detection.
             for i in range(samples["kill"]):
-                aid = ids[(i * 3 + 1) % len(ids)]
+                busy = [a for a in ids if comps[a].queue] or ids
+                aid = busy[(i * 3 + 1) % len(busy)]
                 mark = gcs.mark()
                 await comps[aid].stop()
                 lost = await gcs.wait_event("agent_lost", lambda e, aid=aid: e["id"] == aid, after=mark, timeout=20)
@@ -153,6 +157,8 @@ async def run_fleet(n: int, port_offset: int, samples: dict[str, int], tmp: Path
         for c in comps.values():
             await c.stop()
         gcs.stop()
+    plan_ms = [e["ms"] / 1000 for e in gcs.events() if e["event"] == "plan" and "ms" in e]
+    out["planner_only"] = plan_ms  # time inside the replan (snapshot + planner + diff), for reference
     return {k: {"n": len(v), "median_ms": round(statistics.median(v) * 1000, 1) if v else None,
                 "p99_ms": round(pct(v, 99) * 1000, 1) if v else None} for k, v in out.items()}
 
@@ -169,11 +175,19 @@ async def _battery_false(c: ScriptedCompanion) -> None:
                                      enough=0, remaining=0.2, required=0.5))
 
 
+def _loadavg() -> str:
+    try:
+        return " ".join(Path("/proc/loadavg").read_text().split()[:3])
+    except OSError:
+        return "?"
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m benchmarks.bench_gcs", description=__doc__.splitlines()[0])
     p.add_argument("--agents", type=int, nargs="+", default=[5, 50])
     p.add_argument("--port-offset", type=int, default=7300)
     p.add_argument("--quick", action="store_true", help="few samples (a smoke run)")
+    p.add_argument("--policy", choices=("default", "thesis"), default="default")
     p.add_argument("--json", action="store_true")
     args = p.parse_args(argv)
     results = {}
@@ -181,15 +195,16 @@ def main(argv: list[str] | None = None) -> int:
         for n in args.agents:
             s = ({"new_task": 5, "battery": 3, "kill": 2} if args.quick else
                  {"new_task": 60 if n <= 5 else 30, "battery": 20 if n <= 5 else 10, "kill": 8 if n <= 5 else 5})
-            results[n] = asyncio.run(run_fleet(n, args.port_offset + 100 * (n % 50), s, Path(tmp)))
+            results[n] = asyncio.run(run_fleet(n, args.port_offset + 100 * (n % 50), s, Path(tmp), args.policy))
     meta = {"date": datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC"), "machine": platform.platform(),
             "cpu": platform.processor() or platform.machine(), "python": sys.version.split()[0],
-            "command": "python -m benchmarks.bench_gcs " + " ".join(argv if argv is not None else sys.argv[1:])}
+            "command": "python -m benchmarks.bench_gcs " + " ".join(argv if argv is not None else sys.argv[1:]),
+            "load_before": _loadavg()}
     if args.json:
         print(json.dumps({"meta": meta, "results": results}, indent=2))
         return 0
-    print(f"# GCS reaction latency ({meta['date']}, {meta['machine']}, Python {meta['python']})")
-    print(f"# {meta['command']}")
+    print(f"# GCS reaction latency, policy {args.policy} ({meta['date']}, {meta['machine']}, Python {meta['python']})")
+    print(f"# {meta['command']}   (load average before: {meta['load_before']}, after: {_loadavg()})")
     print(f"{'agents':>6} {'event':<14} {'n':>4} {'median ms':>10} {'p99 ms':>8} {'target':>7}")
     for n, r in results.items():
         target = 100 if n <= 5 else 500

@@ -43,8 +43,8 @@ INVALID_FORMS = [
 
 
 @pytest.fixture
-async def running(tmp_path, fleet, key_file):
-    gcs = GcsProcess(tmp_path, fleet.gcs_port, key_file=key_file, speedup=SPEEDUP).start()
+async def running(tmp_path, fleet, key_file, gcs_planner):
+    gcs = GcsProcess(tmp_path, fleet.gcs_port, key_file=key_file, speedup=SPEEDUP, planner_config=gcs_planner).start()
     comp = None
     try:
         await gcs.wait_event("listening")

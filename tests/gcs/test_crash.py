@@ -12,10 +12,10 @@ from tests.gcs.scripted import GcsProcess, ScriptedCompanion, cli
 SPEEDUP = 10.0
 
 
-async def test_kill9_and_restart_on_the_same_db(tmp_path, fleet, key_file):
+async def test_kill9_and_restart_on_the_same_db(tmp_path, fleet, key_file, gcs_planner):
     port = fleet.gcs_port
     db = tmp_path / "gcs.db"
-    gcs = GcsProcess(tmp_path, port, key_file=key_file, speedup=SPEEDUP, db=db).start()
+    gcs = GcsProcess(tmp_path, port, key_file=key_file, speedup=SPEEDUP, db=db, planner_config=gcs_planner).start()
     key = load_key(key_file)
     comps: list[ScriptedCompanion] = []
     try:
@@ -39,7 +39,7 @@ async def test_kill9_and_restart_on_the_same_db(tmp_path, fleet, key_file):
         assert [t.id for t in Store(db).tasks()] == ["task_1", "task_2", "task_3", "task_4"]
 
         before = {c.v.id: c.version for c in comps}
-        gcs2 = GcsProcess(tmp_path, port, key_file=key_file, speedup=SPEEDUP, db=db).start()
+        gcs2 = GcsProcess(tmp_path, port, key_file=key_file, speedup=SPEEDUP, db=db, planner_config=gcs_planner).start()
         try:
             started = await gcs2.wait_event("gcs_started")
             assert started["recovered"] == ["task_1", "task_2", "task_3", "task_4"]

@@ -16,9 +16,9 @@ from tests.gcs.scripted import GcsProcess, ScriptedCompanion, cli
 SPEEDUP = 10.0
 
 
-async def test_event_replans(tmp_path, fleet, key_file):
+async def test_event_replans(tmp_path, fleet, key_file, gcs_planner):
     port = fleet.gcs_port
-    gcs = GcsProcess(tmp_path, port, key_file=key_file, speedup=SPEEDUP, extra=["--auto-permit", "2"]).start()
+    gcs = GcsProcess(tmp_path, port, key_file=key_file, speedup=SPEEDUP, extra=["--auto-permit", "2"], planner_config=gcs_planner).start()
     key = load_key(key_file)
     comps: list[ScriptedCompanion] = []
     try:

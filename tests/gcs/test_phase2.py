@@ -17,9 +17,9 @@ SPEEDUP = 10.0
 WPS = ["--wp", "0,0,2", "--wp", "10,10,2", "--wp", "0,10,2", "--wp", "10,0,2"]
 
 
-async def test_phase2_through_the_cli(tmp_path, fleet, key_file):
+async def test_phase2_through_the_cli(tmp_path, fleet, key_file, gcs_planner):
     port = fleet.gcs_port
-    gcs = GcsProcess(tmp_path, port, key_file=key_file, speedup=SPEEDUP).start()
+    gcs = GcsProcess(tmp_path, port, key_file=key_file, speedup=SPEEDUP, planner_config=gcs_planner).start()
     comps: dict[str, ScriptedCompanion] = {}
     try:
         await gcs.wait_event("listening")
