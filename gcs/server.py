@@ -204,6 +204,11 @@ class GcsServer:
             except KeyError:
                 pass
         self.send_humans(svc.registry.humans)
+        for a in svc.unsynced():
+            if a.id not in self._transfers and not svc.mission_over:
+                # The last transfer failed (peer silent for a while, then back): send it again.
+                svc.journal.event("queue_resent", id=a.id, version=a.queue_version)
+                self.send_queue(a, a.queue_version, a.queue or ())
         svc.tick()
         if svc.ended:
             self.stop()

@@ -227,6 +227,8 @@ class GcsService:
             else:
                 self.request_replan("agent_connected")
             return agent
+        if agent.queue is not None and held_version == agent.queue_version:
+            agent.acked_version = max(agent.acked_version, held_version)  # its beacon says it holds it
         if agent.battery_enough != battery_enough:
             # The acknowledged change message may still be on its way; the beacon says it too.
             self.on_battery_enough(agent_id, battery_enough)
@@ -335,6 +337,10 @@ class GcsService:
             return
         agent.acked_version = max(agent.acked_version, version)
         self.journal.event("queue_held", id=agent_id, version=version)
+
+    def unsynced(self) -> list[Agent]:
+        """Agents that do not hold the queue last sent to them (a transfer that failed)."""
+        return [a for a in self.registry.connected() if a.queue is not None and a.acked_version != a.queue_version]
 
     def on_bt_status(self, agent_id: str, status: dict[str, Any]) -> None:
         agent = self.registry.agents.get(agent_id)
