@@ -17,17 +17,26 @@ class ActionSpec:
     help: str
     show: bool = True  # in the footer
     group: str = "Operator"
+    short: str = ""  # footer label (default: title)
+
+    @property
+    def footer(self) -> str:
+        return self.short or self.title
 
 
 ACTIONS: list[ActionSpec] = [
-    ActionSpec("a", "add_task", "Add task", "Open the task form: inspect, monitor or deliver a tool"),
-    ActionSpec("e", "edit_task", "Change task", "Open the form prefilled with the selected task (same id updates it)"),
-    ActionSpec("x,delete", "cancel_task", "Cancel task", "Cancel the selected task (asks first)"),
-    ActionSpec("g", "permit", "Grant delivery", "Give permission to the agent waiting to hand over a tool"),
-    ActionSpec("h", "move_human", "Move human", "Move a human target to a new position"),
+    ActionSpec("a", "add_task", "Add task", "Open the task form: inspect, monitor or deliver a tool", short="Add"),
+    ActionSpec("e", "edit_task", "Change task", "Open the form prefilled with the selected task (same id updates it)",
+               short="Change"),
+    ActionSpec("x,delete", "cancel_task", "Cancel task", "Cancel the selected task (asks first)", short="Cancel"),
+    ActionSpec("g", "permit", "Grant delivery", "Give permission to the agent waiting to hand over a tool",
+               short="Permit"),
+    ActionSpec("h", "move_human", "Move human", "Move a human target to a new position", short="Human"),
     ActionSpec("M", "mission_over", "Mission over", "Declare the mission over: every agent parks and lands (asks first)"),
-    ActionSpec("b", "set_battery", "Set battery (sim)", "Set the selected vehicle's battery level", group="Simulation"),
-    ActionSpec("l", "toggle_link", "Cut/restore link (sim)", "Cut or restore the selected vehicle's links", group="Simulation"),
+    ActionSpec("b", "set_battery", "Set battery (sim)", "Set the selected vehicle's battery level", group="Simulation",
+               short="Battery"),
+    ActionSpec("l", "toggle_link", "Cut/restore link (sim)", "Cut or restore the selected vehicle's links", group="Simulation",
+               short="Link"),
     ActionSpec("s", "cycle_severity", "Filter severity", "Events: cycle the minimum severity shown", show=False, group="View"),
     ActionSpec("f", "filter_agent", "Filter by agent", "Events: show only the selected agent's (again: all)", show=False, group="View"),
     ActionSpec("1", "view('tasks')", "Show tasks", "Small terminals: show the tasks pane", show=False, group="View"),

@@ -36,7 +36,9 @@ class DashboardApp(App[None]):
     CSS_PATH = "dashboard.tcss"
     TITLE = "acw dashboard"
     COMMANDS = App.COMMANDS | {DashboardCommands}
-    BINDINGS = [Binding(s.key, s.action, s.title, show=s.show) for s in ACTIONS]
+    # Help first, so even an 80-column footer shows where the other keys are.
+    BINDINGS = [Binding(s.key, s.action, s.footer, show=s.show)
+                for s in sorted(ACTIONS, key=lambda s: s.action != "help")]
 
     view: reactive[str] = reactive("tasks")
     selected_agent: reactive[str] = reactive("")
