@@ -6,8 +6,8 @@
    queue ("delivered") and to the GCS receiving the ACK ("acknowledged").
 2. Frames per second one endpoint sustains on one core:
    - receive path in-process (parse, signature check, peer update, dispatch), per CPU second;
-   - over UDP from a flooding sender in another process, per wall second and per CPU
-     second of the receiving process;
+   - over UDP from a sender in another process at paced rates: the share accepted and the
+     share of one core the receiving endpoint used;
    - send path (pack, sign, sendto).
 
 Results are printed and written to docs/bench/link.md (unless --no-write).
@@ -156,45 +156,44 @@ async def send_path(key: bytes | None, n: int) -> float:
     return n / dt
 
 
-async def udp_flood(key: bytes | None, n: int) -> dict[str, float]:
-    """A sender process floods the endpoint; how many frames per second get through it."""
+async def udp_paced(key: bytes | None, rate: int, seconds: float = 2.0) -> dict[str, float]:
+    """A sender in another process sends `rate` frames per second for `seconds`; how many the
+    endpoint accepts, and how much of its core it used."""
     ep = await Endpoint.server(LOCAL, sysid=GCS_SYSID, compid=GCS_COMPID, signing_key=key)
-    sock = ep._transport.get_extra_info("socket")
-    try:
-        sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4 << 20)
-    except OSError:
-        pass
-    env = dict(os.environ)
-    cmd = [sys.executable, "-m", "benchmarks.bench_link", "--blast", str(ep.local_address[1]), str(n),
+    n = int(rate * seconds)
+    cmd = [sys.executable, "-m", "benchmarks.bench_link", "--blast", str(ep.local_address[1]), str(n), str(rate),
            key.hex() if key else "-"]
-    proc = await asyncio.create_subprocess_exec(*cmd, env=env, stdout=subprocess.PIPE)
+    proc = await asyncio.create_subprocess_exec(*cmd, stdout=subprocess.PIPE)
     line = await proc.stdout.readline()  # "ready": frames prepared, about to send
     assert line.strip() == b"ready", line
     c0, w0 = time.process_time(), time.perf_counter()
     await proc.wait()
-    # Let the socket drain what is queued.
     last = -1
-    while ep.stats.datagrams_in != last:
+    while ep.stats.datagrams_in != last:  # let the socket drain what is queued
         last = ep.stats.datagrams_in
         await asyncio.sleep(0.05)
-    cpu, wall = time.process_time() - c0, time.perf_counter() - w0 - 0.05
+    cpu, wall = time.process_time() - c0, time.perf_counter() - w0
     got = ep.stats.frames_in
     await ep.close()
-    return {"sent": n, "received": got, "per_wall_s": got / wall, "per_cpu_s": got / max(cpu, 1e-9)}
+    return {"rate": rate, "sent": n, "accepted": got, "cpu_share": cpu / wall}
 
 
-def blast(port: int, n: int, key_hex: str) -> None:
+def blast(port: int, n: int, rate: int, key_hex: str) -> None:
+    """(in the sender process) n frames at `rate` per second, in chunks of 50."""
     key = None if key_hex == "-" else bytes.fromhex(key_hex)
     frames = signed_frames(key, n, sysid=2)
     s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     print("ready", flush=True)
-    for f in frames:
-        while True:
+    t0 = time.perf_counter()
+    for i in range(0, n, 50):
+        for f in frames[i:i + 50]:
             try:
                 s.sendto(f, ("127.0.0.1", port))
-                break
-            except (BlockingIOError, OSError):
-                time.sleep(0.0001)
+            except OSError:
+                pass
+        ahead = t0 + (i + 50) / rate - time.perf_counter()
+        if ahead > 0:
+            time.sleep(ahead)
 
 
 def machine() -> str:
@@ -211,23 +210,26 @@ def machine() -> str:
 
 async def run(args: argparse.Namespace) -> str:
     key = bytes(random.Random(1).randrange(256) for _ in range(32))
+    load0 = f"{os.getloadavg()[0]:.1f}"
     lat = [await queue_latency(0.0, args.reps, key, args.speedup),
            await queue_latency(0.3, args.lossy_reps, key, args.speedup)]
     recv = {name: await receive_path(k, args.frames) for name, k in (("signed", key), ("insecure", None))}
     send = {name: await send_path(k, args.frames) for name, k in (("signed", key), ("insecure", None))}
-    flood = {name: await udp_flood(k, args.frames) for name, k in (("signed", key), ("insecure", None))}
+    paced = {name: [await udp_paced(k, r) for r in args.rates] for name, k in (("signed", key), ("insecure", None))}
     ms = lambda s: f"{s * 1000:.1f} ms"  # noqa: E731
     lines = [
         "# Link-layer benchmark",
         "",
         f"- date: {datetime.now(timezone.utc).strftime('%Y-%m-%d %H:%M UTC')}",
-        f"- machine: {machine()} (shared with other jobs while measured)",
-        f"- command: `python -m benchmarks.bench_link {' '.join(sys.argv[1:])}`".rstrip(),
+        f"- machine: {machine()}; load average {load0} before, {os.getloadavg()[0]:.1f} after "
+        "(the machine was shared with other jobs: the UDP rows measure contention as much as the endpoint)",
+        f"- command: `{' '.join(['python -m benchmarks.bench_link', *sys.argv[1:]])}`",
         f"- pymavlink {__import__('pymavlink').__version__}, MAVLink 2, signing on unless said",
         "",
         "## 10-task queue transfer, GCS → companion, loopback",
         "",
-        f"Default timings (retry 0.25 s, back-off ×2 to 1 s, window 32) at {args.speedup:g}x sim time; "
+        f"Default timings (retry at most 0.25 s, adapted to the measured round trip, floor 10 ms; back-off ×2 "
+        f"after 3 tries, to 1 s; window 32) at {args.speedup:g}x sim time; "
         f"the queue is {lat[0]['items']} list items. 30 % loss is applied to each direction by a "
         "relay socket, with seeded randomness.",
         "",
@@ -239,9 +241,10 @@ async def run(args: argparse.Namespace) -> str:
                      f"{ms(r['delivered_p99'])} | {ms(r['acked_median'])} | {ms(r['acked_p99'])} | {r['retries']} |")
     lines += [
         "",
-        "At 0 % loss a transfer is three round trips (COUNT, one REQUEST answered by one burst, ACK). "
-        "With loss, time goes to waiting: a lost COUNT or REQUEST costs one retry interval "
-        "(0.25 s first), a partly lost burst a fifth of it; the p99 is a few back-offs in a row.",
+        "At 0 % loss a transfer is two round trips (COUNT → REQUEST, then one burst of items → ACK). "
+        "With loss, time goes to waiting: on loopback the round trip is well under a millisecond, so "
+        "a lost COUNT, REQUEST or ACK costs one 10 ms floor interval and a partly lost burst 5 ms; "
+        "the p99 is several losses in a row, the later ones backed off.",
         "",
         "## Frames per second on one core",
         "",
@@ -250,13 +253,20 @@ async def run(args: argparse.Namespace) -> str:
         "| path | signed | insecure |",
         "|---|---|---|",
         f"| receive, in-process (parse + verify + dispatch), per CPU s | {recv['signed']:,.0f} | {recv['insecure']:,.0f} |",
-        f"| receive over UDP from a flooding process, per wall s | {flood['signed']['per_wall_s']:,.0f} | {flood['insecure']['per_wall_s']:,.0f} |",
-        f"| same, per CPU s of the receiving process | {flood['signed']['per_cpu_s']:,.0f} | {flood['insecure']['per_cpu_s']:,.0f} |",
-        f"| same, frames accepted / sent | {flood['signed']['received']}/{flood['signed']['sent']} | {flood['insecure']['received']}/{flood['insecure']['sent']} |",
         f"| send (pack + sign + sendto), per CPU s | {send['signed']:,.0f} | {send['insecure']:,.0f} |",
         "",
-        "For scale: a fleet of 20 vehicles at the stub's default streams sends the GCS a few "
-        "hundred frames per second, beacons and feedback included.",
+        "Over UDP, from a sender process pacing its frames (2 s at each rate): frames accepted "
+        "and the share of one core the receiving endpoint used.",
+        "",
+        "| offered frames/s | signed: accepted | signed: core used | insecure: accepted | insecure: core used |",
+        "|---|---|---|---|---|",
+        *[f"| {a['rate']:,} | {a['accepted'] / a['sent']:.1%} | {a['cpu_share']:.0%} | "
+          f"{b['accepted'] / b['sent']:.1%} | {b['cpu_share']:.0%} |" for a, b in zip(paced["signed"], paced["insecure"])],
+        "",
+        "The in-process row is the endpoint's own cost (about 15-20 µs a frame signed); over UDP, "
+        "frames are lost when the receiving process does not get the CPU for long enough to "
+        "drain its 1 MB socket buffer. For scale: a fleet of 20 vehicles at the stub's default "
+        "streams sends the GCS a few hundred frames per second, beacons and feedback included.",
         "",
     ]
     return "\n".join(lines)
@@ -264,13 +274,15 @@ async def run(args: argparse.Namespace) -> str:
 
 def main() -> None:
     if len(sys.argv) > 1 and sys.argv[1] == "--blast":
-        blast(int(sys.argv[2]), int(sys.argv[3]), sys.argv[4])
+        blast(int(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4]), sys.argv[5])
         return
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--reps", type=int, default=200, help="transfers at 0 %% loss (default %(default)s)")
     p.add_argument("--lossy-reps", type=int, default=100, help="transfers at 30 %% loss (default %(default)s)")
     p.add_argument("--speedup", type=float, default=1.0, help="sim-time speedup of the timings (default 1)")
     p.add_argument("--frames", type=int, default=20000, help="frames per throughput measurement")
+    p.add_argument("--rates", type=lambda t: [int(x) for x in t.split(",")], default=[5000, 10000, 20000, 40000],
+                   help="offered rates for the UDP test, frames/s (default 5000,10000,20000,40000)")
     p.add_argument("--no-write", action="store_true", help=f"print only, do not write {OUT}")
     args = p.parse_args()
     report = asyncio.run(run(args))

@@ -22,6 +22,7 @@ import asyncio
 import inspect
 import logging
 import random
+import socket
 from dataclasses import dataclass, field, fields as dc_fields
 from typing import Any, Awaitable, Callable, Iterable
 
@@ -41,6 +42,7 @@ Handler = Callable[[Any], Any]  # called with the message; may return an awaitab
 GCS_SYSID, GCS_COMPID = 255, 190  # MAV_COMP_ID_MISSIONPLANNER
 COMPANION_COMPID = 191  # MAV_COMP_ID_ONBOARD_COMPUTER; sysid = the vehicle's sysid
 AUTOPILOT_COMPID = 1
+RECEIVE_BUFFER = 1 << 20  # bytes asked for the socket (the kernel caps it at net.core.rmem_max)
 TOOL_SYSID = 250  # operator tools (acw task, acw status, dashboard): a compid of their own each
 
 
@@ -164,6 +166,11 @@ class Endpoint:
     async def _open(self, local_addr: Address) -> None:
         loop = asyncio.get_running_loop()
         self._transport, _ = await loop.create_datagram_endpoint(lambda: _Protocol(self), local_addr=local_addr)
+        sock = self._transport.get_extra_info("socket")
+        try:  # room for bursts (a queue transfer, 20 vehicles' telemetry) while the loop is busy
+            sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, RECEIVE_BUFFER)
+        except (OSError, AttributeError):
+            pass
         self._spawn(self._watchdog())
 
     @property
