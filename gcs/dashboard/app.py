@@ -60,6 +60,7 @@ class DashboardApp(App[None]):
         self.form_draft: dict[str, str] = {}  # survives GCS loss, failed sends and closing the form
         self.cut_links: set[str] = set()
         self.polls = 0
+        self._last_error = ""
 
     # ------------------------------------------------------------------ layout
 
@@ -120,11 +121,22 @@ class DashboardApp(App[None]):
                 snap = await asyncio.wait_for(self.source.status(), self.timeout * 3)
             except (SourceError, asyncio.TimeoutError, OSError, ConnectionError) as e:
                 self._set_connected(False, str(e) or type(e).__name__)
+            except Exception as e:  # a status document we cannot read: say so, keep going
+                self._bad_status(e)
             else:
                 self._set_connected(True)
-                self.apply(snap)
+                try:
+                    self.apply(snap)
+                except Exception as e:
+                    self._bad_status(e)
             self.polls += 1
             await asyncio.sleep(self.poll_interval)
+
+    def _bad_status(self, error: Exception) -> None:
+        text = f"cannot show the GCS's status: {type(error).__name__}: {error}"
+        if text != self._last_error:
+            self._last_error = text
+            self.events.note(text, Severity.ERROR)
 
     def _set_connected(self, up: bool, why: str = "") -> None:
         if up == self.gcs_connected:
@@ -174,6 +186,8 @@ class DashboardApp(App[None]):
             answer = Answer.parse(await asyncio.wait_for(coro, self.timeout * 3))
         except (SourceError, asyncio.TimeoutError, OSError) as e:
             answer = Answer("timeout", f"GCS not answering ({e or type(e).__name__})")
+        except Exception as e:
+            answer = Answer("failed", f"{type(e).__name__}: {e}")
         text = f"{what}: {answer.result}" + (f" — {answer.reason}" if answer.reason not in ("", answer.result) else "")
         self.notify(text, severity="information" if answer.ok else "error", timeout=6)
         self.events.note(text, Severity.INFO if answer.ok else Severity.ERROR)

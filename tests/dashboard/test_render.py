@@ -260,3 +260,24 @@ async def test_change_task_prefills_the_form(fake, make_app):
         await wait_for(pilot, lambda: form.last_answer is not None)
         assert fake.sent[-1] == ("add_task", {"id": "task_2", "type": "deliver", "tool": "hammer",
                                               "human": "human_target_1"})
+
+
+async def test_unreadable_status_does_not_stop_the_app(fake, make_app):
+    app = make_app(fake)
+    async with app.run_test(size=(100, 30)) as pilot:
+        await wait_for(pilot, lambda: app.fleet.row_count == 5)
+        fake.data = dict(fake.data, agents=[{"type": "safety"}])  # no id
+        await wait_for(pilot, lambda: any("cannot show" in e.text for e in app.events.events))
+        fake.data = phase2_status()
+        polls = app.polls
+        await wait_for(pilot, lambda: app.polls > polls + 2)
+        assert app.is_running and app.fleet.row_count == 5
+
+
+async def test_mouse_selects_an_agent(fake, make_app):
+    app = make_app(fake)
+    async with app.run_test(size=(120, 40)) as pilot:
+        await wait_for(pilot, lambda: app.fleet.row_count == 5)
+        await pilot.click(FleetTable, offset=(4, 3))  # border, header, uav_1, uav_2
+        await wait_for(pilot, lambda: app.selected_agent == "uav_2")
+        await wait_for(pilot, lambda: app.bt.agent_id == "uav_2" and app.map.selected == "uav_2")

@@ -143,6 +143,8 @@ class TaskForm(ModalScreen[None]):
             answer = Answer.parse(await self.send_intake(data))
         except SourceError as e:
             answer = Answer("timeout", f"GCS not answering ({e}); your input is kept, send again when it is back")
+        except Exception as e:  # never lose the form over an unexpected error
+            answer = Answer("failed", f"{type(e).__name__}: {e}; your input is kept")
         self.show_answer(answer)
         if answer.ok and not self.editing:
             # Sent and held by the GCS: the next new task starts from a fresh id.
