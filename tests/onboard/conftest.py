@@ -25,7 +25,7 @@ from onboard.bt.nodes import registry
 from onboard.bt.status import tree_hash
 from sitl_stub.control import set_param
 from sitl_stub.server import Stub, StubConfig
-from tests.onboard.gcs_standin import GcsStandIn
+from gcs_standin import GcsStandIn  # tests/onboard is on sys.path (no __init__.py)
 
 TREE = load_tree(default_tree_path(), registry(None))  # node order of ACW_BT_STATUS
 
