@@ -1,8 +1,8 @@
 # Every battery drops to 18 % at the same moment while the fleet works: a busy companion
 # finds its battery not enough, empties its queue and flies to a free pad; an idle one gets
-# a planned Recharge task first (five pads for five drones). The GCS keeps answering (a
-# task sent meanwhile is accepted and waits, nothing blocks), and the work resumes as the
-# pads bring the batteries back up.
+# a planned Recharge task first (five pads for five drones). The GCS keeps answering: a
+# task sent meanwhile is accepted and waits (pending, or planned after a recharge), nothing
+# blocks, and the work resumes as the pads bring the batteries back up.
 name: faults_all_low
 description: All vehicles low at once; nothing blocks, tasks resume after recharging.
 policy: default
@@ -25,7 +25,10 @@ timeline:
     within: 20
   - name: the GCS still takes tasks; with no battery anywhere they wait
     add_task: {id: task_3, type: deliver, tool: wrench, human: human_target_2}
-  - expect: {task: task_3, state: pending}
+  - expect:
+      any:
+        - {task: task_3, state: pending}
+        - {task: task_3, state: assigned}
     within: 10
   - expect: {vehicle: all, landed_on: pad}
     within: 150

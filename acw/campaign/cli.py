@@ -168,11 +168,17 @@ async def _demo(sc, args: argparse.Namespace, report: Path, dashboard: bool) -> 
         if not dashboard:
             print(text, flush=True)
 
+    printing: dict[str, bool] = {}
+
     def console(proc: str, line: str) -> None:
         if dashboard or args.log == "progress":
             return
-        if args.log == "all" or any(m in line for m in THESIS_LINE_MARKERS):
-            print(line if proc in ("gcs",) or "/agent]" in line else f"[{proc}] {line}", flush=True)
+        # Thesis-style lines, with the indented continuation lines of the allocation blocks.
+        show = args.log == "all" or any(m in line for m in THESIS_LINE_MARKERS) or (
+            line.startswith(" ") and printing.get(proc, False))
+        printing[proc] = show
+        if show:
+            print(line if proc == "gcs" or "/agent]" in line or line.startswith(" ") else f"[{proc}] {line}", flush=True)
 
     if not dashboard:
         print(f"acw demo: {sc.description or sc.name}\n  speedup {args.speedup:g}x; report and logs in {report}\n", flush=True)
@@ -195,7 +201,8 @@ async def _demo(sc, args: argparse.Namespace, report: Path, dashboard: bool) -> 
     print(f"\nacw demo: {result.verdict.upper()} — {result.passed_steps}/{len(result.steps)} steps as the thesis "
           f"describes, {len(result.violations)} invariant violation(s), {result.wall_seconds:.0f} s wall.\n"
           f"  report: {report / 'report.md'}", flush=True)
-    return 0 if result.verdict == "pass" else 1
+    # The demo is a showcase: it succeeds when it ran to the end; the verdict is in the report.
+    return 1 if result.error else 0
 
 
 async def _dashboard(runner) -> None:

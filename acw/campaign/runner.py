@@ -11,6 +11,7 @@ Ctrl-C — every process is stopped and the report is written.
 from __future__ import annotations
 
 import asyncio
+import json
 import math
 import sys
 import time
@@ -30,7 +31,7 @@ from acw.campaign.processes import Supervisor
 from acw.campaign.report import CheckResult, RunResult, StepResult, write_report
 from acw.campaign.scenario import Condition, Scenario, Step
 from acw.campaign.telemetry import Telemetry
-from acw.config import fleet_to_dict, with_port_offset
+from acw.config import fleet_to_dict, load_fleet, with_port_offset
 from acw.simclock import SimClock
 
 # Wall-clock bounds for start-up: how long processes may take to import and bind.
@@ -142,6 +143,8 @@ class Runner:
         self.files.fleet.write_text(
             "# Written by acw campaign for this run (port offset %d).\n" % off
             + yaml.safe_dump(fleet_to_dict(self.fleet), sort_keys=False))
+        # What the processes will read (a vehicle subset is renumbered from instance 0).
+        self.fleet = load_fleet(self.files.fleet, self.sc.world)
         from acw.link.keys import ensure_key, load_key
 
         ensure_key(self.files.key)
@@ -314,8 +317,6 @@ class Runner:
                 raise Aborted(f"step {step.index + 1} (line {step.line}) {res.verdict}: {res.detail}")
             if self.now() > self.sc.time_limit:
                 raise Aborted(f"time limit of {self.sc.time_limit:g} s sim reached")
-        for s in self.result.steps:
-            pass
 
     async def _sleep_until(self, t: float) -> None:
         left = t - self.now()
@@ -548,6 +549,8 @@ class Runner:
                         self.obs.violate(self.now(), "clean_exit", f"{name} did not stop cleanly when asked (code {life.returncode})")
         self._verdict(wall0)
         if self.obs is not None:
+            if self.obs.gcs_status:  # the GCS's last word, for post-mortems (drain ratios, reasons)
+                (self.out / "gcs-status-last.json").write_text(json.dumps(self.obs.gcs_status, indent=1, default=str))
             write_report(self.out, self.result, self.sc, self.obs)
 
     def _verdict(self, wall0: float) -> None:

@@ -313,7 +313,8 @@ def _parse(p: _P, h: LDict, file: Path) -> Scenario:
         for i, vid in enumerate(ids):
             if vid not in known:
                 raise p.err(_line(ids, i, line), f"unknown vehicle {vid!r} (fleet: {', '.join(known)})")
-        # Keep the fleet's instance numbers: uav_3 stays PX4 instance 2 even if alone.
+        # The run's fleet file lists only these (in fleet order), so they are renumbered
+        # from PX4 instance 0 there; the runner reads that file back.
         from dataclasses import replace as _replace
 
         fleet = _replace(fleet, vehicles=tuple(v for v in fleet.vehicles if v.id in ids))
