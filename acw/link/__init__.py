@@ -34,8 +34,15 @@ What to import for what:
     from acw.link.keys import add_signing_options, resolve_signing
     add_signing_options(parser); key = resolve_signing(args)   # bytes, or None with --insecure
 
-    # tlogs
+    # tlogs (Endpoint(..., tlog=PATH) writes one); `python -m acw.link.dump FILE` = mavlogdump with our dialect
     from acw.link.tlog import TlogWriter, read_tlog, use_acw_dialect_in_mavutil
+
+    # a bad radio for tests and fault injection: a real UDP relay dropping frames at random
+    from acw.link.lossy import LossyRelay
+
+Identities: GCS 255/190, autopilot of vehicle i: sysid i+1 compid 1, its companion: same
+sysid, compid 191, operator tools: sysid 250 with a compid of their own.
+Timings are sim seconds (LinkTimings; the endpoint's SimClock applies --speedup).
 """
 
 from acw.link.endpoint import (
