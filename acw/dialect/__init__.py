@@ -82,8 +82,16 @@ def compiled(xml: Path = XML_PATH, cache: Path = CACHE_DIR) -> Path:
     return target
 
 
+def _user_cache() -> Path:
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "acw" / "dialect"
+
+
 def _load() -> ModuleType:
-    target = compiled()
+    try:
+        target = compiled()
+    except PermissionError:  # installed read-only (not editable): compile into the user's cache
+        target = compiled(XML_PATH, _user_cache())
     spec = importlib.util.spec_from_file_location("acw.dialect.generated_acw", target)
     assert spec and spec.loader
     module = importlib.util.module_from_spec(spec)
