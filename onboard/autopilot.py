@@ -82,7 +82,8 @@ class MavsdkAutopilot:
             raise FlightError(f"cannot open {self.url}: {e}") from None
         deadline = None if timeout is None else time.monotonic() + timeout
         while True:
-            system = await self._mavsdk.first_autopilot(timeout_s=5.0)
+            wait = 5.0 if deadline is None else max(0.1, min(5.0, deadline - time.monotonic()))
+            system = await self._mavsdk.first_autopilot(timeout_s=wait)
             if system is not None:
                 break
             if deadline is not None and time.monotonic() > deadline:
