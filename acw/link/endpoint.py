@@ -189,13 +189,12 @@ class Endpoint:
         if self.closed:
             return
         self.closed = True
-        for t in list(self._tasks):
+        me = asyncio.current_task()  # close() may be called from a handler's task
+        tasks = [t for t in self._tasks if t is not me]
+        for t in tasks:
             t.cancel()
-        for t in list(self._tasks):
-            try:
-                await t
-            except BaseException:  # noqa: BLE001 - cancelled or failed, we are closing
-                pass
+        if tasks:
+            await asyncio.gather(*tasks, return_exceptions=True)
         for _, _, fut in self._waiters:
             if not fut.done():
                 fut.cancel()

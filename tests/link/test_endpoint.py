@@ -178,3 +178,18 @@ async def test_beacons_every_period(make_endpoints):
     gaps = [b - a for a, b in zip(times, times[1:])]
     assert all(0.7 < g < 1.6 for g in gaps), gaps
     assert GCS in agent.peers
+
+
+async def test_close_from_a_handler(make_endpoints):
+    gcs, (agent,), _ = await make_endpoints()
+    closed = asyncio.Event()
+
+    async def on_beacon(msg):
+        await gcs.close()
+        closed.set()
+
+    gcs.subscribe("ACW_AGENT_BEACON", on_beacon)
+    agent.send(codec.make("ACW_AGENT_BEACON", agent_id="uav_1"))
+    await asyncio.wait_for(closed.wait(), 5)
+    assert gcs.closed
+    gcs.send_to(codec.make("ACW_AGENT_BEACON"), agent.local_address)  # a closed endpoint sends nothing, quietly
