@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from acw import paths
@@ -25,10 +26,10 @@ def run(args: argparse.Namespace) -> int:
     try:
         path = generate_key(args.key, overwrite=args.force)
     except KeyError_ as e:
-        print(f"acw: error: {e}")
+        print(f"acw: error: {e}", file=sys.stderr)
         return 1
     except OSError as e:
-        print(f"acw: error: cannot write {args.key or paths.default_key_path()}: {e.strerror or e}")
+        print(f"acw: error: cannot write {args.key or paths.default_key_path()}: {e.strerror or e}", file=sys.stderr)
         return 1
     print(f"wrote a new signing key to {path}")
     return 0

@@ -19,7 +19,7 @@ def test_keygen_writes_a_private_32_byte_key(tmp_path, capsys):
     assert str(path) in capsys.readouterr().out
     first = path.read_bytes()
     assert main(["keygen", "--key", str(path)]) == 1  # never overwrites by accident
-    assert "--force" in capsys.readouterr().out and path.read_bytes() == first
+    assert "--force" in capsys.readouterr().err and path.read_bytes() == first
     path.chmod(0o644)
     assert main(["keygen", "--key", str(path), "--force"]) == 0
     assert path.read_bytes() != first and stat.S_IMODE(path.stat().st_mode) == 0o600
