@@ -190,3 +190,17 @@ async def test_task_intake_tool_to_gcs(make_endpoints, loss):
     task = big_inspection(120).task
     rid = await asyncio.wait_for(t.send_intake(GCS, task), 30)
     assert got == [((tool.sysid, tool.compid), rid, task)]
+
+
+async def test_parallel_queues_to_five_agents_on_one_port(make_endpoints):
+    gcs, agents, _ = await make_endpoints(agents=5, loss_up=0.3, loss_down=0.3, seed=5)
+    beacons(gcs, agents)
+    for a in agents:
+        await introduce(gcs, a)
+    g = ListTransfers(gcs)
+    got: dict[int, list] = {}
+    for a in agents:
+        ListTransfers(a).on_queue(lambda p, v, e, a=a: got.__setitem__(a.sysid, e))
+    queues = {a.sysid: queue_of(8, seed=a.sysid) for a in agents}
+    await asyncio.wait_for(asyncio.gather(*(g.send_queue((a.sysid, a.compid), 1, queues[a.sysid]) for a in agents)), 30)
+    assert got == queues  # each agent got its own queue, none a neighbour's
