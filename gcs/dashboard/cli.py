@@ -41,6 +41,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--timeout", type=positive_float, default=2.0, metavar="S",
                    help="wall seconds before the GCS counts as lost (default: %(default)s)")
     p.add_argument("--no-sim", action="store_true", help="hide the simulation controls (real vehicles)")
+    p.add_argument("--sim-host", default="127.0.0.1", metavar="HOST",
+                   help="host of the SITL stub for the simulation controls (default: %(default)s)")
     p.set_defaults(func=main)
 
 
@@ -55,6 +57,7 @@ def gcs_address(gcs: tuple[str, int] | None, fleet: Fleet | None) -> tuple[str, 
 
 async def run_dashboard_async(world: World, fleet: Fleet | None, *, gcs: tuple[str, int] | None = None,
                               key_path: Path | None = None, insecure: bool = False, sim: bool = True,
+                              sim_host: str = "127.0.0.1",
                               poll: float = 0.5, timeout: float = 2.0,
                               gcs_child: "GcsChild | None" = None) -> int:
     """Run the dashboard in the current event loop until the operator quits.
@@ -75,7 +78,7 @@ async def run_dashboard_async(world: World, fleet: Fleet | None, *, gcs: tuple[s
         except KeyError_ as e:
             die(str(e))
     source = GcsSource(host, port, key=key_path, insecure=insecure, timeout=timeout)
-    controls = StubSimControls(fleet, key=key) if sim and fleet is not None else None
+    controls = StubSimControls(fleet, key=key, host=sim_host) if sim and fleet is not None else None
 
     async def stop_child() -> None:
         if gcs_child is not None:
@@ -115,6 +118,7 @@ def main(args: argparse.Namespace) -> int:
                              port_offset=args.port_offset)
             await child.start()
         return await run_dashboard_async(world, fleet, gcs=(host, port), key_path=args.key, insecure=args.insecure,
-                                         sim=not args.no_sim, poll=args.poll, timeout=args.timeout, gcs_child=child)
+                                         sim=not args.no_sim, sim_host=args.sim_host, poll=args.poll,
+                                         timeout=args.timeout, gcs_child=child)
 
     return asyncio.run(run())

@@ -48,7 +48,12 @@ class BTView(Tree[BTNode]):
     def _label(self, node: BTNode) -> Text:
         st = self.state(node)
         t = Text(KIND_MARK.get(node.kind, ""), style="dim")
-        t.append(node.label(), style=NODE_STYLES[st])
+        label = node.label()
+        if node.reactive and label[:2] in ("? ", "→ "):
+            # Reactive control nodes are magenta in the thesis's figures (Fig. 4.2c).
+            t.append(label[:2], style="bold magenta")
+            label = label[2:]
+        t.append(label, style=NODE_STYLES[st])
         if st is not NodeState.IDLE:
             t.append(f"  {st.value}", style="dim")
         return t
