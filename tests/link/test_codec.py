@@ -160,3 +160,31 @@ def test_enum_conversions():
     for t in AcwType:
         assert codec.acw_type_from_wire(codec.acw_type_to_wire(t)) is t
     assert codec.acw_type_from_wire(mavlink.ACW_TYPE_UNKNOWN) is None
+
+
+def test_random_item_sequences_decode_or_raise_codec_error():
+    """Whatever items arrive, decoding gives entries or a CodecError, never anything else."""
+    for seed in range(300):
+        check_random_items(random.Random(seed))
+
+
+def check_random_items(rng: random.Random) -> None:
+    items = []
+    for _ in range(rng.randint(1, 6)):
+        name = rng.choice(["ACW_LIST_ENTRY", "ACW_LIST_WAYPOINTS", "ACW_LIST_AGENTS"])
+        cls = codec.message_class(name)
+        lengths = codec._field_lengths(cls)
+        values = {f: random_value(cls.fieldtypes[i], lengths[f], rng, f) for i, f in enumerate(cls.fieldnames)}
+        if rng.random() < 0.7:  # often plausible small numbers, to get past the first checks
+            for f in ("entry", "first", "task_wp_count", "assigned_wp_count", "agent_count", "wp_set"):
+                if f in values:
+                    values[f] = rng.randrange(3)
+            if "n" in values:
+                values["n"] = rng.randrange(12)
+            if "task_type" in values:
+                values["task_type"] = rng.randrange(6)
+        items.append(wire(codec.make(name, **values)))
+    try:
+        codec.items_to_entries(items)
+    except codec.CodecError:
+        pass
