@@ -140,8 +140,8 @@ class AckTracker:
 
                     raise PeerLost(f"peer {peer} silent for {ep.timings.loss_timeout:g} s, "
                                    f"{msg.get_type()} not acknowledged")
-                if peer is None and ep.clock.now() - start > ep.timings.loss_timeout and not any(
-                        p.alive for p in ep.peers.values()):
+                heard = max([start, *(p.last_seen for p in ep.peers.values())])
+                if peer is None and ep.clock.now() - heard > ep.timings.loss_timeout:
                     from acw.link.endpoint import PeerLost
 
                     raise PeerLost(f"no answer from {ep.remote} for {ep.timings.loss_timeout:g} s")
