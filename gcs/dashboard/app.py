@@ -62,6 +62,12 @@ class DashboardApp(App[None]):
         self.polls = 0
         self._last_error = ""
 
+    def check_action(self, action: str, parameters: tuple[object, ...]) -> bool | None:
+        """No simulation controls on real vehicles: their keys leave the footer."""
+        if action in ("set_battery", "toggle_link") and self.sim is None:
+            return False
+        return True
+
     # ------------------------------------------------------------------ layout
 
     def compose(self) -> ComposeResult:

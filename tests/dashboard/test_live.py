@@ -65,10 +65,11 @@ def select_agent(app: DashboardApp, agent: str) -> None:
 async def test_fleet_fills_with_five_agents(system):
     app = make_app(system)
     async with app.run_test(size=(120, 40)) as pilot:
-        await until(pilot, lambda: app.fleet.row_count == 5 and all(a.connected for a in app.snapshot.agents),
-                    what="five connected agents")
+        await until(pilot, lambda: app.fleet.row_count == 5 and all(
+            a.connected and a.battery is not None and a.position is not None for a in app.snapshot.agents),
+            what="five connected agents with telemetry")
         assert {a.id for a in app.snapshot.agents} == {"uav_1", "uav_2", "uav_3", "uav_4", "uav_5"}
-        assert all(a.battery is not None and a.position is not None for a in app.snapshot.agents)
+        assert [str(app.fleet.get_row(a)[1]) for a in ("uav_1", "uav_2", "uav_3")] == ["physical", "inspection", "safety"]
         assert "● GCS connected" in screen_text(app)
         await until(pilot, lambda: any("New Agent connected" in e.text for e in app.events.events), 10,
                     "the GCS's journal lines")
