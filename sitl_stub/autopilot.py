@@ -52,6 +52,7 @@ class Autopilot:
 
     def add_link(self, link: Link) -> None:
         self.links[link.name] = link
+        self._apply_faults()
 
     # ------------------------------------------------------------------ output
 
@@ -108,7 +109,7 @@ class Autopilot:
             v.params.put("SIM_CUT_FOR", 0.0)
             v.set_param("SIM_LINK_CUT", 0)
             self._event({"event": "link_restored", "vehicle": v.id, "why": "SIM_CUT_FOR elapsed"})
-        self._apply_faults()
+            self._apply_faults()
         while v.texts:
             sev, text = v.texts.pop(0)
             self.broadcast(tm.statustext(sev, text))

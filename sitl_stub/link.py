@@ -2,7 +2,8 @@
 
 PX4 SITL sends to a fixed address until the first datagram arrives from a peer, then
 replies go to that peer (DESIGN §2). The stub locks only on a datagram that carried a
-valid frame (signed, on a signed link), so noise from another port cannot hijack it.
+valid frame (signed, on a signed link) other than SIM_* parameter traffic, so noise from
+another port or a passing `acw sitl-ctl` cannot take the link.
 Faults (SIM_LINK_CUT, SIM_PKT_LOSS, SIM_LATENCY_MS) act on whole datagrams, both ways.
 While a link is cut it still obeys the SIM_* parameter protocol so a cut can be undone
 over MAVLink; those replies go only to the requester.

@@ -32,6 +32,7 @@ class Streams:
         self.interval = dict(DEFAULT_INTERVALS)
         # Vehicles start their streams at different phases so 100 heartbeats are not one burst.
         self.next_due = {mid: start + phase * iv for mid, iv in self.interval.items()}
+        self._next_any = min(self.next_due.values())  # cheap "nothing due" test every step
 
     def supports(self, msgid: int) -> bool:
         return msgid in DEFAULT_INTERVALS or msgid in OPTIONAL
@@ -47,6 +48,7 @@ class Streams:
         iv = DEFAULT_INTERVALS.get(msgid, 1.0) if interval_us == 0 else max(MIN_INTERVAL, interval_us / 1e6)
         self.interval[msgid] = iv
         self.next_due[msgid] = min(self.next_due.get(msgid, now), now + iv)
+        self._next_any = min(self._next_any, self.next_due[msgid])
         return True
 
     def get_interval_us(self, msgid: int) -> int:
@@ -54,6 +56,8 @@ class Streams:
         return -1 if iv is None else int(iv * 1e6)
 
     def due(self, now: float) -> list[int]:
+        if now < self._next_any:
+            return []
         out = []
         for mid, t in self.next_due.items():
             if now >= t:
@@ -62,4 +66,5 @@ class Streams:
                 # Keep the cadence, but never try to catch up a backlog (after a stall).
                 nt = t + iv
                 self.next_due[mid] = nt if nt > now else now + iv
+        self._next_any = min(self.next_due.values(), default=float("inf"))
         return out

@@ -35,6 +35,19 @@ _UINT16_MAX = 0xFFFF
 _NAN = float("nan")
 
 
+def geodetic(v: SimVehicle, origin: GeoOrigin, pos=None) -> tuple[float, float, float]:
+    """(lat, lon, alt) of the vehicle (or of pos), via pymap3d; cached while it stays put
+    (pymap3d costs ~0.3 ms a call: 100 idle vehicles would spend a third of the CPU here)."""
+    p = (v.pos[0], v.pos[1], v.pos[2]) if pos is None else tuple(pos)
+    cache = v.__dict__.setdefault("_geo_cache", {})
+    hit = cache.get(p)
+    if hit is None:
+        if len(cache) > 4:
+            cache.clear()
+        hit = cache[p] = origin.to_geodetic(p)
+    return hit
+
+
 def heartbeat(v: SimVehicle) -> mavlink.MAVLink_heartbeat_message:
     base = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | (mavlink.MAV_MODE_FLAG_SAFETY_ARMED if v.armed else 0)
     # PX4 also sets the auto/guided/stabilize bits for its auto modes; clients use custom_mode.
@@ -85,7 +98,7 @@ def extended_sys_state(v: SimVehicle) -> mavlink.MAVLink_extended_sys_state_mess
 
 
 def global_position_int(v: SimVehicle, origin: GeoOrigin, boot_ms: int) -> mavlink.MAVLink_global_position_int_message:
-    lat, lon, alt = origin.to_geodetic((v.pos[0], v.pos[1], v.pos[2]))
+    lat, lon, alt = geodetic(v, origin)
     rel = v.pos[2] - v.home[2]
     hdg = math.degrees(v.yaw) % 360 * 100
     return _enc.global_position_int_encode(
@@ -112,7 +125,7 @@ def _wrap(a: float) -> float:
 
 
 def home_position(v: SimVehicle, origin: GeoOrigin, time_usec: int) -> mavlink.MAVLink_home_position_message:
-    lat, lon, alt = origin.to_geodetic(v.home)
+    lat, lon, alt = geodetic(v, origin, v.home)
     e, n, u = v.home
     return _enc.home_position_encode(
         _i(lat * 1e7), _i(lon * 1e7), _i(alt * 1000), n, e, -u,
@@ -121,7 +134,7 @@ def home_position(v: SimVehicle, origin: GeoOrigin, time_usec: int) -> mavlink.M
 
 
 def gps_raw_int(v: SimVehicle, origin: GeoOrigin, time_usec: int) -> mavlink.MAVLink_gps_raw_int_message:
-    lat, lon, alt = origin.to_geodetic((v.pos[0], v.pos[1], v.pos[2]))
+    lat, lon, alt = geodetic(v, origin)
     speed = math.hypot(v.vel[0], v.vel[1])
     cog = math.degrees(math.atan2(v.vel[0], v.vel[1])) % 360 * 100 if speed > 0.1 else _UINT16_MAX
     return _enc.gps_raw_int_encode(

@@ -425,6 +425,11 @@ class SimVehicle:
         if self.dead:  # a dead battery stays dead until SIM_BAT_LEVEL replaces it
             self.charging, self.current_a = False, 0.0
             return
+        if not self.in_air and (self.armed or self.level >= 1.0):
+            # On the ground and nothing to charge: the level cannot change (fast path: most
+            # vehicles of a big fleet sit on their pads).
+            self.charging, self.current_a = False, 0.3 if self.armed else 0.1
+            return
         self.level, b = step_battery(
             p, self.level, dt, in_air=self.in_air and not self.dead, metres=self._metres,
             landed_disarmed=not self.in_air and not self.armed, on_pad=self.on_pad() is not None,

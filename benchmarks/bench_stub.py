@@ -1,0 +1,270 @@
+"""SITL stub benchmark (issue 2): `python -m benchmarks.bench_stub`.
+
+1. Scale at real time: how many vehicles one stub process keeps at 1x on one core, with
+   the default streams on both links (GCS link signed), and the CPU share per vehicle.
+2. Speed-up: the highest --speedup at which 5 vehicles keep sim time within 1 % of
+   K x wall time.
+
+Each trial runs the stub in a child process (`--trial`; single-threaded asyncio, so it uses
+at most one core; `--pin` pins it to CPU 0); this process is the other end of every link: it
+drains all the GCS and API ports and counts the heartbeats. "Keeps up" means sim time stayed
+within 1 % of K x wall over the whole run and the streams
+really arrived (>= 99 % of the heartbeats due in the window). Ports use offset 30000,
+outside the range tests allocate (1000..14000).
+
+Results are printed and written to docs/bench/stub.md (unless --no-write).
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import json
+import os
+import platform
+import selectors
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from datetime import datetime, timezone
+from pathlib import Path
+
+OUT = Path(__file__).resolve().parent.parent / "docs" / "bench" / "stub.md"
+PORT_OFFSET = 30000
+WARMUP = 1.5  # wall seconds before measuring
+
+
+# ---------------------------------------------------------------------------- child: the stub
+
+
+def _runqueue_wait() -> float:
+    """Seconds this process spent runnable but waiting for a CPU (Linux schedstat), or NaN."""
+    try:
+        return int(Path("/proc/self/schedstat").read_text().split()[1]) / 1e9
+    except (OSError, IndexError, ValueError):
+        return float("nan")
+
+
+def _pin(cpu: int) -> None:
+    try:
+        os.sched_setaffinity(0, {cpu % os.cpu_count()})
+    except (AttributeError, OSError):
+        pass
+
+
+async def _trial(n: int, speedup: float, seconds: float, key_path: str) -> dict:
+    from acw.config import load_world, synthetic_fleet
+    from sitl_stub.server import Stub, StubConfig
+
+    world = load_world()
+    fleet = synthetic_fleet(world, n, PORT_OFFSET)
+    key = Path(key_path).read_bytes()
+    async with Stub(StubConfig(world, fleet, key=key, speedup=speedup, bind_host="127.0.0.1")) as stub:
+        def sent() -> int:
+            return sum(link.stats.tx_frames for ap in stub.autopilots for link in ap.links.values())
+
+        await asyncio.sleep(WARMUP)
+        print("measure", flush=True)  # the far end counts heartbeats between these two lines
+        s0, w0, c0, tx0, q0 = stub.sim_time, time.monotonic(), time.process_time(), sent(), _runqueue_wait()
+        max_lag = 0.0
+        end = w0 + seconds
+        while time.monotonic() < end:
+            await asyncio.sleep(0.05)
+            max_lag = max(max_lag, stub.lag)
+        s1, w1, c1, q1 = stub.sim_time, time.monotonic(), time.process_time(), _runqueue_wait()
+        print("stop", flush=True)
+        tx = sent() - tx0
+        errors = sum(link.stats.errors for ap in stub.autopilots for link in ap.links.values())
+        # Over the whole run, from the sim clock's start: sim time vs K x wall.
+        total_ratio = stub.sim_time / stub.clock.now()
+    return {"n": n, "speedup": speedup, "sim": s1 - s0, "wall": w1 - w0, "cpu": c1 - c0, "max_lag": max_lag,
+            "tx_frames": tx, "errors": errors, "total_ratio": total_ratio, "waited": q1 - q0}
+
+
+# ---------------------------------------------------------------------------- parent: the far end
+
+
+def _sinks(n: int) -> list[socket.socket]:
+    from acw.config import load_world, synthetic_fleet
+
+    fleet = synthetic_fleet(load_world(), n, PORT_OFFSET)
+    ports = [fleet.gcs_port] + [v.api_port for v in fleet.vehicles]
+    socks = []
+    for p in ports:
+        s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
+        s.bind(("127.0.0.1", p))
+        s.setblocking(False)
+        socks.append(s)
+    return socks
+
+
+def run_trial(n: int, speedup: float, seconds: float, key_path: str, pin: bool) -> dict:
+    socks = _sinks(n)
+    sel = selectors.DefaultSelector()
+    for s in socks:
+        sel.register(s, selectors.EVENT_READ)
+    cmd = [sys.executable, "-m", "benchmarks.bench_stub", "--trial", str(n), "--speedup", str(speedup),
+           "--seconds", str(seconds), "--key", key_path] + (["--pin"] if pin else [])
+    child = subprocess.Popen(cmd, stdout=subprocess.PIPE)
+    assert child.stdout is not None
+    os.set_blocking(child.stdout.fileno(), False)
+    sel.register(child.stdout, selectors.EVENT_READ)
+    heartbeats = 0
+    counting = False
+    out = b""
+    try:
+        while True:
+            for key, _ in sel.select(0.2):
+                f = key.fileobj
+                if f is child.stdout:
+                    chunk = child.stdout.read() or b""
+                    out += chunk
+                    counting = b"measure" in out and b"stop" not in out
+                    if not chunk and child.poll() is not None:
+                        raise StopIteration
+                    continue
+                while True:
+                    try:
+                        data = f.recv(65536)
+                    except BlockingIOError:
+                        break
+                    # MAVLink 2 frame, message id 0 (HEARTBEAT) in bytes 7..9.
+                    if counting and len(data) > 10 and data[0] == 0xFD and data[7] == 0 and data[8] == 0 and data[9] == 0:
+                        heartbeats += 1
+            if child.poll() is not None and b"}" in out:
+                break
+    except StopIteration:
+        pass
+    finally:
+        child.wait()
+        for s in socks:
+            s.close()
+    res = json.loads(out.decode().strip().splitlines()[-1])
+    res["heartbeats"] = heartbeats
+    res["heartbeats_due"] = 2 * n * res["sim"]  # 1 Hz of sim time on two links
+    res["ratio"] = res["total_ratio"]
+    res["cpu_share"] = res["cpu"] / res["wall"]
+    res["wait_share"] = res["waited"] / res["wall"]
+    res["delivered"] = heartbeats / res["heartbeats_due"] if res["heartbeats_due"] else 0.0
+    res["ok"] = res["ratio"] >= 0.99 and res["delivered"] >= 0.99 and res["errors"] == 0
+    return res
+
+
+HEAD = ("| vehicles | speedup | sim/(K·wall) | max lag (sim) | CPU (of one core) | CPU per vehicle | waited for a CPU "
+        "| frames sent/s | heartbeats arrived | keeps up |\n|---|---|---|---|---|---|---|---|---|---|")
+
+
+def _fmt(r: dict) -> str:
+    return (f"| {r['n']} | {r['speedup']:g} | {r['ratio'] * 100:.1f}% | {r['max_lag']:.2f} s | {r['cpu_share'] * 100:.0f}% "
+            f"| {r['cpu_share'] * 100 / r['n']:.2f}% | {r['wait_share'] * 100:.0f}% | {r['tx_frames'] / r['wall'] / 1000:.1f}k | "
+            f"{r['delivered'] * 100:.1f}% | {'yes' if r['ok'] else 'no'} |")
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--trial", type=int, help=argparse.SUPPRESS)
+    ap.add_argument("--speedup", type=float, default=1.0, help=argparse.SUPPRESS)
+    ap.add_argument("--seconds", type=float, default=10.0, help="wall seconds measured per trial (default: %(default)s)")
+    ap.add_argument("--key", help=argparse.SUPPRESS)
+    ap.add_argument("--vehicles", default="50,100,150,200,300,400", help="vehicle counts at 1x (default: %(default)s)")
+    ap.add_argument("--speedups", default="10,20,40,60,80,120,160", help="speed-ups with 5 vehicles (default: %(default)s)")
+    ap.add_argument("--no-write", action="store_true", help="print only")
+    ap.add_argument("--pin", action="store_true", help="pin the stub process to CPU 0 (default: the OS picks one core)")
+    args = ap.parse_args()
+    if args.trial:
+        if args.pin:
+            _pin(0)
+        print(json.dumps(asyncio.run(_trial(args.trial, args.speedup, args.seconds, args.key))), flush=True)
+        return 0
+
+    from acw.link.keys import generate_key
+
+    tmp = tempfile.mkdtemp(prefix="bench_stub_")
+    key_path = str(generate_key(Path(tmp) / "signing.key"))
+    head = HEAD
+    scale = []
+    print(head)
+    for n in [int(x) for x in args.vehicles.split(",")]:
+        r = run_trial(n, 1.0, args.seconds, key_path, args.pin)
+        scale.append(r)
+        print(_fmt(r), flush=True)
+        if not r["ok"]:
+            break
+    speed = []
+    for k in [float(x) for x in args.speedups.split(",")]:
+        r = run_trial(5, k, args.seconds, key_path, args.pin)
+        speed.append(r)
+        print(_fmt(r), flush=True)
+        if not r["ok"]:
+            break
+    best_n = max((r["n"] for r in scale if r["ok"]), default=0)
+    best_k = max((r["speedup"] for r in speed if r["ok"]), default=0)
+    print(f"\nvehicles at 1x: {best_n}; speed-up with 5 vehicles: {best_k:g}")
+    if not args.no_write:
+        write(scale, speed, best_n, best_k, " ".join(sys.argv[1:]))
+    return 0
+
+
+def _capacity(scale: list[dict]) -> str:
+    ok = [r for r in scale if r["ok"]] or scale
+    if not ok:
+        return ""
+    r = max(ok, key=lambda r: r["n"])
+    per = r["cpu_share"] / r["n"]
+    return (f"; at {r['n']} vehicles that is {per * 100:.2f} % of a core each, so a core of its own would carry "
+            f"about {int(1 / per)} vehicles (extrapolated, not measured)") if per > 0 else ""
+
+
+def write(scale: list[dict], speed: list[dict], best_n: int, best_k: float, argv: str) -> None:
+    import pymavlink
+
+    cpu = "unknown CPU"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    try:
+        load = os.getloadavg()[0]
+    except OSError:
+        load = float("nan")
+    head = HEAD
+    text = f"""# SITL stub benchmark
+
+- date: {datetime.now(timezone.utc):%Y-%m-%d %H:%M} UTC
+- machine: {cpu}, {os.cpu_count()} CPUs, {platform.system()} {platform.release()}, Python {platform.python_version()}; load average {load:.1f} at the end (the machine is shared with other jobs while measured)
+- command: `python -m benchmarks.bench_stub {argv}`
+- pymavlink {getattr(pymavlink, '__version__', '?')}; the stub is one single-threaded process (at most one core); the far end (draining every port, counting heartbeats) is another
+- streams per vehicle and link (sim Hz): HEARTBEAT, SYS_STATUS, BATTERY_STATUS, EXTENDED_SYS_STATE, GPS_RAW_INT, VFR_HUD 1; GLOBAL_POSITION_INT, LOCAL_POSITION_NED, ATTITUDE 5; HOME_POSITION 0.5; GPS_GLOBAL_ORIGIN 0.1 — about 21.6 frames/s per link, 43 per vehicle; GCS link signed
+- physics: 50 steps per sim second for every vehicle; vehicles idle on their pads (flying costs about the same: the streams dominate)
+
+"Keeps up" = sim time within 1 % of K × wall over the whole run ("sim/(K·wall)", from the sim clock's start to the end of the measured window), at least 99 % of the heartbeats due in the measured window (after a warm-up) arrived at the far end, and no handler errors. "max lag" is the largest sim-time backlog seen in the window (stalls of the shared machine show there).
+
+## Vehicles at real time (1x) on one core
+
+{head}
+{chr(10).join(_fmt(r) for r in scale)}
+
+**{best_n} vehicles** kept real time (target ≥ 100). The CPU share per vehicle is the stub process's CPU time over wall time, divided by the vehicle count{_capacity(scale)}. "waited for a CPU" is the share of wall time the stub was runnable but not running (Linux schedstat run delay): the machine is shared, and when that share is high the stub falls behind for want of a CPU, not for want of speed.
+
+## Speed-up with 5 vehicles
+
+{head}
+{chr(10).join(_fmt(r) for r in speed)}
+
+**Speed-up {best_k:g}** kept sim time within 1 % of K × wall with 5 vehicles (target ≥ 20).
+
+When the CPU cannot keep up, the stub does at most 50 catch-up steps per wake-up and lets sim time fall behind (reported as `lag`, and "behind by" in the status table) instead of skipping physics.
+"""
+    OUT.parent.mkdir(parents=True, exist_ok=True)
+    OUT.write_text(text)
+    print(f"wrote {OUT}")
+
+
+if __name__ == "__main__":
+    sys.exit(main())
