@@ -21,6 +21,7 @@ from __future__ import annotations
 import asyncio
 import inspect
 import logging
+import os
 import random
 import socket
 from dataclasses import dataclass, field, fields as dc_fields
@@ -111,7 +112,7 @@ class Endpoint:
 
     def __init__(self, *, sysid: int, compid: int, signing_key: bytes | None,
                  clock: SimClock | None = None, timings: LinkTimings | None = None,
-                 tlog: str | None = None, accept_unsigned: Callable[[int, int, int], bool] | None = None,
+                 tlog: "str | os.PathLike[str] | None" = None, accept_unsigned: Callable[[int, int, int], bool] | None = None,
                  name: str = "") -> None:
         """`signing_key=None` means insecure (send unsigned, accept unsigned).
         `accept_unsigned(sysid, compid, msgid)` may let some unsigned frames in while signing is on
