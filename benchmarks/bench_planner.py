@@ -56,7 +56,9 @@ def time_plans(world, config, n_agents: int, n_tasks: int, instances: int, repea
             plan(held, policy)
             again.append((time.perf_counter() - t0) * 1e3)
             cpu.append((time.thread_time() - c0) * 1e3)
-        pending += len(p.pending)
+        # Unserved: pending, or queued but dropped by the replay (battery, after a monitor).
+        dropped = {st.task_id for st in p.timeline if st.dropped} - {st.task_id for st in p.timeline if not st.dropped}
+        pending += len(p.pending) + len(dropped)
     return first, again, cpu, pending / instances
 
 
@@ -139,9 +141,11 @@ def main(argv: list[str] | None = None) -> int:
         "## Replan time (ms)",
         "",
         "Wall-clock time of `plan()`, and the CPU time of the planning thread over both (the machine's",
-        "other jobs inflate wall-clock p99s; the CPU time is what the planner itself costs).",
+        "other jobs inflate wall-clock times; the CPU time is what the planner itself costs).",
+        "*Unserved*: tasks left pending, or queued but dropped by the replay (the battery cannot do",
+        "them, or they sit behind a monitoring task that never ends).",
         "",
-        "| agents × tasks | policy | first plan median | first plan p99 | replan median | replan p99 | CPU median | CPU p99 | target | pending / plan |",
+        "| agents × tasks | policy | first plan median | first plan p99 | replan median | replan p99 | CPU median | CPU p99 | target | unserved tasks / plan |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for n_agents, n_tasks, policy, target, first, again, cpu, pend in rows:
