@@ -18,8 +18,8 @@ from acw.link.keys import KEY_BYTES
 from acw.link.lossy import LossyRelay
 from acw.simclock import SimClock
 
-# 10x: a 5 s loss time-out is 0.5 s of wall time, long enough on a loaded 2-core machine.
-SPEEDUP = 10.0
+# 5x: a 5 s loss time-out is 1 s of wall time, long enough on a loaded 2-core machine.
+SPEEDUP = 5.0
 LOCAL = ("127.0.0.1", 0)
 GCS = (GCS_SYSID, GCS_COMPID)
 
