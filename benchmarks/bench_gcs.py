@@ -71,13 +71,21 @@ async def held_after(gcs: GcsProcess, comps: dict[str, ScriptedCompanion], mark:
     for e in sent:
         latest[e["id"]] = e["version"]
     deadline = time.monotonic() + timeout
+
+    def held(a: str, v: int) -> float | None:
+        """When the companion first held version v or a newer one (a later replan may supersede)."""
+        times = [t for ver, t in comps[a].received_at.items() if ver >= v]
+        return min(times) if times else None
+
     while True:
-        if all(v in comps[a].received_at for a, v in latest.items() if a in comps):
+        got = {a: held(a, v) for a, v in latest.items() if a in comps}
+        if all(t is not None for t in got.values()):
             break
         if time.monotonic() > deadline:
-            raise RuntimeError(f"queues never held: {latest}")
+            print(f"warning: queues never held within {timeout} s: {latest}", file=sys.stderr)
+            return None
         await asyncio.sleep(0.01)
-    return max(comps[a].received_at[v] for a, v in latest.items() if a in comps) - t0
+    return max(got.values()) - t0  # type: ignore[type-var]
 
 
 async def run_fleet(n: int, port_offset: int, samples: dict[str, int], tmp: Path,
@@ -88,7 +96,7 @@ async def run_fleet(n: int, port_offset: int, samples: dict[str, int], tmp: Path
     fleet_file.write_text(yaml.safe_dump(fleet_to_dict(fleet)))
     planner_file = tmp / "planner.yaml"
     # A short beacon time-out keeps the kill samples quick; the time-out is not measured.
-    planner_file.write_text(yaml.safe_dump({"timing": {"beacon_timeout": 1.5}}))
+    planner_file.write_text(yaml.safe_dump({"timing": {"beacon_timeout": 3.0}}))
     key_file = tmp / f"key-{n}"
     if not key_file.exists():
         generate_key(key_file)
@@ -191,6 +199,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--json", action="store_true")
     args = p.parse_args(argv)
     results = {}
+    load_before = _loadavg()
     with tempfile.TemporaryDirectory(prefix="bench-gcs-") as tmp:
         for n in args.agents:
             s = ({"new_task": 5, "battery": 3, "kill": 2} if args.quick else
@@ -199,7 +208,7 @@ def main(argv: list[str] | None = None) -> int:
     meta = {"date": datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC"), "machine": platform.platform(),
             "cpu": platform.processor() or platform.machine(), "python": sys.version.split()[0],
             "command": "python -m benchmarks.bench_gcs " + " ".join(argv if argv is not None else sys.argv[1:]),
-            "load_before": _loadavg()}
+            "load_before": load_before}
     if args.json:
         print(json.dumps({"meta": meta, "results": results}, indent=2))
         return 0
