@@ -101,6 +101,16 @@ def _sinks(n: int) -> list[socket.socket]:
     return socks
 
 
+def _count_heartbeats(data: bytes) -> int:
+    """HEARTBEATs in a datagram of MAVLink 2 frames (the stub packs several per datagram)."""
+    n = i = 0
+    while i + 10 <= len(data) and data[i] == 0xFD:
+        if data[i + 7] == 0 and data[i + 8] == 0 and data[i + 9] == 0:
+            n += 1
+        i += 12 + data[i + 1] + (13 if data[i + 2] & 1 else 0)
+    return n
+
+
 def run_trial(n: int, speedup: float, seconds: float, key_path: str, pin: bool) -> dict:
     socks = _sinks(n)
     sel = selectors.DefaultSelector()
@@ -131,9 +141,8 @@ def run_trial(n: int, speedup: float, seconds: float, key_path: str, pin: bool) 
                         data = f.recv(65536)
                     except BlockingIOError:
                         break
-                    # MAVLink 2 frame, message id 0 (HEARTBEAT) in bytes 7..9.
-                    if counting and len(data) > 10 and data[0] == 0xFD and data[7] == 0 and data[8] == 0 and data[9] == 0:
-                        heartbeats += 1
+                    if counting:
+                        heartbeats += _count_heartbeats(data)
             if child.poll() is not None and b"}" in out:
                 break
     except StopIteration:

@@ -123,6 +123,7 @@ class Autopilot:
                     msg = self._cache[mid] = self._build(mid)
                 if msg is not None:
                     link.send(msg)
+            link.flush()
 
     def _event(self, e: dict) -> None:
         self.on_event(e)

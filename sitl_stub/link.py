@@ -25,6 +25,7 @@ from sitl_stub.signing import Verifier, refresh_outgoing, setup_outgoing
 log = logging.getLogger("acw.sitl")
 
 Addr = tuple[str, int]
+DATAGRAM_MAX = 1400  # bytes of queued frames per datagram (under a 1500-byte MTU, as PX4)
 Handler = Callable[[object, "Link", Addr, bool], None]
 
 
@@ -43,7 +44,8 @@ class LinkStats:
     rx_rejected: int = 0  # unsigned / bad signature / replayed on a signed link
     rx_dropped: int = 0  # by fault injection
     tx_frames: int = 0
-    tx_dropped: int = 0
+    tx_datagrams: int = 0  # per destination
+    tx_dropped: int = 0  # datagrams dropped by fault injection
     errors: int = 0  # handler exceptions (should stay 0)
 
 
@@ -72,6 +74,8 @@ class Link(asyncio.DatagramProtocol):
         if self.key:
             setup_outgoing(self.tx, self.key, self.link_id)
         self.on_lock: Callable[[Link, Addr], None] | None = None
+        self._pending: list[bytes] = []
+        self._pending_len = 0
 
     # ------------------------------------------------------------------ asyncio
 
@@ -104,7 +108,9 @@ class Link(asyncio.DatagramProtocol):
         return [first] + [o for o in self.outs if o != first]
 
     def send(self, msg, reply_to: Addr | None = None, bypass: bool = False) -> None:
-        """Pack once and send to the partner (or default), the --out peers, and reply_to."""
+        """Pack once. Streamed traffic (no reply_to) is queued and leaves with `flush()` at the
+        end of the sim step, several frames per datagram as PX4 does on UDP; answers
+        (reply_to) leave at once, to the partner (or default), the --out peers and reply_to."""
         if self.transport is None:
             return
         try:
@@ -119,17 +125,34 @@ class Link(asyncio.DatagramProtocol):
             if reply_to:
                 self.transport.sendto(data, reply_to)
             return
+        if reply_to is None:
+            if self._pending_len + len(data) > DATAGRAM_MAX:
+                self.flush()
+            self._pending.append(data)
+            self._pending_len += len(data)
+            return
         dests = self.destinations()
-        if reply_to and reply_to not in dests:
+        if reply_to not in dests:
             dests.append(reply_to)
+        self._emit(data, dests)
+
+    def flush(self) -> None:
+        if self._pending:
+            data = b"".join(self._pending)
+            self._pending.clear()
+            self._pending_len = 0
+            self._emit(data, self.destinations())
+
+    def _emit(self, data: bytes, dests: list[Addr]) -> None:
         f = self.fault
         for d in dests:
             if f.cut or (f.loss and self.rng.random() < f.loss):
                 self.stats.tx_dropped += 1
             elif f.delay > 0:
                 asyncio.get_running_loop().call_later(f.delay, self._sendto, data, d)
-            else:
+            elif self.transport is not None:
                 self.transport.sendto(data, d)
+            self.stats.tx_datagrams += 1
 
     def _sendto(self, data: bytes, dest: Addr) -> None:
         if self.transport is not None:

@@ -35,6 +35,7 @@ log = logging.getLogger("acw.sitl")
 DT = 0.02  # sim seconds per physics step (50 Hz)
 MAX_CATCHUP = 50  # steps per wake-up before yielding to I/O
 MIN_SLEEP = 0.002  # wall seconds: do several steps per wake-up at high speedups
+IDLE_EVERY = 10  # idle vehicles are stepped every 10th step (5 Hz of sim time)
 OFFBOARD_WALL_ALLOWANCE = 0.5  # wall seconds of setpoint silence always tolerated (see SimVehicle)
 
 
@@ -85,6 +86,7 @@ class Stub:
         self._task: asyncio.Task | None = None
         self._tick_event = asyncio.Event()
         self.steps = 0
+        self._step_index = 0
         self.lag = 0.0
         self.started_wall = 0.0
 
@@ -193,8 +195,15 @@ class Stub:
             n = 0
             while self.sim_time + dt <= target and n < MAX_CATCHUP:
                 t = self.sim_time + dt
-                for ap in aps:
-                    ap.vehicle.step(dt, t)
+                self._step_index += 1
+                slot = self._step_index % IDLE_EVERY
+                for i, ap in enumerate(aps):
+                    v = ap.vehicle
+                    # Vehicles sitting disarmed on the ground only need their battery advanced:
+                    # step them at 1/IDLE_EVERY of the rate (staggered), with the elapsed dt.
+                    if v.armed or v.in_air or i % IDLE_EVERY == slot:
+                        v.step(t - v.stepped_at, t)
+                        v.stepped_at = t
                 self.sim_time = t
                 for ap in aps:
                     ap.tick(t)

@@ -70,6 +70,7 @@ class SimVehicle:
     # Clients stream setpoints at a wall-clock rate (MAVSDK: 20 Hz), so under --speedup K the
     # loss timeout is never shorter than this many sim seconds (the server sets 0.5 s × K).
     min_loss_time: float = 0.0
+    stepped_at: float = 0.0  # sim time of the last step (the server steps idle vehicles less often)
     events: list[dict[str, Any]] = field(default_factory=list)
     texts: list[tuple[int, str]] = field(default_factory=list)
     _rtl_phase: str = ""

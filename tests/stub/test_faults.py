@@ -64,11 +64,11 @@ async def test_packet_loss_and_latency(world, fleet, key, gcs):
             await gcs.wait_for(lambda m: m.get_type() == "HEARTBEAT", 5)
             link = stub.link(v.id, "gcs")
             await ctl.set(v, "SIM_PKT_LOSS", 50)
-            before = (link.stats.tx_frames, link.stats.tx_dropped)
+            before = (link.stats.tx_datagrams, link.stats.tx_dropped)
             await stub.run_for(10)
-            sent = link.stats.tx_frames - before[0]
+            sent = link.stats.tx_datagrams - before[0]
             dropped = link.stats.tx_dropped - before[1]
-            assert 0.35 < dropped / sent < 0.65
+            assert sent > 50 and 0.3 < dropped / sent < 0.7
             await ctl.set(v, "SIM_PKT_LOSS", 0)
             await ctl.set(v, "SIM_LATENCY_MS", 3000)  # 3 sim s = 0.3 s wall at 10x, each way
             gcs.drain()

@@ -169,3 +169,58 @@ async def test_control_client_sets_many_at_once(world, fleet, key, gcs):
             results = await asyncio.gather(*(c.set(v, "SIM_PKT_LOSS", 10.0 * v.sysid) for v in fleet.vehicles))
         assert results == [10.0 * v.sysid for v in fleet.vehicles]
         assert stub.link("uav_3", "api").fault.loss == pytest.approx(0.3)
+
+
+async def test_partner_locking_and_out(world, fleet, key, port_offset):
+    """Before any peer speaks the GCS link sends to the fleet's GCS port (and --out); the first
+    valid frame from a peer fixes where it sends from then on, as PX4 does."""
+    default = await GcsSocket.open(fleet.gcs_port, key)
+    extra = await GcsSocket.open(0, key)
+    peer = await GcsSocket.open(0, key, link_id=9)
+    out_port = extra.transport.get_extra_info("sockname")[1]
+    try:
+        async with running_stub(world, fleet, key=key, vehicles=1, outs=[("127.0.0.1", out_port)]) as stub:
+            v = fleet.vehicles[0]
+            await default.wait_for(lambda m: m.get_type() == "HEARTBEAT", 5)
+            await extra.wait_for(lambda m: m.get_type() == "HEARTBEAT", 5)
+            # Garbage and unsigned frames do not lock the link; a SIM_* control read neither.
+            peer.send_raw(b"\xfd\x09garbage", v.stub_gcs_port)
+            peer.send(peer.tx.param_request_read_encode(v.sysid, 1, b"SIM_BAT_MODE", -1), v)
+            await peer.wait_for(lambda m: m.get_type() == "PARAM_VALUE", 5)
+            assert stub.link(v.id, "gcs").partner is None
+            peer.send(peer.tx.heartbeat_encode(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0), v)
+            await stub.wait_until(lambda: stub.link(v.id, "gcs").partner is not None, 5)
+            assert stub.link(v.id, "gcs").partner[1] == peer.transport.get_extra_info("sockname")[1]
+            await peer.wait_for(lambda m: m.get_type() == "HEARTBEAT", 5)
+            await extra.wait_for(lambda m: m.get_type() == "HEARTBEAT", 5)  # --out keeps getting it
+            # The --out peer can command the vehicle too.
+            assert await extra.command(v, M.MAV_CMD_COMPONENT_ARM_DISARM, 1) == M.MAV_RESULT_ACCEPTED
+            default.drain()
+            await stub.run_for(3.0)
+            assert not [m for m in default.drain() if m.get_type() == "HEARTBEAT"]  # no longer its partner
+    finally:
+        for s in (default, extra, peer):
+            s.close()
+
+
+async def test_set_message_interval_per_link(world, fleet, key, gcs):
+    async with running_stub(world, fleet, key=key, vehicles=1) as stub:
+        v = fleet.vehicles[0]
+        assert await gcs.command(v, M.MAV_CMD_SET_MESSAGE_INTERVAL, M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 50_000) == 0
+        assert stub.autopilot(v.id).streams["gcs"].get_interval_us(33) == 50_000
+        assert stub.autopilot(v.id).streams["api"].get_interval_us(33) == 200_000  # the API link keeps its own
+        gcs.drain()
+        t0 = stub.sim_time
+        times = []
+        await gcs.wait_for(lambda m: m.get_type() == "GLOBAL_POSITION_INT" and (times.append(m.time_boot_ms) or len(times) >= 41), 10)
+        span = (times[-1] - times[0]) / 1000.0
+        assert span == pytest.approx(2.0, abs=0.1)  # 20 Hz of sim time
+        assert await gcs.command(v, M.MAV_CMD_SET_MESSAGE_INTERVAL, M.MAVLINK_MSG_ID_HEARTBEAT, -1) == 0
+        await stub.run_for(0.1)
+        gcs.drain()
+        await stub.run_for(3.0)
+        assert not [m for m in gcs.drain() if m.get_type() == "HEARTBEAT"]
+        assert await gcs.command(v, M.MAV_CMD_SET_MESSAGE_INTERVAL, 0, 0) == 0
+        await gcs.wait_for(lambda m: m.get_type() == "HEARTBEAT", 5)
+        assert await gcs.command(v, M.MAV_CMD_SET_MESSAGE_INTERVAL, 12345, 1000) == M.MAV_RESULT_UNSUPPORTED
+        assert t0 >= 0

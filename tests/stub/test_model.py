@@ -299,3 +299,17 @@ def test_message_intervals():
     assert s.set_interval(33, -1, 1.0) and 33 not in s.due(5.0) and s.get_interval_us(33) == -1
     assert s.set_interval(33, 0, 5.0) and s.get_interval_us(33) == 200_000
     assert not s.set_interval(9999, 1000, 5.0)
+
+
+def test_fleet_extension_with_synthetic_vehicles(world):
+    from acw.config import load_fleet, with_port_offset
+    from sitl_stub.server import fleet_vehicles
+
+    fleet = with_port_offset(load_fleet(world=world), 2000)
+    vs = fleet_vehicles(world, fleet, 12)
+    assert [v.id for v in vs[:5]] == fleet.ids() and len(vs) == 12
+    assert [v.sysid for v in vs] == list(range(1, 13))
+    assert len({v.api_port for v in vs}) == 12 and fleet.gcs_port not in {v.api_port for v in vs}
+    assert vs[11].api_port == 24540 + 11 + 2000 and vs[11].stub_gcs_port == 18570 + 11 + 2000
+    assert len({v.start for v in vs}) == 12  # nobody starts on top of another
+    assert [v.id for v in fleet_vehicles(world, fleet, 2)] == ["uav_1", "uav_2"]
