@@ -143,7 +143,7 @@ def balanced_split(
     out: list[tuple[Vec3, ...]] = [()] * k
     for a, i, j, rev in best[2]:
         seg = tour[i : j + 1]
-        out[a] = order_route(starts[a][0], seg[::-1] if rev else seg)
+        out[a] = tuple(seg[::-1] if rev else seg)  # the tour is already short: keep its order
     return out
 
 
