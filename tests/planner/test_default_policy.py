@@ -170,3 +170,13 @@ def test_more_agents_than_pads_never_share_a_planned_pad(world, planner_config):
     used = [(aid, e.task.pad) for aid, q in p.queues.items() for e in q if e.type is TaskType.RECHARGE]
     assert used and all(pads[aid] == pad for aid, pad in used)
     assert len({pad for _, pad in used}) == len(used)
+
+
+def test_run_time_human_positions_move_the_slots(world, planner_config):
+    task = Task("m", TaskType.MONITOR, human="human_target_1", distance=2.0, number=1)
+    base = Snapshot((agent(1),), (task,), world, planner_config)
+    moved = replace(base, humans={"human_target_1": (30.0, 30.0, 1.8)})
+    for policy in ("thesis", "default"):
+        a, b = plan(base, policy), plan(moved, policy)
+        assert a.timeline[0].end != b.timeline[0].end
+        assert b.timeline[0].end[:2] == (32.0, 30.0)  # slot 0 faces east, 2 m away
