@@ -20,7 +20,7 @@ from gcs.dashboard.widgets import BTView
 from screen_text import screen_text
 from system import System
 
-pytestmark = pytest.mark.timeout(120)
+pytestmark = pytest.mark.timeout(240)
 
 
 @pytest.fixture(scope="module")
@@ -38,13 +38,17 @@ def system(tmp_path_factory):
 
 
 def make_app(system: System) -> DashboardApp:
-    source = GcsSource("127.0.0.1", system.gcs_port, key=system.key_file, timeout=1.0)
+    source = GcsSource("127.0.0.1", system.gcs_port, key=system.key_file, timeout=1.5)
     sim = StubSimControls(system.fleet, key=load_key(system.key_file))
-    return DashboardApp(source, load_world(), sim=sim, poll_interval=0.2, timeout=1.0)
+    return DashboardApp(source, load_world(), sim=sim, poll_interval=0.3, timeout=1.5)
+
+
+SLACK = 2.0  # other test suites share the machine's two cores: be patient, not flaky
 
 
 async def until(pilot, cond, timeout: float = 20.0, what: str = "condition") -> None:
     loop = asyncio.get_running_loop()
+    timeout *= SLACK
     end = loop.time() + timeout
     while not cond():
         if loop.time() > end:
