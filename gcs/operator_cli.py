@@ -11,6 +11,7 @@ import argparse
 import asyncio
 import json
 import math
+import os
 import sys
 from pathlib import Path
 from typing import Any
@@ -165,7 +166,11 @@ def _run(args: argparse.Namespace, fn: Any) -> int:
             print(f"acw: {e}", file=sys.stderr)
             return EXIT_USAGE
 
-    return asyncio.run(go())
+    try:
+        return asyncio.run(go())
+    except BrokenPipeError:  # `acw status --json | head`
+        sys.stdout = open(os.devnull, "w")
+        return 0
 
 
 def _answer(reply: Any) -> int:
