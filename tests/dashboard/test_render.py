@@ -126,6 +126,7 @@ async def test_form_validates_as_you_type_and_shows_answer(fake, make_app):
         await pilot.press("end", "2")  # typed: the check follows every key
         await pilot.pause(0.1)
         assert "outside the world's bounds" in str(form.query_one("#check").render())
+        assert wps.has_class("-invalid") and not form.query_one("#id").has_class("-invalid")
         await pilot.press("home", "right", "right", "right", "right", "right", "right", "right", "delete")
         await pilot.pause(0.1)
         assert wps.value == "0,0,2; 9,0,2"

@@ -20,6 +20,16 @@ from gcs.dashboard.source import SourceError
 FIELD_IDS = ("id", "waypoints", "human", "distance", "number", "tool")
 
 
+def _field_of(reason: str) -> str:
+    """Which field a validation reason is about (to mark it red)."""
+    r = reason.lower()
+    for key, fid in (("waypoint", "waypoints"), ("distance", "distance"), ("number", "number"),
+                     ("tool", "tool"), ("human", "human"), ("task id", "id")):
+        if key in r:
+            return fid
+    return ""
+
+
 class TaskForm(ModalScreen[None]):
     """The task intake form. Its fields live in `draft`, owned by the app, so nothing typed
     is lost when the GCS goes away, the send fails or the form is closed and reopened."""
@@ -102,6 +112,9 @@ class TaskForm(ModalScreen[None]):
         else:
             box.update(Text("✗ " + reason, style="bold red"))
         box.set_class(task is None, "-invalid")
+        bad = "" if task else _field_of(reason)
+        for fid in FIELD_IDS:
+            self.query_one(f"#{fid}").set_class(fid == bad, "-invalid")
 
     @on(Input.Changed)
     def _input_changed(self) -> None:
