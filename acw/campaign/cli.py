@@ -199,8 +199,11 @@ async def _demo(sc, args: argparse.Namespace, report: Path, dashboard: bool) -> 
                 pass
         log_file.close()
     print(f"\nacw demo: {result.verdict.upper()} — {result.passed_steps}/{len(result.steps)} steps as the thesis "
-          f"describes, {len(result.violations)} invariant violation(s), {result.wall_seconds:.0f} s wall.\n"
-          f"  report: {report / 'report.md'}", flush=True)
+          f"describes, {len(result.violations)} invariant violation(s), {result.wall_seconds:.0f} s wall."
+          + (f" Aborted: {result.error}" if result.error else ""), flush=True)
+    for v in result.violations:
+        print(f"  invariant {v['invariant']} at {v['t']:.1f} s: {v['detail']}", flush=True)
+    print(f"  report: {report / 'report.md'}", flush=True)
     # The demo is a showcase: it succeeds when it ran to the end; the verdict is in the report.
     return 1 if result.error else 0
 

@@ -141,6 +141,18 @@ def _markdown(r: RunResult, sc: Scenario, obs: Any, plots: list[str]) -> str:
 # ---------------------------------------------------------------------- plots
 
 
+# Routine events left off the battery plot when there are many (they would hide the rest).
+ROUTINE = ("task_succeeded", "permission_granted", "agent_connected", "gcs_started", "exit 0", "permit")
+
+
+def _battery_events(events: list[tuple[float, str, str]]) -> list[tuple[float, str, str]]:
+    """The events worth a line on the battery plot: faults, battery, kills; all if few."""
+    if len(events) <= 40:
+        return list(events)
+    keep = [e for e in events if e[2] not in ROUTINE and not e[2].startswith("task ")]
+    return keep[:120]
+
+
 def _plots(out: Path, sc: Scenario, obs: Any) -> list[Path]:
     import matplotlib
 
@@ -211,10 +223,11 @@ def _plots(out: Path, sc: Scenario, obs: Any) -> list[Path]:
     if reserve:
         ax.axhline(reserve, ls=":", color="grey", lw=1)
         ax.annotate("planning reserve", (0, reserve), fontsize=7, color="grey", va="bottom")
-    marked = [(t, who, what) for t, who, what in obs.events if what not in ("task_succeeded",)]
-    for t, who, what in marked[:80]:
+    marked = _battery_events(obs.events)
+    for t, who, what in marked:
         ax.axvline(t, color=colour.get(who, "black"), ls="--", lw=0.7, alpha=0.6)
-        ax.annotate(f"{who}: {what}", (t, 101), rotation=90, fontsize=6, va="bottom", ha="center", annotation_clip=False)
+        if len(marked) <= 40:
+            ax.annotate(f"{who}: {what}", (t, 101), rotation=90, fontsize=6, va="bottom", ha="center", annotation_clip=False)
     ax.set_ylim(0, 100)
     ax.set_xlabel("sim time (s)")
     ax.set_ylabel("battery (%)")
