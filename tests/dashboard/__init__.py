@@ -1,0 +1,1 @@
+"""Tests of the operator dashboard (issue 8)."""
