@@ -177,6 +177,8 @@ class DashboardApp(App[None]):
         waiting = [a.id for a in snap.agents if a.waiting_permission]
         if waiting:
             bits.append("waiting for permission: " + ", ".join(waiting) + " (g)")
+        if snap.dropped_frames:
+            bits.append(f"refused {snap.dropped_frames} unsigned/forged/replayed frames")
         if snap.mission_over:
             bits.append("MISSION OVER")
         self.gcs_status.detail = "  ·  ".join(bits)

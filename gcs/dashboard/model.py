@@ -293,6 +293,12 @@ class Snapshot:
     mission_over: bool = False
     time: float | None = None  # GCS sim time
     timeline: tuple[Step, ...] = ()
+    link: Mapping[str, int] = field(default_factory=dict)  # the GCS endpoint's counters
+
+    @property
+    def dropped_frames(self) -> int:
+        """Frames the GCS refused for signing reasons: unsigned, forged, replayed."""
+        return sum(int(self.link.get(k, 0) or 0) for k in ("unsigned", "bad_signature", "replayed"))
 
     def agent(self, aid: str) -> AgentView | None:
         return next((a for a in self.agents if a.id == aid), None)
@@ -324,6 +330,7 @@ class Snapshot:
             mission_over=bool(_get(status, "mission_over", default=gcs.get("mission_over", False))),
             time=_float(_get(status, "time", "sim_time", default=gcs.get("time"))),
             timeline=_steps(raw_steps),
+            link=dict(status.get("link", {}) or {}) if isinstance(status.get("link"), Mapping) else {},
         )
 
 

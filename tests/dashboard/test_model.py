@@ -29,7 +29,9 @@ def test_status_document_parsing():
     st["plan"] = {"timeline": [{"agent": "uav_1", "id": "task_2", "start": 5.0, "finish": 9.0},
                                {"agent": "uav_2", "id": "task_2", "start": 3.0, "finish": 11.0}]}
     del st["plan_version"]
+    st["link"] = {"unsigned": 2, "bad_signature": 1, "replayed": 0, "frames_in": 100}
     snap = Snapshot.from_status(st)
+    assert snap.dropped_frames == 3
     a = snap.agent("uav_2")
     assert a.flight == "in air" and a.waiting_permission and a.tool == "hammer"
     assert a.bt == {"0": NodeState.RUNNING, "1": NodeState.SUCCESS, "2": NodeState.FAILURE}

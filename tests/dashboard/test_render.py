@@ -282,3 +282,17 @@ async def test_mouse_selects_an_agent(fake, make_app):
         await pilot.click(FleetTable, offset=(4, 3))  # border, header, uav_1, uav_2
         await wait_for(pilot, lambda: app.selected_agent == "uav_2")
         await wait_for(pilot, lambda: app.bt.agent_id == "uav_2" and app.map.selected == "uav_2")
+
+
+async def test_form_fits_80x24(fake, make_app):
+    app = make_app(fake)
+    async with app.run_test(size=(80, 24)) as pilot:
+        await pilot.press("a")
+        await wait_for(pilot, lambda: isinstance(app.screen, TaskForm))
+        form = app.screen
+        for ttype in ("inspect", "monitor", "deliver"):
+            form.query_one("#type").value = ttype
+            await pilot.pause(0.1)
+            for wid in ("#send", "#check", "#id"):
+                r = form.query_one(wid).region
+                assert r.width > 0 and 0 <= r.y and r.y + r.height <= 24, (ttype, wid, r)
