@@ -73,13 +73,15 @@ def _default_report(prefix: str) -> Path:
 
 
 def _install_sigterm() -> None:
-    """SIGTERM cancels the run like Ctrl-C does, so every process is stopped."""
+    """Ctrl-C (SIGINT) and SIGTERM cancel the run, so every process is stopped and the
+    report written (also when SIGINT was inherited as ignored, as for `cmd &` in scripts)."""
     loop = asyncio.get_running_loop()
     task = asyncio.current_task()
-    try:
-        loop.add_signal_handler(signal.SIGTERM, task.cancel)  # type: ignore[union-attr]
-    except (NotImplementedError, RuntimeError):
-        pass
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        try:
+            loop.add_signal_handler(sig, task.cancel)  # type: ignore[union-attr]
+        except (NotImplementedError, RuntimeError):
+            pass
 
 
 def campaign_main(args: argparse.Namespace) -> int:
@@ -112,7 +114,14 @@ async def _campaign(scenarios, args: argparse.Namespace, report: Path) -> int:
         print(f"== [{i + 1}/{len(scenarios)}] {sc.name}: {sc.path}", flush=True)
         opts = RunOptions(report_dir=report / sc.name, speedup=args.speedup, keep_going=args.keep_going,
                           port_offset=args.port_offset, progress=progress)
-        r = await run_scenario(sc, opts)
+        try:
+            r = await run_scenario(sc, opts)
+        except asyncio.CancelledError:
+            # Ctrl-C / SIGTERM: the runner has stopped every process and written its report.
+            _summary(report, results)
+            print(f"== campaign interrupted during {sc.name}; every process stopped; report in {report}",
+                  file=sys.stderr, flush=True)
+            return 130
         results.append(r)
         print(f"== {sc.name}: {r.verdict.upper()} — {r.passed_steps}/{len(r.steps)} steps passed, "
               f"{len(r.violations)} invariant violation(s), {r.wall_seconds:.0f} s wall"
@@ -190,6 +199,14 @@ async def _demo(sc, args: argparse.Namespace, report: Path, dashboard: bool) -> 
         dash = asyncio.create_task(_dashboard(runner))
     try:
         result = await run
+    except asyncio.CancelledError:
+        run.cancel()
+        try:
+            await run
+        except (asyncio.CancelledError, Exception):
+            pass
+        print("\nacw demo: interrupted; every process stopped", file=sys.stderr, flush=True)
+        return 130
     finally:
         if dash is not None:
             dash.cancel()

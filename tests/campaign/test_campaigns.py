@@ -96,3 +96,36 @@ def test_phase2_separation(tmp_path: Path) -> None:
 
 def test_every_mission_is_in_a_test() -> None:
     assert sorted(DEFAULT + SLOW) == sorted(p.stem for p in M.glob("*.yaml"))
+
+
+def _leftovers(marker: str) -> list[str]:
+    out = subprocess.run(["pgrep", "-af", marker], capture_output=True, text=True).stdout
+    return [line for line in out.splitlines() if "pgrep" not in line]
+
+
+@pytest.mark.timeout(120)
+@pytest.mark.parametrize("how", ["SIGINT", "SIGKILL"])
+def test_interrupted_campaign_leaves_nothing_running(how: str, tmp_path: Path) -> None:
+    """Ctrl-C stops every process and still writes the report; even kill -9 of the runner
+    leaves no child behind (they die with their parent)."""
+    import signal
+    import time
+
+    report = tmp_path / "r"
+    p = subprocess.Popen([sys.executable, "-m", "acw.cli", "campaign", str(M / "phase1_nominal.yaml"),
+                          "--report", str(report), "--speedup", SPEEDUP],
+                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    log = report / "phase1_nominal" / "logs" / "uav_1.log"
+    deadline = time.monotonic() + 60
+    while not (log.exists() and "initialized" in log.read_text()) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert _leftovers(str(report)), "the run did not start its processes"
+    p.send_signal(getattr(signal, how))
+    p.wait(timeout=60)
+    deadline = time.monotonic() + 10
+    while _leftovers(str(report)) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert not _leftovers(str(report))
+    if how == "SIGINT":
+        assert p.returncode == 130
+        assert "interrupted" in (report / "phase1_nominal" / "report.md").read_text()
