@@ -93,14 +93,18 @@ timeline:
     add_task:
       - {id: task_4, type: deliver, tool: hammer, human: human_target_2}
       - {id: task_5, type: inspect, waypoints: [[0, 0, 2], [10, 10, 2], [0, 10, 2], [10, 0, 2]]}
+  # Code 5.16: the Physical-ACW delivers, the Inspection-ACW and one Safety-ACW share the
+  # inspection and go back to the monitoring after it. The thesis shows uav_3; which of the
+  # three monitoring Safety-ACWs is cheapest depends on the formation slot each holds at
+  # that moment (and so on the timing of the run), hence any one of them.
   - name: replan with the new tasks (Code 5.16)
     expect:
-      queue:
-        uav_1: [task_4]
-        uav_2: [task_5, task_3]
-        uav_3: [task_5, task_3]
-        uav_4: [task_3]
-        uav_5: [task_3]
+      all:
+        - queue: {uav_1: [task_4], uav_2: [task_5, task_3]}
+        - any:
+            - queue: {uav_3: [task_5, task_3], uav_4: [task_3], uav_5: [task_3]}
+            - queue: {uav_3: [task_3], uav_4: [task_5, task_3], uav_5: [task_3]}
+            - queue: {uav_3: [task_3], uav_4: [task_3], uav_5: [task_5, task_3]}
     within: 15
   - wait_until: {task: task_5, state: succeeded}
     timeout: 400
