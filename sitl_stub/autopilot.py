@@ -93,6 +93,14 @@ class Autopilot:
             return tm.autopilot_version(v)
         return None
 
+    def position_due(self, now: float) -> bool:
+        """Will this step's tick send a message with the geodetic position?"""
+        for st in self.streams.values():
+            nd = st.next_due
+            if nd.get(M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, math.inf) <= now or nd.get(M.MAVLINK_MSG_ID_GPS_RAW_INT, math.inf) <= now:
+                return True
+        return False
+
     def send_now(self, mid: int, link: Link, addr: Addr) -> bool:
         """REQUEST_MESSAGE: one message now, to the requester's link."""
         msg = self._build(mid)
@@ -110,9 +118,7 @@ class Autopilot:
             v.set_param("SIM_LINK_CUT", 0)
             self._event({"event": "link_restored", "vehicle": v.id, "why": "SIM_CUT_FOR elapsed"})
             self._apply_faults()
-        while v.texts:
-            sev, text = v.texts.pop(0)
-            self.broadcast(tm.statustext(sev, text))
+        self._flush_texts()
         while v.events:
             self._event(v.events.pop(0))
         self._cache.clear()

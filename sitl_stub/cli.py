@@ -108,8 +108,8 @@ def run_sitl(args: argparse.Namespace) -> int:
 
     world, fleet, planner = _fleet(args)
     key = read_key(args)
-    if args.vehicles is not None and args.vehicles < 1:
-        die("--vehicles must be at least 1")
+    if args.vehicles is not None and not 1 <= args.vehicles <= 249:
+        die("--vehicles must be between 1 and 249 (MAVLink system ids are one byte; acw's tools use 250..255)")
     status = args.status_every if args.status_every is not None else (5.0 if sys.stdout.isatty() else 0.0)
     if not args.quiet:
         logging.basicConfig(level=logging.INFO, stream=sys.stderr,

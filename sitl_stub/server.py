@@ -28,6 +28,7 @@ from sitl_stub.autopilot import Autopilot
 from sitl_stub.console import table
 from sitl_stub.journal import Journal
 from sitl_stub.link import Addr, Link
+from sitl_stub.telemetry import prefill_geodetic
 from sitl_stub.vehicle import SimVehicle
 
 log = logging.getLogger("acw.sitl")
@@ -55,8 +56,14 @@ class StubConfig:
     dt: float = DT
 
 
+# MAVLink system ids are one byte; acw's tools use 250 and the GCS 255 (acw.link.endpoint).
+MAX_VEHICLES = 249
+
+
 def fleet_vehicles(world: World, fleet: Fleet, n: int | None) -> list[Vehicle]:
     """The fleet's vehicles, extended with synthetic ones (acw.config.synthetic_fleet) or cut to n."""
+    if max(n or 0, len(fleet.vehicles)) > MAX_VEHICLES:
+        raise ValueError(f"at most {MAX_VEHICLES} vehicles: MAVLink system ids are 1..255 and acw uses 250..255")
     vs = list(fleet.vehicles)
     if n is None or n == len(vs):
         return vs
@@ -205,6 +212,9 @@ class Stub:
                         v.step(t - v.stepped_at, t)
                         v.stepped_at = t
                 self.sim_time = t
+                moving = [ap.vehicle for ap in aps if ap.vehicle.in_air and ap.position_due(t)]
+                if moving:
+                    prefill_geodetic(moving, self.cfg.world.origin)
                 for ap in aps:
                     ap.tick(t)
                 n += 1

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+import pymap3d
 from pymavlink.dialects.v20 import common as mavlink
 
 from acw.geometry import GeoOrigin
@@ -39,13 +41,29 @@ def geodetic(v: SimVehicle, origin: GeoOrigin, pos=None) -> tuple[float, float, 
     """(lat, lon, alt) of the vehicle (or of pos), via pymap3d; cached while it stays put
     (pymap3d costs ~0.3 ms a call: 100 idle vehicles would spend a third of the CPU here)."""
     p = (v.pos[0], v.pos[1], v.pos[2]) if pos is None else tuple(pos)
-    cache = v.__dict__.setdefault("_geo_cache", {})
+    cache = v.geo_cache
     hit = cache.get(p)
     if hit is None:
         if len(cache) > 4:
             cache.clear()
         hit = cache[p] = origin.to_geodetic(p)
     return hit
+
+
+def prefill_geodetic(vehicles: list[SimVehicle], origin: GeoOrigin) -> None:
+    """Convert several vehicles' positions in one vectorised pymap3d call (about the cost of
+    one scalar call), so a fleet in flight does not pay a conversion per message."""
+    todo = [v for v in vehicles if (v.pos[0], v.pos[1], v.pos[2]) not in v.geo_cache]
+    if len(todo) < 2:
+        return  # one scalar call later costs the same
+    e = np.array([v.pos[0] for v in todo])
+    n = np.array([v.pos[1] for v in todo])
+    u = np.array([v.pos[2] for v in todo])
+    lat, lon, alt = pymap3d.enu2geodetic(e, n, u, origin.lat, origin.lon, origin.alt)
+    for i, v in enumerate(todo):
+        if len(v.geo_cache) > 4:
+            v.geo_cache.clear()
+        v.geo_cache[(v.pos[0], v.pos[1], v.pos[2])] = (float(lat[i]), float(lon[i]), float(alt[i]))
 
 
 def heartbeat(v: SimVehicle) -> mavlink.MAVLink_heartbeat_message:

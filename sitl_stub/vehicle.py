@@ -50,9 +50,9 @@ class SimVehicle:
     id: str
     sysid: int
     start: Vec3
-    world: World
-    energy: EnergyModel = field(default_factory=EnergyModel)
-    params: Params = field(init=False)
+    world: World = field(repr=False)
+    energy: EnergyModel = field(default_factory=EnergyModel, repr=False)
+    params: Params = field(init=False, repr=False)
     pos: list[float] = field(init=False)
     vel: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
     yaw: float = 0.0  # rad, NED convention (0 = north, clockwise)
@@ -71,8 +71,9 @@ class SimVehicle:
     # loss timeout is never shorter than this many sim seconds (the server sets 0.5 s × K).
     min_loss_time: float = 0.0
     stepped_at: float = 0.0  # sim time of the last step (the server steps idle vehicles less often)
-    events: list[dict[str, Any]] = field(default_factory=list)
-    texts: list[tuple[int, str]] = field(default_factory=list)
+    events: list[dict[str, Any]] = field(default_factory=list, repr=False)
+    texts: list[tuple[int, str]] = field(default_factory=list, repr=False)
+    geo_cache: dict = field(default_factory=dict, repr=False)  # telemetry's geodetic positions
     _rtl_phase: str = ""
     _landed_at: float | None = None
     _armed_at: float | None = None

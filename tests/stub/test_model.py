@@ -313,3 +313,5 @@ def test_fleet_extension_with_synthetic_vehicles(world):
     assert vs[11].api_port == 24540 + 11 + 2000 and vs[11].stub_gcs_port == 18570 + 11 + 2000
     assert len({v.start for v in vs}) == 12  # nobody starts on top of another
     assert [v.id for v in fleet_vehicles(world, fleet, 2)] == ["uav_1", "uav_2"]
+    with pytest.raises(ValueError, match="249"):
+        fleet_vehicles(world, fleet, 250)  # MAVLink sysids are one byte; acw uses 250..255
