@@ -124,6 +124,12 @@ async def test_phase2_through_the_cli(tmp_path, fleet, key_file, gcs_planner):
         await gcs.wait_event("gcs_exit", timeout=20)
         assert gcs.proc.wait(10) == 0
         out = gcs.output()
+        # The .tlog of the GCS's traffic (DESIGN §7) reads back with the acw dialect.
+        from acw.link.tlog import read_tlog
+
+        types = {m.get_type() for _, m in read_tlog(tmp_path / "gcs.tlog")}
+        assert {"ACW_AGENT_BEACON", "ACW_PLANNER_BEACON", "ACW_LIST_COUNT", "ACW_LIST_ENTRY", "ACW_TASK_RESULT",
+                "ACW_INTAKE_RESULT", "ACW_MISSION_OVER"} <= types
         for line in ("[beaconCallback] New Agent connected: uav_1", "[performTaskAllocation] Tasks Allocated:",
                      "[taskResultCB] (uav_1) task_1(DeliverTool) SUCCEEDED. Reallocating just in case...",
                      "[checkBeaconsTimeout] Beacon Timeout. uav_4", "[incomingTask] Received a New Task:",
