@@ -95,6 +95,7 @@ class GcsService:
         self.quiet = quiet
         self.plan_version = int(store.get_meta("plan_version", "0") or 0)
         self.last_plan: PlanView = PlanView({})
+        self.last_plan_time: float | None = None  # sim time of the last replan (timeline origin)
         self.mission_over = store.get_meta("mission_over") == "1"
         self.ended = False
         self.permissions: dict[str, tuple[str, float]] = {}  # agent -> (task id, requested at)
@@ -543,6 +544,7 @@ class GcsService:
                                pending={k: v for k, v in plan.pending.items()}, objective=plan.objective,
                                ms=round(ms, 3))
         self.last_plan = plan
+        self.last_plan_time = self.now()
         for line in allocation_lines([(a.id, a.type, a.queue or ()) for a in agents]):
             self.log("INFO", line)
         for a in changed:
@@ -599,6 +601,7 @@ class GcsService:
             "pending": [{"id": t["id"], "reason": t["reason"]} for t in tasks_out if t["state"] == "pending"],
             "humans": {k: list(v) for k, v in self.registry.humans.items()},
             "permissions": [{"agent": k, "task": v[0]} for k, v in self.permissions.items()],
-            "plan": {"objective": self.last_plan.objective, "timeline": self.last_plan.timeline,
+            "plan": {"time": self.last_plan_time, "objective": self.last_plan.objective,
+                     "timeline": self.last_plan.timeline,
                      "pending": self.last_plan.pending},
         }
