@@ -16,6 +16,9 @@ from acw.geometry import Vec3, distance
 from acw.tasks import AcwType, Assignment
 
 UNKNOWN_QUEUE: tuple[Assignment, ...] | None = None  # a new connection: what it holds is unknown
+# Learn the drain over windows of at least 3 % of predicted use: BATTERY_STATUS reports whole
+# percents (PX4 and the stub), so shorter windows would turn quantisation into "drift".
+DRAIN_WINDOW = 0.03
 
 
 @dataclass
@@ -40,7 +43,7 @@ class Telemetry:
         if self.position is None or self.battery is None:
             return
         if self.drain is None:
-            self.drain = DrainEstimator(model)
+            self.drain = DrainEstimator(model, min_drain=DRAIN_WINDOW)
         prev = self._sample
         self._sample = (now, self.position, self.battery)
         if prev is None or not self.in_air:

@@ -63,6 +63,8 @@ class Answer:
 # Task-result causes (the link layer's cause text/enum, normalised to these words).
 CAUSE_BATTERY = "battery"
 CAUSE_REPLAN = "replan"
+# A learned drain ratio below this is noise (whole-percent telemetry), not a faster battery.
+DRIFT_RATIO = 1.2
 # Causes after which the companion holds an empty queue (onboard/emergency.py).
 EMPTYING_CAUSES = frozenset({"battery", "planner_lost", "failsafe"})
 
@@ -374,7 +376,7 @@ class GcsService:
             if not a.queue or not a.battery_enough or self._energy_flagged.get(a.id) == a.queue_version:
                 continue
             t = self.registry.telemetry.get(a.sysid)
-            if t is None or t.drain is None or t.battery is None or t.drain_ratio <= 1.05:
+            if t is None or t.drain is None or t.battery is None or t.drain_ratio <= DRIFT_RATIO:
                 continue
             model = t.drain.model()
             if self._feasible(a, model):

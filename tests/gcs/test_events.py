@@ -64,7 +64,7 @@ async def test_event_replans(tmp_path, fleet, key_file, gcs_planner):
         assert ev["auto"] and ev["agent"] == "uav_1"
         await uav_1.wait_for(lambda c: c.permissions == ["task_1"])
 
-        # Learned energy model: uav_1's autopilot reports a battery draining 50x faster than
+        # Learned energy model: uav_1's autopilot reports a battery draining 20x faster than
         # planned while it flies task_1; the GCS notices the queue is no longer feasible.
         world = load_world()
         lat, lon, alt = world.origin.to_geodetic(fleet.by_id("uav_1").start)
@@ -73,14 +73,14 @@ async def test_event_replans(tmp_path, fleet, key_file, gcs_planner):
         mark = gcs.mark()
         try:
             level = 100
-            while level > 20:
+            while level > 5:
                 for msg in (mavlink.MAVLink_extended_sys_state_message(0, 2),
                             mavlink.MAVLink_global_position_int_message(0, int(lat * 1e7), int(lon * 1e7),
                                                                         int(alt * 1000), 3000, 0, 0, 0, 0),
                             mavlink.MAVLink_battery_status_message(0, 0, 0, 2000, [3800] * 10, -1, -1, -1, level)):
                     sock.sendto(msg.pack(ap), ("127.0.0.1", port))
                 level -= 1
-                await asyncio.sleep(0.01)  # 0.1 sim s: 10 %/s instead of the model's 0.1 %/s hover
+                await asyncio.sleep(0.05)  # 0.5 sim s: 2 %/s instead of the model's 0.1 %/s hover
                 if any(e["event"] == "energy_infeasible" for e in gcs.events()[mark:]):
                     break
         finally:

@@ -231,3 +231,17 @@ def test_status_shape(svc):
     assert {"id", "type", "connected", "battery", "battery_enough", "queue"} <= set(a)
     assert st["tasks"][0]["agents"] == ["uav_1", "uav_2", "uav_3", "uav_4"]
     assert st["tasks"][0]["state"] in ("running", "assigned")
+
+
+def test_whole_percent_telemetry_at_the_planned_drain_is_not_drift(svc):
+    """BATTERY_STATUS reports whole percents: hovering exactly as planned must not look faster."""
+    svc.intake(MONITOR)
+    connect(svc, 1)
+    exact = 1.0
+    for k in range(600):  # 600 s of hover at the model's 0.1 %/s, sampled at 1 Hz
+        svc.clock.t = float(k)
+        exact -= svc.config.energy.hover_per_s
+        svc.on_telemetry(1, position=(-10.0, 10.0, 3.0), battery=int(exact * 100) / 100, landed=2)
+        assert svc.check_energy() == []
+    ratio = svc.registry.telemetry[1].drain_ratio
+    assert 0.7 < ratio < 1.3, ratio
