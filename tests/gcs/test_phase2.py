@@ -48,6 +48,11 @@ async def test_phase2_through_the_cli(tmp_path, fleet, key_file, gcs_planner):
         st = __import__("json").loads(await run("status", "--json"))
         assert {a["id"]: a["queue"] for a in st["agents"]}["uav_2"] == ["task_2", "task_3"]
         assert all(a["connected"] for a in st["agents"])
+        assert {t["id"]: (t["state"], t["agents"]) for t in st["tasks"]}["task_2"] == ("running", ["uav_2", "uav_3"])
+        text = await run("status")
+        assert "uav_3" in text and "queue: task_2 task_3" in text
+        listing = await run("task", "list")
+        assert "task_3" in listing and "uav_2, uav_3, uav_4, uav_5" in listing
 
         # Code 5.14: the inspection ends (each inspector reports its own half).
         await comps["uav_3"].result("task_2")
