@@ -238,14 +238,25 @@ class GcsServer:
                            current_task=codec.text(msg, "current_task"), state=msg.state)
 
     def _on_task_result(self, msg: Any) -> None:
+        if self.svc is None:
+            return
         a = self._agent_of(msg)
-        if a is None or self.svc is None:
+        agent_id = a.id if a is not None else self._fleet_agent(msg)
+        if agent_id is None:
             return
         try:
             outcome = codec.outcome_from_wire(msg.outcome)
         except ValueError:
             return
-        self.svc.on_task_result(a.id, codec.text(msg, "task_id"), outcome, codec.text(msg, "cause").strip().lower())
+        # From a companion not (yet) registered — e.g. a result retried across a GCS restart —
+        # the service still records a success, and judges anything else as not at the front.
+        self.svc.on_task_result(agent_id, codec.text(msg, "task_id"), outcome, codec.text(msg, "cause").strip().lower())
+
+    def _fleet_agent(self, msg: Any) -> str | None:
+        sysid, compid = self._peer(msg)
+        if compid != COMPANION_COMPID:
+            return None
+        return next((v.id for v in self.fleet.vehicles if v.sysid == sysid), None)
 
     def _on_battery_enough(self, msg: Any) -> None:
         a = self._agent_of(msg)

@@ -245,3 +245,13 @@ def test_whole_percent_telemetry_at_the_planned_drain_is_not_drift(svc):
         assert svc.check_energy() == []
     ratio = svc.registry.telemetry[1].drain_ratio
     assert 0.7 < ratio < 1.3, ratio
+
+
+def test_result_from_an_agent_not_registered_yet(svc):
+    """A success retried across a GCS restart counts; a failure cannot be judged (not at the front)."""
+    svc.intake(DELIVER)
+    svc.intake(MONITOR)
+    svc.on_task_result("uav_1", "task_1", TaskOutcome.SUCCESS)
+    assert svc.store.get("task_1").state is TaskState.SUCCEEDED
+    svc.on_task_result("uav_2", "task_3", TaskOutcome.FAILURE, "lost")
+    assert svc.store.get("task_3").state is TaskState.PENDING
