@@ -382,6 +382,7 @@ class GcsServer:
         if not (math.isfinite(lat) and math.isfinite(lon) and -90 <= lat <= 90 and -180 <= lon <= 180):
             return
         e, n, u = self.world.origin.to_enu(lat, lon, alt)
+        self.svc.registry.vehicle(s).has_global = True
         self.svc.on_telemetry(s, position=(e, n, u))
 
     def _on_local_position(self, msg: Any) -> None:
@@ -389,11 +390,9 @@ class GcsServer:
         s = self._vehicle(msg)
         if s is None or not self.svc:
             return
-        t = self.svc.registry.vehicle(s)
-        if getattr(t, "_global", False) or t.position is not None and not getattr(t, "_local", False):
+        if self.svc.registry.vehicle(s).has_global:
             return
         start = next((v.start for v in self.fleet.vehicles if v.sysid == s), (0.0, 0.0, 0.0))
-        t._local = True  # type: ignore[attr-defined]
         self.svc.on_telemetry(s, position=(start[0] + msg.y, start[1] + msg.x, start[2] - msg.z))
 
     def _on_battery_status(self, msg: Any) -> None:
