@@ -32,7 +32,7 @@ from typing import Any
 
 import yaml
 
-from acw.config import fleet_to_dict, load_planner, load_world, synthetic_fleet, with_port_offset, load_fleet
+from acw.config import fleet_to_dict, load_fleet, load_world, synthetic_fleet, with_port_offset
 from acw.link.keys import generate_key, load_key
 from gcs.client import GcsClient
 from gcs.testing import GcsProcess, ScriptedCompanion

@@ -24,7 +24,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, AsyncIterator, Mapping, Sequence
 
-from acw.dialect import mavlink
 from acw.link import codec
 from acw.link.endpoint import GCS_COMPID, GCS_SYSID, TOOL_SYSID, Endpoint, LinkTimings, PeerLost
 from acw.link.transfer import ListTransfers, TransferFailed
@@ -269,4 +268,4 @@ def load_client_key(path: Path | None = None, insecure: bool = False) -> bytes |
     return load_key(path)
 
 
-__all__ = ["GcsClient", "Reply", "NoAnswer", "GcsError", "task_from_any", "load_client_key", "mavlink"]
+__all__ = ["GcsClient", "Reply", "NoAnswer", "GcsError", "task_from_any", "load_client_key"]

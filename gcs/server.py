@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 from acw.config import Fleet, PlannerConfig, World
-from acw.dialect import ID_RANGE, mavlink
+from acw.dialect import ID_RANGE
 from acw.geometry import Vec3
 from acw.link import codec
 from acw.link.endpoint import (
@@ -24,7 +24,7 @@ from acw.link.endpoint import (
 )
 from acw.link.transfer import ListTransfers, Superseded, TransferFailed
 from acw.simclock import SimClock
-from acw.tasks import AcwType, Assignment, IntakeResult, Task, TaskOutcome, TaskType
+from acw.tasks import Assignment, IntakeResult, Task, TaskType
 from gcs.journal import Journal
 from gcs.registry import Agent
 from gcs.service import Answer, GcsService
