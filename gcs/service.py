@@ -101,6 +101,7 @@ class GcsService:
         self.mission_over = store.get_meta("mission_over") == "1"
         self.ended = False
         self.permissions: dict[str, tuple[str, float]] = {}  # agent -> (task id, requested at)
+        self.granted: set[tuple[str, str]] = set()  # (agent, task) the operator already permitted
         self._replan_reasons: list[str] = []
         self._energy_flagged: dict[str, int] = {}  # agent -> queue version already reported infeasible
         self.replans = 0
@@ -415,6 +416,11 @@ class GcsService:
             return
         if self.permissions.get(agent_id, ("", 0.0))[0] == task_id:
             return  # a retry
+        if (agent_id, task_id) in self.granted:
+            # The operator granted it ahead of the request: answer at once.
+            self.outbox.send_permission(self.registry.agents[agent_id], task_id)
+            self.journal.event("permission_granted", agent=agent_id, id=task_id, auto=False, ahead=True)
+            return
         self.permissions[agent_id] = (task_id, self.now())
         self.log("INFO", f"[deliverTool] ({agent_id}) {task_id} is waiting for the operator's permission "
                          f"(acw permit {agent_id})")
@@ -433,6 +439,7 @@ class GcsService:
         else:
             task_id = req[0]
         self.outbox.send_permission(agent, task_id)
+        self.granted.add((agent_id, task_id))
         self.log("INFO", f"[deliverTool] ({agent_id}) permission granted for {task_id}{' (auto)' if auto else ''}")
         self.journal.event("permission_granted", agent=agent_id, id=task_id, auto=auto)
         return Answer(IntakeResult.ACCEPTED, f"permission sent to {agent_id} for {task_id}")

@@ -203,12 +203,20 @@ def test_permission_manual_and_auto(svc):
     svc.on_permission_request("uav_1", "task_1")
     assert svc.permit("uav_1").ok and svc.out.perms == [("uav_1", "task_1")]
     svc.auto_permit_after = 2.0
-    svc.on_permission_request("uav_1", "task_1")
+    svc.on_permission_request("uav_1", "task_7")
     svc.check_permissions()
     assert len(svc.out.perms) == 1
     svc.clock.t = 2.5
     svc.check_permissions()
     assert len(svc.out.perms) == 2
+
+
+def test_permission_granted_ahead_of_the_request(svc):
+    svc.intake(DELIVER)
+    connect(svc, 1)
+    assert svc.permit("uav_1").ok  # it is flying to the human: its front task is the delivery
+    svc.on_permission_request("uav_1", "task_1")
+    assert svc.out.perms == [("uav_1", "task_1"), ("uav_1", "task_1")] and not svc.permissions
 
 
 def test_mission_over_waits_for_agents(svc):
