@@ -116,6 +116,9 @@ class GcsServer:
         ):
             ep.subscribe(name, self._guarded(fn))
         self.svc.start()
+        self.svc.log("INFO", f"[Planner] Listening on {self.bind}:{self.port} "
+                             f"({'signed' if self.key else 'INSECURE: signing off'}, policy {self.svc.policy}, "
+                             f"speedup {self.clock.speedup:g}, db {self.db})")
         self.svc.journal.event("listening", port=self.port, signing=self.key is not None,
                                session=self.session, speedup=self.clock.speedup)
         ep.every(t.beacon_period, self._beat)
