@@ -116,8 +116,9 @@ class Link(asyncio.DatagramProtocol):
         try:
             data = msg.pack(self.tx)
         except Exception:  # a value out of its field's range: a bug, but never a crash
-            log.exception("%s/%s: cannot pack %s", self.vehicle, self.name, msg.get_type())
             self.stats.errors += 1
+            if self.stats.errors <= 5:
+                log.exception("%s/%s: cannot pack %s", self.vehicle, self.name, msg.get_type())
             return
         self.tx.seq = (self.tx.seq + 1) & 0xFF
         self.stats.tx_frames += 1

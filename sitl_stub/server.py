@@ -93,6 +93,7 @@ class Stub:
         self._task: asyncio.Task | None = None
         self._tick_event = asyncio.Event()
         self.steps = 0
+        self.errors = 0  # exceptions caught in the loop (should stay 0)
         self._step_index = 0
         self.lag = 0.0
         self.started_wall = 0.0
@@ -192,6 +193,11 @@ class Stub:
     def _on_event(self, e: dict) -> None:
         self.journal.write(self.sim_time, e)
 
+    def _error(self, vid: str, where: str) -> None:
+        self.errors += 1
+        if self.errors <= 20:  # log the first ones in full, then only count
+            log.exception("%s: error in %s", vid, where)
+
     async def _run(self) -> None:
         dt = self.cfg.dt
         next_status = time.monotonic() + self.cfg.status_every if self.cfg.status_every > 0 else None
@@ -209,14 +215,20 @@ class Stub:
                     # Vehicles sitting disarmed on the ground only need their battery advanced:
                     # step them at 1/IDLE_EVERY of the rate (staggered), with the elapsed dt.
                     if v.armed or v.in_air or i % IDLE_EVERY == slot:
-                        v.step(t - v.stepped_at, t)
+                        try:
+                            v.step(t - v.stepped_at, t)
+                        except Exception:  # a bug in one vehicle must not stop the others
+                            self._error(v.id, "step")
                         v.stepped_at = t
                 self.sim_time = t
                 moving = [ap.vehicle for ap in aps if ap.vehicle.in_air and ap.position_due(t)]
                 if moving:
                     prefill_geodetic(moving, self.cfg.world.origin)
                 for ap in aps:
-                    ap.tick(t)
+                    try:
+                        ap.tick(t)
+                    except Exception:
+                        self._error(ap.vehicle.id, "tick")
                 n += 1
             self.steps += n
             self.lag = max(0.0, self.clock.now() - self.sim_time)

@@ -142,7 +142,7 @@ async def test_fuzz_every_port_while_mavsdk_flies(world, fleet, key, gcs):
             finally:
                 fuzzer.close()
 
-            assert stub._task is not None and not stub._task.done()
+            assert stub._task is not None and not stub._task.done() and stub.errors == 0
             received = 0
             for v in (v1, v2):
                 for name in ("gcs", "api"):
