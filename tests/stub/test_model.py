@@ -10,6 +10,7 @@ from hypothesis import given, settings, strategies as st
 
 from acw.energy import EnergyModel
 from sitl_stub import kinematics
+from sitl_stub.commands import HANDLERS
 from sitl_stub.params import BAT_ANY_LANDED, BAT_NEVER, BAT_STATIC, ParamError, Params
 from sitl_stub.px4 import Mode, decode_custom_mode
 from sitl_stub.signing import Verifier, now_timestamp, setup_outgoing
@@ -315,3 +316,41 @@ def test_fleet_extension_with_synthetic_vehicles(world):
     assert [v.id for v in fleet_vehicles(world, fleet, 2)] == ["uav_1", "uav_2"]
     with pytest.raises(ValueError, match="249"):
         fleet_vehicles(world, fleet, 250)  # MAVLink sysids are one byte; acw uses 250..255
+
+
+class _NullLink:
+    name = "gcs"
+
+    def __init__(self) -> None:
+        self.sent = []
+
+    def send(self, msg, reply_to=None, bypass=False) -> None:
+        self.sent.append(msg)
+
+
+_FLOATS = st.one_of(st.floats(allow_nan=True, allow_infinity=True, width=32),
+                    st.sampled_from([0.0, 1.0, -1.0, 21196.0, 3.0, 4.0, 6.0]))
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.tuples(st.sampled_from(sorted(HANDLERS) + [0, 1, 65535]),
+                          st.lists(_FLOATS, min_size=7, max_size=7), st.sampled_from([None, 0, 3, 5, 6, 1, 11])),
+                min_size=1, max_size=12))
+def test_any_command_sequence_gives_a_result_and_a_sane_vehicle(world, cmds):
+    """Hostile COMMAND_LONG/INT sequences: every one gets a MAV_RESULT, nothing raises, and the
+    vehicle's state stays finite and inside the sim box (the fuzz test does the same over UDP)."""
+    from sitl_stub.autopilot import Autopilot
+    from sitl_stub.commands import Command, execute
+
+    t = [0.0]
+    v = SimVehicle("uav_1", 1, (0.0, 0.0, 0.0), world)
+    ap = Autopilot(v, world, lambda: t[0], 0)
+    link = _NullLink()
+    for cmd, params, frame in cmds:
+        r = execute(ap, Command(cmd, params, frame, frame is not None), link, ("127.0.0.1", 1))
+        assert r in (0, 1, 2, 3, 4)
+        for _ in range(25):
+            t[0] += DT
+            v.step(DT, t[0])
+        assert all(math.isfinite(c) and abs(c) <= 10_000 for c in v.pos + v.vel)
+        assert 0.0 <= v.level <= 1.0
