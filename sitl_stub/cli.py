@@ -74,6 +74,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--api-host", default="127.0.0.1", metavar="HOST",
                    help="host where the companions listen for the API link (default: %(default)s)")
     p.add_argument("-q", "--quiet", action="store_true", help="no event lines on stderr")
+    p.add_argument("--demo", action="store_true",
+                   help="let every vehicle fly small rounds by itself (a first demo without GCS or companions)")
     p.set_defaults(func=run_sitl)
 
     c = sub.add_parser(
@@ -136,8 +138,15 @@ def run_sitl(args: argparse.Namespace) -> int:
                 pass
         runner = asyncio.ensure_future(stub.serve_forever())
         waiter = asyncio.ensure_future(stop.wait())
+        demo = None
+        if args.demo:
+            from sitl_stub.demo import fly_demo
+
+            demo = asyncio.ensure_future(fly_demo(stub))
         await asyncio.wait({runner, waiter}, return_when=asyncio.FIRST_COMPLETED)
         waiter.cancel()
+        if demo is not None:
+            demo.cancel()
         await stub.stop()
         if runner.done() and not runner.cancelled() and runner.exception():
             raise runner.exception()  # type: ignore[misc]

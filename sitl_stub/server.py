@@ -176,8 +176,9 @@ class Stub:
     def vehicles(self) -> list[SimVehicle]:
         return [ap.vehicle for ap in self.autopilots]
 
-    async def wait_until(self, predicate: Callable[[], bool], timeout: float = 30.0) -> None:
-        """Wait (wall seconds) until predicate() holds after a sim step; TimeoutError otherwise."""
+    async def wait_until(self, predicate: Callable[[], bool], timeout: float | None = 30.0) -> None:
+        """Wait (wall seconds; None: forever) until predicate() holds after the sim steps of a
+        loop turn; TimeoutError otherwise."""
         async def waiter() -> None:
             while not predicate():
                 self._tick_event.clear()
@@ -185,6 +186,7 @@ class Stub:
         await asyncio.wait_for(waiter(), timeout)
 
     async def run_for(self, sim_seconds: float, timeout: float | None = None) -> None:
+        """Wait until sim_seconds of sim time have passed."""
         end = self.sim_time + sim_seconds
         await self.wait_until(lambda: self.sim_time >= end, timeout or 10 + 2 * sim_seconds / self.cfg.speedup)
 
