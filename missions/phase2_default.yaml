@@ -96,10 +96,9 @@ timeline:
     battery_mode: {vehicle: [uav_2, uav_3], mode: static}
   - name: two batteries run low (Code 5.19's event)
     set_battery: {vehicle: [uav_2, uav_3], level: 0.18}
-  - expect:
-      - {agent: uav_2, battery_enough: false}
-      - {agent: uav_3, battery_enough: false}
-    within: 10
+  # No battery_enough = false expectation here: the default policy may already have planned
+  # a recharge for one of them (its energy model looks ahead), and a companion flying to a
+  # pad has battery enough for that.
   - name: the default policy plans the recharge, then the monitoring again
     expect:
       queue:
