@@ -11,7 +11,7 @@ import time
 from pathlib import Path
 
 from acw import paths
-from acw.cliutil import add_speedup, positive_float
+from acw.cliutil import positive_float
 
 
 def register(sub: argparse._SubParsersAction) -> None:

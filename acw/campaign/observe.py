@@ -207,6 +207,26 @@ class Observation:
             iv.end = t
             iv.outcome = outcome
 
+    def shift(self, dt: float) -> None:
+        """Re-date everything recorded so far by -dt (the timeline's 0 is set after start-up)."""
+        tel = self.telemetry
+        for smp in tel.samples:
+            smp.t = round(smp.t - dt, 2)
+        for st in tel.states.values():
+            st.last_seen -= dt
+        tel._last_sample = {k: v - dt for k, v in tel._last_sample.items()}
+        self.events = [(t - dt, who, what) for t, who, what in self.events]
+        self.gcs_lines = [(t - dt, line) for t, line in self.gcs_lines]
+        for v in self.agents.values():
+            v.lines = [(t - dt, line) for t, line in v.lines]
+        for iv in self.intervals:
+            iv.start -= dt
+            if iv.end is not None:
+                iv.end -= dt
+        for viol in self.violations:
+            viol.t = round(viol.t - dt, 2)
+        self.acked = {k: t - dt for k, t in self.acked.items()}
+
     def note(self, t: float, who: str, what: str) -> None:
         self.events.append((t, who, what))
 

@@ -12,16 +12,15 @@ from __future__ import annotations
 
 import asyncio
 import json
-import math
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable
+from typing import Callable
 
 import yaml
 
-from acw.campaign import commands
+from acw.campaign import actions, commands
 from acw.campaign.control import BATTERY_MODE, GcsControl, StubControl
 from acw.campaign.logs import JsonTail, Tail
 from acw.campaign.netem import Relay
@@ -85,10 +84,12 @@ class Runner:
         self._bg: list[asyncio.Task] = []
         self._tails: list[tuple[str, Tail]] = []
         self._t0_wall = 0.0
+        self._t0 = 0.0  # the runner clock's reading at the timeline's 0
 
     # ------------------------------------------------------------------ helpers
     def now(self) -> float:
-        return self.clock.now() if self.clock else 0.0
+        """Sim seconds since the timeline's 0 (negative during start-up)."""
+        return self.clock.now() - self._t0 if self.clock else 0.0
 
     def say(self, text: str) -> None:
         if self.opts.progress:
@@ -177,7 +178,7 @@ class Runner:
         self._bg.append(asyncio.create_task(self._watch_exits(), name="exits"))
         await self._wait_wall(lambda: self.telemetry.all_reporting(), STARTUP_WALL, "telemetry from every vehicle of the stub")
         await self.sup.start("gcs")
-        await self._wait_gcs_up(STARTUP_WALL)
+        await self.wait_gcs_up()
         self._bg += [
             asyncio.create_task(self._poll_status(), name="status"),
             asyncio.create_task(self._follow_files(), name="files"),
@@ -191,8 +192,10 @@ class Runner:
         for a in sc.agents:
             await self.sup.start(a)
         self._bg.append(asyncio.create_task(self._open_gate(), name="gate"))
-        # Sim time 0 of the timeline: everything is started.
-        self.clock = SimClock(self.speedup)
+        # Sim time 0 of the timeline: everything is started. What was recorded before keeps
+        # its (negative) times, so plots and events stay in order.
+        self._t0 = self.clock.now()
+        self.obs.shift(self._t0)
         self._t0_wall = time.monotonic()
 
     async def _wait_wall(self, pred: Callable[[], bool], timeout: float, what: str) -> None:
@@ -208,7 +211,9 @@ class Runner:
         if m and m.lives and not m.running:
             raise Aborted(f"{name} exited with code {m.returncode} during start-up (see {m.log_path})")
 
-    async def _wait_gcs_up(self, timeout: float) -> None:
+    Aborted = Aborted  # for actions.py, without an import cycle
+
+    async def wait_gcs_up(self, timeout: float = STARTUP_WALL) -> None:
         deadline = time.monotonic() + timeout
         while True:
             self._fail_if_dead("gcs")
@@ -338,7 +343,7 @@ class Runner:
                 return
             res.detail = cr.detail
         if step.action:
-            detail = await self._act(step.action, step.args)
+            detail = await actions.perform(self, step.action, step.args)
             if detail.startswith("!"):
                 res.verdict, res.detail = "error", detail[1:]
             else:
@@ -364,136 +369,6 @@ class Runner:
             if self.now() > self.sc.time_limit:
                 return False, CheckResult(cond.describe(), "fail", detail + " (time limit)", round(self.now(), 2), cond.line)
             await asyncio.sleep(min(0.05, max(0.01, 0.5 / self.speedup)))
-
-    # ------------------------------------------------------------------ actions
-    async def _act(self, action: str, args: Any) -> str:
-        """Do it; returns what happened, or '!' + the reason when it could not be done."""
-        t = self.now()
-        obs = self.obs
-        if action in ("add_task", "change_task"):
-            answers = []
-            for task in args:
-                reply = await self.gcs.call("add_task", task)
-                answers.append(f"{task['id']} {reply.result.name.lower()}")
-                if not reply.ok:
-                    return f"!GCS rejected {task['id']}: {reply.reason}"
-                obs.acked[task["id"]] = t
-                obs.note(t, "operator", f"task {task['id']}")
-            return ", ".join(answers)
-        if action == "cancel_task":
-            reply = await self.gcs.call("cancel_task", args)
-            if not reply.ok:
-                return f"!GCS refused to cancel {args}: {reply.reason}"
-            obs.cancelled.add(args)
-            return f"{args} {reply.result.name.lower()}"
-        if action == "move_human":
-            reply = await self.gcs.call("move_human", args["human"], args["to"])
-            return ("!" if not reply.ok else "") + f"{args['human']} → {args['to']}: {reply.reason}"
-        if action == "permit":
-            reply = await self.gcs.call("permit", args, "")
-            obs.note(t, args, "permit")
-            return ("!" if not reply.ok else "") + f"permission for {args}: {reply.reason}"
-        if action == "mission_over":
-            for name in ["gcs"] + list(self.sc.agents):
-                self.sup.procs[name].must_exit_zero = True
-            reply = await self.gcs.call("mission_over", "campaign")
-            self.mission_over_sent = True
-            obs.note(t, "operator", "mission over")
-            return ("!" if not reply.ok else "") + f"mission over: {reply.reason}"
-        if action == "set_battery":
-            bad = await self.stub.set_many(args["vehicles"], "SIM_BAT_LEVEL", args["level"])
-            for v in args["vehicles"]:
-                obs.note(t, v, f"battery {args['level']:.0%}")
-            return f"!no confirmation from {bad}" if bad else f"battery of {', '.join(args['vehicles'])} set to {args['level']:.0%}"
-        if action == "battery_mode":
-            bad = await self.stub.set_many(args["vehicles"], "SIM_BAT_MODE", BATTERY_MODE[args["mode"]])
-            if "drain_scale" in args:
-                bad += await self.stub.set_many(args["vehicles"], "SIM_BAT_SCALE", args["drain_scale"])
-            if "charge_per_s" in args:
-                bad += await self.stub.set_many(args["vehicles"], "SIM_BAT_CHARGE", args["charge_per_s"])
-            return f"!no confirmation from {bad}" if bad else f"battery mode {args['mode']} on {', '.join(args['vehicles'])}"
-        if action in ("cut_link", "restore_link"):
-            cut = action == "cut_link"
-            vids, link = args["vehicles"], args["link"]
-            if link in ("gcs", "all"):
-                self.relay.set_cut(vids, cut)
-            bad: list[str] = []
-            if link in ("autopilot", "all"):
-                bad = await self.stub.set_many(vids, "SIM_LINK_CUT", 1.0 if cut else 0.0)
-            for v in vids:
-                obs.note(t, v, "link cut" if cut else "link restored")
-            return f"!no confirmation from {bad}" if bad else f"{link} link of {', '.join(vids)} {'cut' if cut else 'restored'}"
-        if action == "packet_loss":
-            vids, link, pct = args["vehicles"], args["link"], args["percent"]
-            if link in ("gcs", "all"):
-                self.relay.set_loss(vids, pct)
-            bad = []
-            if link in ("autopilot", "all"):
-                bad = await self.stub.set_many(vids, "SIM_PKT_LOSS", pct)
-            obs.note(t, "network", f"loss {pct:g}%")
-            return f"!no confirmation from {bad}" if bad else f"{pct:g} % loss on the {link} link of {', '.join(vids)}"
-        if action in ("kill_agent", "stop_agent", "start_agent", "restart_agent"):
-            done = []
-            for a in args:
-                if action == "kill_agent":
-                    await self.sup.kill9(a)
-                    self._read_files()
-                    obs.agent_gone(self.now(), a)
-                elif action == "stop_agent":
-                    rc = await self.sup.stop(a)
-                    obs.agent_gone(self.now(), a)
-                    done.append(f"{a} exit {rc}")
-                elif action == "start_agent":
-                    if not self.sup.procs[a].running:
-                        await self.sup.start(a)
-                else:
-                    await self.sup.restart(a)
-                    obs.agent_gone(self.now(), a)
-                obs.note(t, a, action.replace("_agent", ""))
-            return f"{action.replace('_agent', '')} {', '.join(args)}" + (f" ({'; '.join(done)})" if done else "")
-        if action == "kill_gcs":
-            await self.sup.kill9("gcs")
-            obs.on_gcs_down()
-            obs.note(t, "gcs", "kill -9")
-            return "GCS killed (-9)"
-        if action == "stop_gcs":
-            rc = await self.sup.stop("gcs")
-            obs.on_gcs_down()
-            obs.note(t, "gcs", "stop")
-            return f"GCS stopped (exit {rc})"
-        if action == "restart_gcs":
-            await self.sup.restart("gcs")
-            await self.gcs.reset()
-            await self.poller.reset()
-            obs.note(t, "gcs", "restart")
-            try:
-                await self._wait_gcs_up(STARTUP_WALL)
-            except Aborted as e:
-                return "!" + str(e)
-            return "GCS restarted on the same database"
-        if action == "rogue_intake":
-            return await self._rogue(args)
-        if action == "log":
-            self.say(f"[{self.sc.name} {t:7.1f} s] {args}")
-            return str(args)
-        return f"!unknown action {action}"
-
-    async def _rogue(self, args: dict[str, Any]) -> str:
-        """An intake the GCS must drop: unsigned, or signed with another key."""
-        import os
-
-        from gcs.client import GcsClient, NoAnswer
-
-        key = None if args["signing"] == "none" else os.urandom(32)
-        client = GcsClient("127.0.0.1", self.fleet.gcs_port, key=key, timeout=min(3.0, 30.0 / self.speedup + 1))
-        await client.open()
-        try:
-            reply = await client.add_task(args["task"])
-        except NoAnswer:
-            return f"rogue intake of {args['task']['id']} ({args['signing']} signing) got no answer, as it should"
-        finally:
-            await client.close()
-        return f"!the GCS answered a rogue intake: {reply.result.name} {reply.reason}"
 
     # ------------------------------------------------------------------ end
     async def _finish_mission(self) -> None:
