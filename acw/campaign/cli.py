@@ -27,7 +27,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--speedup", type=positive_float, default=None, metavar="K",
                    help="sim time K times faster than the wall clock (default: each scenario's own)")
     p.add_argument("--report", type=Path, default=None, metavar="DIR",
-                   help="report directory, one sub-directory per scenario (default: reports/campaign-DATE)")
+                   help="report directory, one sub-directory per scenario (default: runs/campaign-DATE)")
     p.add_argument("--keep-going", action="store_true",
                    help="play the whole timeline even after a step fails (default: stop at the first failure)")
     p.add_argument("--port-offset", type=int, default=None, metavar="N",
@@ -49,7 +49,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     d.add_argument("--scenario", type=Path, default=paths.MISSIONS_DIR / "phase2.yaml", metavar="FILE",
                    help="the timeline to play (default: %(default)s)")
     d.add_argument("--report", type=Path, default=None, metavar="DIR",
-                   help="where to keep the report and logs (default: reports/demo-DATE)")
+                   help="where to keep the report and logs (default: runs/demo-DATE)")
     d.add_argument("--log", choices=("thesis", "progress", "all"), default="thesis",
                    help="headless output: the thesis-style lines with progress (thesis), progress only, or "
                         "every process line (default: %(default)s)")
@@ -69,7 +69,7 @@ def _load_all(files: list[Path]):
 
 
 def _default_report(prefix: str) -> Path:
-    return Path("reports") / f"{prefix}-{time.strftime('%Y%m%d-%H%M%S')}"
+    return Path("runs") / f"{prefix}-{time.strftime('%Y%m%d-%H%M%S')}"
 
 
 def _install_sigterm() -> None:
