@@ -15,6 +15,7 @@ from typing import Any, Callable
 from acw.dialect import mavlink
 from acw.link import COMPANION_COMPID, GCS_COMPID, GCS_SYSID, Endpoint, LinkTimings, ListTransfers, PeerLost
 from acw.link import codec
+from acw.link.transfer import QUEUE
 from acw.simclock import SimClock
 from acw.tasks import TaskOutcome
 from onboard.context import AgentContext
@@ -119,11 +120,9 @@ class GcsLink:
 
     def forget_queue_version(self) -> None:
         """After the emergency protocol emptied the queue, take the GCS's next queue whatever
-        its version: a restarted GCS may count from 1 again. (ListTransfers has no public way
-        to drop the held version yet; reported to the link layer's owner.)"""
-        held = getattr(self.xfer, "_held", None)
-        if isinstance(held, dict):
-            held.pop((GCS, mavlink.ACW_LIST_KIND_QUEUE), None)
+        its version: a restarted GCS may count from 1 again."""
+        if self.xfer is not None:
+            self.xfer.forget(GCS, QUEUE)
 
     # -- outbound ------------------------------------------------------------------
 

@@ -27,6 +27,7 @@ What to import for what:
     xfer = ListTransfers(ep)
     await xfer.send_queue(peer, version, assignments)    # GCS
     xfer.on_queue(lambda peer, version, assignments: ...)  # companion
+    xfer.held_version(gcs); xfer.forget(gcs)             # companion: take the same version again
     rid = await xfer.send_intake(gcs, task)              # tool; then await ACW_INTAKE_RESULT
     xfer.on_intake(lambda peer, request_id, task: ...)   # GCS
 

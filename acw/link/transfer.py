@@ -222,6 +222,14 @@ class ListTransfers:
         """Version of the last list received whole from `peer` (None = none yet)."""
         return self._held.get((peer, kind))
 
+    def forget(self, peer: "PeerKey", kind: int = QUEUE) -> None:
+        """Forget the version last received whole from `peer`, so its next COUNT starts a
+        transfer even with that same version (instead of being ACKed as already held).
+
+        For a receiver that dropped what it held (the companion's emergency protocol empties
+        its queue): a sender that restarted may count from 1 again and reuse the version."""
+        self._held.pop((peer, kind), None)
+
     def _on_count(self, msg: Any) -> None:
         peer = (msg.get_srcSystem(), msg.get_srcComponent())
         key = (peer, msg.list_kind)

@@ -104,6 +104,26 @@ async def test_lost_ack_is_repaired_and_delivered_once(make_endpoints):
     assert a.held_version(GCS) == 3
 
 
+async def test_forget_takes_the_same_version_again(make_endpoints):
+    """A held version is ACKed, not delivered again; after forget() it is a new transfer
+    (a restarted GCS reusing version 1 after the companion dropped its queue)."""
+    gcs, (agent,), _ = await make_endpoints()
+    await introduce(gcs, agent)
+    g, a = ListTransfers(gcs), ListTransfers(agent)
+    got: list = []
+    a.on_queue(lambda p, v, e: got.append((v, [x.id for x in e])))
+    peer = (agent.sysid, agent.compid)
+    await asyncio.wait_for(g.send_queue(peer, 1, queue_of(2)), 10)
+    await asyncio.wait_for(g.send_queue(peer, 1, queue_of(3)), 10)
+    assert got == [(1, ["task_0", "task_1"])]
+    a.forget(GCS)
+    assert a.held_version(GCS) is None
+    await asyncio.wait_for(g.send_queue(peer, 1, queue_of(3)), 10)
+    assert got[-1] == (1, ["task_0", "task_1", "task_2"]) and a.held_version(GCS) == 1
+    a.forget(GCS)  # forgetting twice, or what was never held, is harmless
+    a.forget((200, 1))
+
+
 async def test_newer_queue_replaces_half_sent_one(make_endpoints):
     gcs, (agent,), _ = await make_endpoints()
     await introduce(gcs, agent)
