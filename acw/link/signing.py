@@ -7,7 +7,8 @@ across all the links of an endpoint, so a restarted process still signs newer th
 Incoming frames are checked here, not by pymavlink, because pymavlink records a stream's
 timestamp *before* checking the signature: one forged frame with a far-future timestamp
 would then lock the real sender out. `Verifier` checks the signature first and only then
-the timestamp, and says why a frame was refused (counted by the endpoint).
+the timestamp, and says why a frame was refused (and counts its verdicts, for processes
+like the SITL stub that report them without an endpoint's statistics).
 """
 
 from __future__ import annotations
@@ -42,14 +43,19 @@ class Signer:
         self._last = 0
 
     def setup(self, mav, link_id: int) -> None:
-        """Make packer `mav` (a pymavlink MAVLink object) sign its frames on `link_id`."""
+        """Make packer `mav` (a pymavlink MAVLink object) sign its frames on `link_id`.
+
+        Also stamped once: pymavlink starts at timestamp 0, which receivers refuse as a stale
+        new stream, and a packer that is never stamped again still counts up from now."""
         mav.signing.secret_key = self.key
         mav.signing.sign_outgoing = True
         mav.signing.link_id = link_id & 0xFF
+        self.stamp(mav)
 
     def stamp(self, mav) -> None:
         """Call right before packing a frame with `mav`."""
-        ts = max(self._last + 1, now_ticks())
+        # pymavlink adds 1 per frame it signs: never go below where it got to.
+        ts = max(self._last + 1, now_ticks(), mav.signing.timestamp)
         mav.signing.timestamp = ts
         self._last = ts
 
@@ -67,8 +73,19 @@ class Verifier:
     def __init__(self, key: bytes) -> None:
         self.key = key
         self.streams: dict[tuple[int, int, int], int] = {}
+        self.counts: dict[Verdict, int] = dict.fromkeys(Verdict, 0)
 
     def check(self, frame: bytes | bytearray, sysid: int, compid: int) -> Verdict:
+        """The verdict on one whole frame from (sysid, compid), counted in `counts`."""
+        verdict = self._check(frame, sysid, compid)
+        self.counts[verdict] += 1
+        return verdict
+
+    def check_msg(self, msg) -> Verdict:
+        """`check` for a message pymavlink parsed (its raw frame and its sender)."""
+        return self.check(msg.get_msgbuf(), msg.get_srcSystem(), msg.get_srcComponent())
+
+    def _check(self, frame: bytes | bytearray, sysid: int, compid: int) -> Verdict:
         if len(frame) < 12 + SIGNATURE_LEN or frame[0] != MAVLINK_V2_MARKER or not frame[2] & IFLAG_SIGNED:
             return Verdict.UNSIGNED
         expected = hashlib.sha256(self.key + bytes(frame[:-6])).digest()[:6]

@@ -1,4 +1,5 @@
-"""Signing: strangers, unsigned frames and replays get nothing in; pymavlink interoperates."""
+"""Signing: strangers, unsigned frames and replays get nothing in; pymavlink interoperates.
+The first tests check Signer and Verifier alone (as the SITL stub uses them, without an endpoint)."""
 
 from __future__ import annotations
 
@@ -11,7 +12,7 @@ from pymavlink import mavutil
 from acw.dialect import mavlink
 from acw.link import COMPANION_COMPID, GCS_COMPID, GCS_SYSID, Endpoint, codec
 from acw.link import signing as signing_mod
-from acw.link.signing import Signer
+from acw.link.signing import Signer, Verdict, Verifier
 
 from .conftest import LOCAL, introduce
 
@@ -35,6 +36,50 @@ async def witness(receiver: Endpoint, key: bytes, clock) -> None:
         await asyncio.wait_for(got, 5)
     finally:
         await w.close()
+
+
+def _heartbeat(key: bytes | None, link_id: int = 3) -> tuple[bytes, object]:
+    mav = mavlink.MAVLink(None, 255, 190)
+    if key:
+        Signer(key).setup(mav, link_id)
+    return mavlink.MAVLink_heartbeat_message(6, 8, 0, 0, 0, 3).pack(mav), mav
+
+
+def test_verifier_verdicts_and_counts(key):
+    ver = Verifier(key)
+    frame, _ = _heartbeat(key)
+    assert ver.check(frame, 255, 190) is Verdict.OK
+    assert ver.check(frame, 255, 190) is Verdict.REPLAY
+    forged = bytearray(frame)
+    forged[-1] ^= 0xFF
+    assert ver.check(forged, 255, 190) is Verdict.BAD_SIGNATURE
+    assert ver.check(_heartbeat(WRONG)[0], 255, 190) is Verdict.BAD_SIGNATURE
+    assert ver.check(_heartbeat(None)[0], 255, 190) is Verdict.UNSIGNED
+    assert ver.counts == {Verdict.OK: 1, Verdict.REPLAY: 1, Verdict.BAD_SIGNATURE: 2, Verdict.UNSIGNED: 1}
+
+
+def test_verifier_forged_future_timestamp_does_not_lock_out_the_stream(key):
+    ver = Verifier(key)
+    frame, mav = _heartbeat(key)
+    assert ver.check(frame, 255, 190) is Verdict.OK
+    forged = bytearray(frame)
+    forged[-12:-6] = (signing_mod.now_ticks() + 10**9).to_bytes(6, "little")
+    assert ver.check(forged, 255, 190) is Verdict.BAD_SIGNATURE
+    nxt = mavlink.MAVLink_heartbeat_message(6, 8, 0, 0, 0, 3).pack(mav)
+    assert ver.check(nxt, 255, 190) is Verdict.OK
+
+
+def test_signer_setup_stamps_and_stamps_never_go_back(key):
+    """A packer set up and never stamped again (pymavlink counts up) is accepted; stamping
+    after pymavlink counted past the clock does not step back (that would read as a replay)."""
+    mav = mavlink.MAVLink(None, 255, 190)
+    signer = Signer(key)
+    signer.setup(mav, 1)
+    assert abs(mav.signing.timestamp - signing_mod.now_ticks()) < signing_mod.TICKS_PER_SECOND
+    ahead = mav.signing.timestamp + 10 * signing_mod.TICKS_PER_SECOND
+    mav.signing.timestamp = ahead  # as after 1,000,000 frames packed without stamping
+    signer.stamp(mav)
+    assert mav.signing.timestamp >= ahead
 
 
 async def test_wrong_key_gets_nothing_in(make_endpoints, key, clock):
