@@ -129,3 +129,19 @@ def test_interrupted_campaign_leaves_nothing_running(how: str, tmp_path: Path) -
     if how == "SIGINT":
         assert p.returncode == 130
         assert "interrupted" in (report / "phase1_nominal" / "report.md").read_text()
+
+
+@pytest.mark.timeout(300)
+def test_demo_headless(tmp_path: Path) -> None:
+    """`acw demo --headless` (the README's demo) plays Phase II to mission over by itself and
+    prints the thesis-style log."""
+    p = subprocess.run([sys.executable, "-m", "acw.cli", "demo", "--headless", "--speedup", "10",
+                        "--report", str(tmp_path / "demo")], capture_output=True, text=True, timeout=280)
+    assert p.returncode == 0, p.stdout[-3000:] + p.stderr[-2000:]
+    out = p.stdout
+    for line in ("[beaconCallback] New Agent connected: uav_5", "[performTaskAllocation] Tasks Allocated:",
+                 "Agent type: PhysicalACW", "[/uav_1/agent]: [BackToStation]", "acw demo: "):
+        assert line in out, line
+    assert (tmp_path / "demo" / "report.md").exists()
+    data = json.loads((tmp_path / "demo" / "report.json").read_text())
+    assert all(s["verdict"] == "pass" for s in data["steps"]), [s for s in data["steps"] if s["verdict"] != "pass"]
