@@ -1,7 +1,7 @@
-"""PX4 conventions the stub imitates (DESIGN §2): custom modes, sensor bits, versions.
+"""PX4 conventions the stub imitates (DESIGN §2): the modes it flies, sensor bits, versions.
 
-PX4 packs its flight mode into HEARTBEAT.custom_mode as ``main << 16 | sub << 24``;
-MAVSDK, QGroundControl and MAVProxy decode it that way, so the stub must too.
+The custom_mode encoding (main << 16 | sub << 24) and PX4's mode numbers are in acw.px4,
+shared with the GCS, which names the modes vehicles report.
 """
 
 from __future__ import annotations
@@ -10,9 +10,8 @@ from enum import Enum
 
 from pymavlink.dialects.v20 import common as mavlink
 
-# PX4 main modes (px4_custom_mode.h) and the sub modes of AUTO.
-MAIN_MANUAL, MAIN_ALTCTL, MAIN_POSCTL, MAIN_AUTO, MAIN_ACRO, MAIN_OFFBOARD, MAIN_STABILIZED = 1, 2, 3, 4, 5, 6, 7
-SUB_READY, SUB_TAKEOFF, SUB_LOITER, SUB_MISSION, SUB_RTL, SUB_LAND = 1, 2, 3, 4, 5, 6
+from acw import px4
+from acw.px4 import MAIN_AUTO, MAIN_OFFBOARD, SUB_LAND, SUB_LOITER, SUB_RTL, SUB_TAKEOFF
 
 
 class Mode(Enum):
@@ -26,8 +25,7 @@ class Mode(Enum):
 
     @property
     def custom_mode(self) -> int:
-        main, sub = self.value
-        return (main << 16) | (sub << 24)
+        return px4.encode(*self.value)
 
     @classmethod
     def from_main_sub(cls, main: int, sub: int) -> "Mode | None":
@@ -37,10 +35,6 @@ class Mode(Enum):
         if main == MAIN_AUTO:
             return {SUB_LOITER: cls.HOLD, SUB_TAKEOFF: cls.TAKEOFF, SUB_LAND: cls.LAND, SUB_RTL: cls.RTL}.get(sub)
         return None
-
-
-def decode_custom_mode(custom_mode: int) -> tuple[int, int]:
-    return (custom_mode >> 16) & 0xFF, (custom_mode >> 24) & 0xFF
 
 
 # SYS_STATUS sensor bits. MAVSDK's health needs gyro/accel/mag present+healthy and GPS

@@ -9,8 +9,9 @@ import math
 import pytest
 from pymavlink.dialects.v20 import common as M
 
+from acw.px4 import decode as decode_custom_mode
 from sitl_stub.control import ControlError, ParamClient, set_param
-from sitl_stub.px4 import Mode, decode_custom_mode
+from sitl_stub.px4 import Mode
 
 from stubkit import GcsSocket, running_stub
 

@@ -9,10 +9,11 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from acw.energy import EnergyModel
+from acw.px4 import decode as decode_custom_mode
 from sitl_stub import kinematics
 from sitl_stub.commands import HANDLERS
 from sitl_stub.params import BAT_ANY_LANDED, BAT_NEVER, BAT_STATIC, ParamError, Params
-from sitl_stub.px4 import Mode, decode_custom_mode
+from sitl_stub.px4 import Mode
 from sitl_stub.signing import Verifier, now_timestamp, setup_outgoing
 from sitl_stub.streams import Streams
 from sitl_stub.vehicle import IN_AIR, LANDING, ON_GROUND, TAKING_OFF, Setpoint, SimVehicle
