@@ -148,8 +148,8 @@ def write(args, started, walls, search, excluded, best, failed_at) -> None:
         f"- Date: {started:%Y-%m-%d %H:%M} UTC",
         f"- Machine: {machine()} (shared with other jobs while measured)",
         f"- Command: `{cmd.strip()}`",
-        "- Every run is the real `acw campaign` command: the stub, one companion per drone (MAVSDK + "
-        "mavsdk_server each) and the GCS as separate processes; wall times include their start-up.",
+        "- Every run is the real `acw campaign` command: the stub, one companion per drone (each with "
+        "MAVSDK in-process) and the GCS as separate processes; wall times include their start-up.",
         f"- A run passes when every step passes and no invariant is violated"
         + (f", except {', '.join(sorted(IGNORED))} (a known defect, reported with the campaigns: the companions "
            "do not deconflict, so Phase II formation changes bring drones within 0.5 m at any speedup)" if IGNORED else "")

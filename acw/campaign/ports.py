@@ -1,7 +1,7 @@
 """A port offset per run, so campaigns and test suites can run side by side on one machine.
 
-Every port of a run (GCS 14550, API 14540+i, stub 14580+i and 18570+i, mavsdk_server's gRPC
-50051+i) is shifted by the run's offset (acw.config.with_port_offset). An offset is taken
+Every port of a run (GCS 14550, API 14540+i, stub 14580+i and 18570+i, and the TCP port
+50051+i the fleet reserves for a separate mavsdk_server) is shifted by the run's offset (acw.config.with_port_offset). An offset is taken
 only if all of those ports bind right now, and is held with an exclusive lock file for
 the run's lifetime, so two runners starting at the same moment never pick the same one.
 """

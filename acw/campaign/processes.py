@@ -6,8 +6,8 @@ process's output in the report directory across restarts, and leave nothing runn
 the run ends, fails or is interrupted with Ctrl-C.
 
 Each child runs in its own session (process group): `kill -9` of a companion also kills
-the mavsdk_server it spawned (a real drone computer dying takes both down, and a restarted
-companion needs their ports free), and Ctrl-C in the terminal reaches only the runner,
+anything it spawned (a real drone computer dying takes everything on it down, and a
+restarted companion needs its ports free), and Ctrl-C in the terminal reaches only the runner,
 which then stops every child in order. On Linux the children also get PR_SET_PDEATHSIG so
 that even a runner killed with -9 does not leave them behind.
 """

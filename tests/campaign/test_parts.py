@@ -47,7 +47,7 @@ async def test_supervisor_exit_kill_restart(tmp_path: Path) -> None:
 
 
 async def test_supervisor_kills_the_whole_group(tmp_path: Path) -> None:
-    """kill -9 of a companion also kills what it spawned (its mavsdk_server)."""
+    """kill -9 of a companion also kills what it spawned."""
     pidfile = tmp_path / "child.pid"
     code = (f"import subprocess, sys, time; p = subprocess.Popen([sys.executable, '-c', 'import time; time.sleep(60)']);"
             f"open({str(pidfile)!r}, 'w').write(str(p.pid)); time.sleep(60)")
