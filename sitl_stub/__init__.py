@@ -11,8 +11,7 @@ Modules, each with one job:
 - ``commands``   COMMAND_LONG/INT → vehicle, with PX4's results
 - ``telemetry``  the streamed messages, built from a vehicle
 - ``streams``    per-link message intervals
-- ``link``       one UDP link: partner locking, signing, fault injection
-- ``signing``    MAVLink 2 signature checks (signature before timestamp)
+- ``link``       one UDP link: partner locking, signing (``acw.link.signing``), fault injection
 - ``control``    the client side of run-time control (``set_param``, ``ParamClient``)
 - ``journal``, ``console``  the JSON-lines journal and the readable state table
 - ``cli``        ``acw sitl`` and ``acw sitl-ctl``

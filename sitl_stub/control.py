@@ -16,8 +16,8 @@ import random
 from pymavlink.dialects.v20 import common as mavlink
 
 from acw.config import Vehicle
+from acw.link.signing import Signer, Verdict, Verifier
 from sitl_stub.params import ParamError, Params, f32
-from sitl_stub.signing import Verifier, setup_outgoing
 
 CTL_SYSID, CTL_COMPID = 255, mavlink.MAV_COMP_ID_USER1
 
@@ -47,8 +47,9 @@ class ParamClient:
         self.rx = mavlink.MAVLink(None, CTL_SYSID, CTL_COMPID)
         self.rx.robust_parsing = True
         # Our own signing stream (random link id): never collides with the GCS's stream.
-        if key:
-            setup_outgoing(self.tx, key, random.randint(1, 255))
+        self.signer = Signer(key) if key else None
+        if self.signer:
+            self.signer.setup(self.tx, random.randint(1, 255))
         self.verifier = Verifier(key) if key else None
         self._transport: asyncio.DatagramTransport | None = None
         # Answers are matched to requests by (sysid, parameter name).
@@ -65,6 +66,8 @@ class ParamClient:
 
     def _send(self, msg, port: int) -> None:
         assert self._transport is not None
+        if self.signer:
+            self.signer.stamp(self.tx)
         data = msg.pack(self.tx)
         self.tx.seq = (self.tx.seq + 1) & 0xFF
         self._transport.sendto(data, (self.host, port))
@@ -76,7 +79,7 @@ class ParamClient:
         for m in p.parse_buffer(data) or []:
             if m.get_type() in ("BAD_DATA", "UNKNOWN"):
                 continue
-            if self.verifier is not None and self.verifier.check(m.get_msgbuf()) != "ok":
+            if self.verifier is not None and self.verifier.check_msg(m) is not Verdict.OK:
                 continue
             out.append(m)
         return out

@@ -20,7 +20,7 @@ from typing import Callable
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from sitl_stub.signing import Verifier, refresh_outgoing, setup_outgoing
+from acw.link.signing import Signer, Verdict, Verifier
 
 log = logging.getLogger("acw.sitl")
 
@@ -71,8 +71,9 @@ class Link(asyncio.DatagramProtocol):
         self.rx = mavlink.MAVLink(None, srcSystem=self.sysid, srcComponent=1)
         self.rx.robust_parsing = True
         self.verifier = Verifier(self.key) if self.key else None
-        if self.key:
-            setup_outgoing(self.tx, self.key, self.link_id)
+        self.signer = Signer(self.key) if self.key else None
+        if self.signer:
+            self.signer.setup(self.tx, self.link_id)
         self.on_lock: Callable[[Link, Addr], None] | None = None
         self._pending: list[bytes] = []
         self._pending_len = 0
@@ -114,6 +115,8 @@ class Link(asyncio.DatagramProtocol):
         if self.transport is None:
             return
         try:
+            if self.signer:
+                self.signer.stamp(self.tx)
             data = msg.pack(self.tx)
         except Exception:  # a value out of its field's range: a bug, but never a crash
             self.stats.errors += 1
@@ -159,9 +162,6 @@ class Link(asyncio.DatagramProtocol):
         if self.transport is not None:
             self.transport.sendto(data, dest)
 
-    def refresh_signing(self) -> None:
-        refresh_outgoing(self.tx)
-
     # ------------------------------------------------------------------ receiving
 
     def datagram_received(self, data: bytes, addr: Addr) -> None:  # type: ignore[override]
@@ -189,7 +189,7 @@ class Link(asyncio.DatagramProtocol):
             if m.get_msgId() < 0 or m.get_type() in ("BAD_DATA", "UNKNOWN"):
                 self.stats.rx_bad += 1
                 continue
-            if self.verifier is not None and self.verifier.check(m.get_msgbuf()) != "ok":
+            if self.verifier is not None and self.verifier.check_msg(m) is not Verdict.OK:
                 self.stats.rx_rejected += 1
                 continue
             self.stats.rx_frames += 1

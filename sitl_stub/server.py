@@ -203,7 +203,6 @@ class Stub:
     async def _run(self) -> None:
         dt = self.cfg.dt
         next_status = time.monotonic() + self.cfg.status_every if self.cfg.status_every > 0 else None
-        next_refresh = time.monotonic() + 1.0
         aps = self.autopilots
         while True:
             target = self.clock.now()
@@ -237,11 +236,6 @@ class Stub:
             if n:
                 self._tick_event.set()
             wall = time.monotonic()
-            if wall >= next_refresh:
-                next_refresh = wall + 1.0
-                for ap in aps:
-                    for link in ap.links.values():
-                        link.refresh_signing()
             if next_status is not None and wall >= next_status:
                 next_status = wall + self.cfg.status_every
                 self.print_status()

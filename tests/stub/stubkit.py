@@ -14,8 +14,8 @@ from typing import AsyncIterator, Callable
 from pymavlink.dialects.v20 import common as mavlink
 
 from acw.config import Fleet, Vehicle, World
+from acw.link.signing import Signer, Verdict, Verifier
 from sitl_stub.server import Stub, StubConfig
-from sitl_stub.signing import Verifier, setup_outgoing
 
 M = mavlink
 
@@ -36,7 +36,7 @@ class GcsSocket(asyncio.DatagramProtocol):
         self.rx.robust_parsing = True
         self.verifier = Verifier(key) if key else None
         if key:
-            setup_outgoing(self.tx, key, link_id)
+            Signer(key).setup(self.tx, link_id)  # stamped once; pymavlink counts up from there
         self.rejected = 0  # frames that failed our signature check
         self.queue: asyncio.Queue = asyncio.Queue()
         self.transport = None
@@ -56,7 +56,7 @@ class GcsSocket(asyncio.DatagramProtocol):
         for m in p.parse_buffer(data) or []:
             if m.get_type() in ("BAD_DATA", "UNKNOWN"):
                 continue
-            if self.verifier is not None and self.verifier.check(m.get_msgbuf()) != "ok":
+            if self.verifier is not None and self.verifier.check_msg(m) is not Verdict.OK:
                 self.rejected += 1
                 continue
             self.queue.put_nowait(m)

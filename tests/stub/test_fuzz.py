@@ -15,10 +15,10 @@ import random
 import pytest
 from pymavlink.dialects.v20 import common as M
 
+from acw.link.signing import Signer
 from sitl_stub.commands import HANDLERS
 from sitl_stub.control import ParamClient
 from sitl_stub.params import Params
-from sitl_stub.signing import setup_outgoing
 from stubkit import GcsSocket, mavsdk_drone, running_stub
 
 pytestmark = pytest.mark.timeout(120)
@@ -90,9 +90,9 @@ def mutate(rng: random.Random, frame: bytes) -> bytes:
 def datagrams(rng: random.Random, n: int, target: int, key: bytes) -> list[bytes]:
     plain = M.MAVLink(None, rng.randint(1, 254), rng.randint(0, 255))
     signed = M.MAVLink(None, 255, 190)
-    setup_outgoing(signed, key, 99)
+    Signer(key).setup(signed, 99)
     wrong = M.MAVLink(None, 255, 190)
-    setup_outgoing(wrong, bytes(32), 98)
+    Signer(bytes(32)).setup(wrong, 98)
     out = []
     for _ in range(n):
         r = rng.random()

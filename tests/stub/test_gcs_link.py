@@ -9,6 +9,7 @@ import math
 import pytest
 from pymavlink.dialects.v20 import common as M
 
+from acw.link.signing import Signer, Verdict
 from acw.px4 import decode as decode_custom_mode
 from sitl_stub.control import ControlError, ParamClient, set_param
 from sitl_stub.px4 import Mode
@@ -140,16 +141,14 @@ async def test_unsigned_forged_and_replayed_frames_are_dropped(world, fleet, key
         arm = M.MAVLink(None, 255, 190).command_long_encode(v.sysid, 1, 400, 0, 1, 0, 0, 0, 0, 0, 0)
         gcs.send_raw(arm.pack(M.MAVLink(None, 255, 190)), v.stub_gcs_port)  # unsigned
         forged_tx = M.MAVLink(None, 255, 190)
-        from sitl_stub.signing import setup_outgoing
-
-        setup_outgoing(forged_tx, bytes(32), 7)  # wrong key
+        Signer(bytes(32)).setup(forged_tx, 7)  # wrong key
         gcs.send_raw(arm.pack(forged_tx), v.stub_gcs_port)
         good = gcs.send(gcs.tx.param_request_read_encode(v.sysid, 1, b"SIM_BAT_MODE", -1), v)
         await gcs.wait_for(lambda m: m.get_type() == "PARAM_VALUE")
         gcs.send_raw(good, v.stub_gcs_port)  # replay
         await stub.wait_until(lambda: link.stats.rx_rejected >= 3, 5)
-        assert link.verifier.counts["unsigned"] == 1 and link.verifier.counts["badsig"] == 1
-        assert link.verifier.counts["replay"] == 1
+        counts = link.verifier.counts
+        assert counts[Verdict.UNSIGNED] == 1 and counts[Verdict.BAD_SIGNATURE] == 1 and counts[Verdict.REPLAY] == 1
         assert not stub.vehicle(v.id).armed
 
 

@@ -1,5 +1,5 @@
 """The stub's pure parts, without sockets: flight model, battery faker, failsafes, params,
-signing verifier, streams and PX4 mode encoding."""
+streams and PX4 mode encoding (the signing it uses is acw.link.signing, tested in tests/link)."""
 
 from __future__ import annotations
 
@@ -14,7 +14,6 @@ from sitl_stub import kinematics
 from sitl_stub.commands import HANDLERS
 from sitl_stub.params import BAT_ANY_LANDED, BAT_NEVER, BAT_STATIC, ParamError, Params
 from sitl_stub.px4 import Mode
-from sitl_stub.signing import Verifier, now_timestamp, setup_outgoing
 from sitl_stub.streams import Streams
 from sitl_stub.vehicle import IN_AIR, LANDING, ON_GROUND, TAKING_OFF, Setpoint, SimVehicle
 
@@ -246,48 +245,6 @@ def test_params_refuse_nan_unknown_and_out_of_range():
     assert p.set("SIM_BAT_MODE", 2.4) == 2.0  # integer-valued
     assert p.set("MIS_TAKEOFF_ALT", 3.3) == pytest.approx(3.3)  # stored as REAL32
     assert all(len(n) <= 16 for n in p.names())
-
-
-# ---------------------------------------------------------------- signing
-
-
-def _signed_frame(key: bytes, link_id: int = 3) -> tuple[bytes, object]:
-    from pymavlink.dialects.v20 import common as M
-
-    mav = M.MAVLink(None, 255, 190)
-    setup_outgoing(mav, key, link_id)
-    return mav.heartbeat_encode(6, 8, 0, 0, 0).pack(mav), mav
-
-
-def test_verifier_accepts_good_rejects_unsigned_forged_replayed():
-    key = bytes(range(32))
-    ver = Verifier(key)
-    frame, mav = _signed_frame(key)
-    assert ver.check(frame) == "ok"
-    assert ver.check(frame) == "replay"
-    forged = bytearray(frame)
-    forged[-1] ^= 0xFF
-    assert ver.check(bytes(forged)) == "badsig"
-    other, _ = _signed_frame(bytes(32))
-    assert ver.check(other) == "badsig"
-    from pymavlink.dialects.v20 import common as M
-
-    assert ver.check(M.MAVLink(None, 1, 1).heartbeat_encode(6, 8, 0, 0, 0).pack(M.MAVLink(None, 1, 1))) == "unsigned"
-
-
-def test_forged_high_timestamp_does_not_lock_out_the_real_stream():
-    # pymavlink records the timestamp before checking the signature; the stub must not.
-    key = bytes(range(32))
-    ver = Verifier(key)
-    frame, mav = _signed_frame(key)
-    assert ver.check(frame) == "ok"
-    forged = bytearray(frame)
-    forged[-12:-6] = (now_timestamp() + 10**9).to_bytes(6, "little")
-    assert ver.check(bytes(forged)) == "badsig"
-    from pymavlink.dialects.v20 import common as M
-
-    nxt = M.MAVLink_heartbeat_message(6, 8, 0, 0, 0, 3).pack(mav)
-    assert ver.check(nxt) == "ok"
 
 
 # ---------------------------------------------------------------- streams
