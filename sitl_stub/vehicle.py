@@ -31,7 +31,7 @@ IN_AIR = mavlink.MAV_LANDED_STATE_IN_AIR
 TAKING_OFF = mavlink.MAV_LANDED_STATE_TAKEOFF
 LANDING = mavlink.MAV_LANDED_STATE_LANDING
 
-AIRBORNE_Z = 0.3  # above this height an offboard climb counts as in the air
+AIRBORNE_Z = 0.3  # above this height a climb outside the Takeoff mode counts as in the air
 MAX_RANGE = 10_000.0  # m: positions (setpoints, home, the vehicle) stay inside this box
 GRAVITY = 9.81
 
@@ -329,6 +329,10 @@ class SimVehicle:
             self._fly_rtl(dt)
         elif m is Mode.OFFBOARD:
             self._fly_offboard(dt, now)
+        # PX4 reports TAKEOFF only while the takeoff mode flies; a vehicle switched to
+        # Offboard, Hold (a reposition) or RTL before MIS_TAKEOFF_ALT is simply in the air.
+        if self.landed_state == TAKING_OFF and self.mode is not Mode.TAKEOFF and self.pos[2] >= AIRBORNE_Z:
+            self.landed_state = IN_AIR
 
     def _fly_rtl(self, dt: float) -> None:
         if not self.in_air:
@@ -389,8 +393,6 @@ class SimVehicle:
             self.landed_state = TAKING_OFF
             self._took_off = True
             self._event("takeoff", pos=self._pos(), mode="OFFBOARD")
-        if self.landed_state == TAKING_OFF and self.pos[2] >= AIRBORNE_Z:
-            self.landed_state = IN_AIR
 
     def _fall(self, dt: float) -> None:
         if not self.in_air:

@@ -103,6 +103,31 @@ def test_takeoff_hold_reposition_land(world):
     assert not v.armed  # PX4's auto-disarm after landing
 
 
+@pytest.mark.parametrize("switch", ["reposition", "hold", "offboard", "rtl"])
+def test_leaving_takeoff_below_its_altitude_is_in_air(world, switch):
+    """PX4 reports TAKEOFF only while the takeoff mode flies: a companion that repositions or
+    goes offboard before MIS_TAKEOFF_ALT sees IN_AIR, not "taking off" for ever."""
+    v = SimVehicle("uav_1", 1, (0.0, 0.0, 0.0), world)
+    assert v.arm(0.0) == 0 and v.takeoff(10.0) == 0
+    t = run(v, 1.0)
+    assert v.landed_state == TAKING_OFF and 0.5 < v.z < 9.0
+    if switch == "reposition":
+        assert v.reposition((5.0, 0.0, None), None) == 0
+    elif switch == "hold":
+        assert v.hold() == 0
+    elif switch == "offboard":
+        v.offboard_setpoint(Setpoint((0.0, 0.0, 4.0), (None, None, None), t))
+        assert v.offboard(t) == 0
+    else:
+        assert v.rtl() == 0
+    t += DT
+    v.offboard_setpoint(Setpoint((0.0, 0.0, 4.0), (None, None, None), t))
+    v.step(DT, t)
+    assert v.mode is not Mode.TAKEOFF and v.landed_state == IN_AIR
+    run(v, 5.0, t)
+    assert v.landed_state == (ON_GROUND if switch == "rtl" else IN_AIR)  # RTL from above home lands
+
+
 def test_rtl_returns_home_and_lands(world):
     v, t = flying(world)
     v.reposition((5.0, 5.0, 4.0), None)
