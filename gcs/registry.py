@@ -30,7 +30,8 @@ class Telemetry:
     battery: float | None = None  # 0..1
     landed: int = 0  # MAV_LANDED_STATE (0 undefined, 1 on ground, 2 in air, 3 takeoff, 4 landing)
     armed: bool = False
-    last_seen: float = 0.0
+    mode: str | None = None  # PX4 flight mode name from HEARTBEAT.custom_mode (acw.px4)
+    last_seen: float | None = None  # sim time of the last autopilot message of any kind
     has_global: bool = False  # GLOBAL_POSITION_INT seen: LOCAL_POSITION_NED is then ignored
     drain: DrainEstimator | None = None
     _sample: tuple[float, Vec3, float] | None = None  # (t, pos, battery) of the last drain sample

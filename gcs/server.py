@@ -16,7 +16,8 @@ from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 from acw.config import Fleet, PlannerConfig, World
-from acw.dialect import ID_RANGE
+from acw import px4
+from acw.dialect import ID_RANGE, mavlink
 from acw.geometry import Vec3
 from acw.link import codec
 from acw.link.endpoint import (
@@ -375,7 +376,8 @@ class GcsServer:
     def _on_heartbeat(self, msg: Any) -> None:
         s = self._vehicle(msg)
         if s is not None and self.svc:
-            self.svc.on_telemetry(s, armed=bool(msg.base_mode & 128))
+            self.svc.on_telemetry(s, armed=bool(msg.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED),
+                                  mode=_px4_mode(msg))
 
     def _on_global_position(self, msg: Any) -> None:
         s = self._vehicle(msg)
@@ -451,6 +453,13 @@ class GcsServer:
         t = self._transfers.pop(agent.id, None)
         if t:
             t.cancel()
+
+
+def _px4_mode(hb: Any) -> str | None:
+    """The flight mode of a PX4 HEARTBEAT by name; None when custom_mode means nothing (not PX4)."""
+    if hb.autopilot != mavlink.MAV_AUTOPILOT_PX4 or not hb.base_mode & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
+        return None
+    return px4.mode_name(hb.custom_mode)
 
 
 def _unsigned_telemetry(sysid: int, compid: int, msgid: int) -> bool:

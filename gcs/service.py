@@ -354,7 +354,7 @@ class GcsService:
     # -- telemetry and the learned energy model ----------------------------------------------
 
     def on_telemetry(self, sysid: int, *, position: Vec3 | None = None, battery: float | None = None,
-                     landed: int | None = None, armed: bool | None = None) -> None:
+                     landed: int | None = None, armed: bool | None = None, mode: str | None = None) -> None:
         t = self.registry.vehicle(sysid)
         now = self.now()
         if position is not None:
@@ -365,6 +365,8 @@ class GcsService:
             t.landed = landed
         if armed is not None:
             t.armed = armed
+        if mode is not None:
+            t.mode = mode
         t.last_seen = now
         if battery is not None:
             t.learn(now, self.config.energy)
@@ -589,6 +591,8 @@ class GcsService:
                 "position": [round(c, 3) for c in t.position] if t and t.position else None,
                 "landed_state": t.landed if t else 0,
                 "armed": t.armed if t else False,
+                "mode": t.mode if t else None,
+                "telemetry_age": round(now - t.last_seen, 3) if t and t.last_seen is not None else None,
                 "holding": a.holding if a else "",
                 "last_beacon_age": round(now - a.last_beacon, 3) if a else None,
                 "drain_ratio": round(t.drain_ratio, 3) if t else 1.0,

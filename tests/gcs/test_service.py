@@ -241,6 +241,22 @@ def test_status_shape(svc):
     assert st["tasks"][0]["state"] in ("running", "assigned")
 
 
+def test_status_mode_and_telemetry_age(svc):
+    """Per agent: the autopilot's flight mode and the sim seconds since its last telemetry
+    (None until any came); a message without a mode keeps the last one."""
+    connect(svc, 2)
+    a1, a2 = svc.status()["agents"][:2]
+    assert (a1["mode"], a1["telemetry_age"]) == (None, None)
+    svc.clock.t = 10.0
+    svc.on_telemetry(1, armed=True, mode="Offboard")
+    svc.clock.t = 12.5
+    svc.on_telemetry(1, battery=0.8)
+    svc.clock.t = 14.0
+    a1, a2 = svc.status()["agents"][:2]
+    assert (a1["mode"], a1["telemetry_age"], a1["armed"]) == ("Offboard", 1.5, True)
+    assert (a2["mode"], a2["telemetry_age"]) == (None, None)
+
+
 def test_whole_percent_telemetry_at_the_planned_drain_is_not_drift(svc):
     """BATTERY_STATUS reports whole percents: hovering exactly as planned must not look faster."""
     svc.intake(MONITOR)
