@@ -1,7 +1,7 @@
 """A port offset per run, so campaigns and test suites can run side by side on one machine.
 
-Every port of a run (GCS 14550, API 14540+i, stub 14580+i and 18570+i, and the TCP port
-50051+i the fleet reserves for a separate mavsdk_server) is shifted by the run's offset (acw.config.with_port_offset). An offset is taken
+Every UDP port of a run (GCS 14550, API 14540+i, stub 14580+i and 18570+i) is shifted
+by the run's offset (acw.config.with_port_offset). An offset is taken
 only if all of those ports bind right now, and is held with an exclusive lock file for
 the run's lifetime, so two runners starting at the same moment never pick the same one.
 """
@@ -19,7 +19,6 @@ from typing import IO
 from acw.config import (
     GCS_PORT,
     HIGH_API_PORT_BASE,
-    MAVSDK_GRPC_BASE,
     PX4_API_PORT_BASE,
     STUB_API_BIND_BASE,
     STUB_GCS_BIND_BASE,
@@ -36,19 +35,11 @@ def run_ports(offset: int, vehicles: int) -> list[int]:
     return ports
 
 
-def tcp_ports(offset: int, vehicles: int) -> list[int]:
-    return [MAVSDK_GRPC_BASE + i + offset for i in range(vehicles)]
-
-
 def ports_free(offset: int, vehicles: int) -> bool:
     socks = []
     try:
         for p in run_ports(offset, vehicles):
             s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-            socks.append(s)
-            s.bind(("127.0.0.1", p))
-        for p in tcp_ports(offset, vehicles):
-            s = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
             socks.append(s)
             s.bind(("127.0.0.1", p))
         return True
