@@ -26,7 +26,6 @@ import statistics
 import sys
 import tempfile
 import time
-from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
@@ -34,16 +33,9 @@ import yaml
 
 from acw.config import fleet_to_dict, load_fleet, load_world, synthetic_fleet, with_port_offset
 from acw.link.keys import generate_key, load_key
+from benchmarks.common import command, cpu_model, load_average, machine, percentile, utc_date
 from gcs.client import GcsClient
 from gcs.testing import GcsProcess, ScriptedCompanion
-
-
-def pct(xs: list[float], p: float) -> float:
-    xs = sorted(xs)
-    if not xs:
-        return float("nan")
-    k = min(len(xs) - 1, max(0, int(round(p / 100 * (len(xs) - 1)))))
-    return xs[k]
 
 
 async def settle(gcs: GcsProcess, mark: int, quiet: float = 0.3, timeout: float = 10.0) -> int:
@@ -168,7 +160,7 @@ async def run_fleet(n: int, port_offset: int, samples: dict[str, int], tmp: Path
     plan_ms = [e["ms"] / 1000 for e in gcs.events() if e["event"] == "plan" and "ms" in e]
     out["planner_only"] = plan_ms  # time inside the replan (snapshot + planner + diff), for reference
     return {k: {"n": len(v), "median_ms": round(statistics.median(v) * 1000, 1) if v else None,
-                "p99_ms": round(pct(v, 99) * 1000, 1) if v else None} for k, v in out.items()}
+                "p99_ms": round(percentile(v, 99) * 1000, 1) if v else None} for k, v in out.items()}
 
 
 async def _battery_false(c: ScriptedCompanion) -> None:
@@ -183,13 +175,6 @@ async def _battery_false(c: ScriptedCompanion) -> None:
                                      enough=0, remaining=0.2, required=0.5))
 
 
-def _loadavg() -> str:
-    try:
-        return " ".join(Path("/proc/loadavg").read_text().split()[:3])
-    except OSError:
-        return "?"
-
-
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m benchmarks.bench_gcs", description=__doc__.splitlines()[0])
     p.add_argument("--agents", type=int, nargs="+", default=[5, 50])
@@ -199,21 +184,21 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--json", action="store_true")
     args = p.parse_args(argv)
     results = {}
-    load_before = _loadavg()
+    load_before = load_average()
     with tempfile.TemporaryDirectory(prefix="bench-gcs-") as tmp:
         for n in args.agents:
             s = ({"new_task": 5, "battery": 3, "kill": 2} if args.quick else
                  {"new_task": 60 if n <= 5 else 30, "battery": 20 if n <= 5 else 10, "kill": 8 if n <= 5 else 5})
             results[n] = asyncio.run(run_fleet(n, args.port_offset + 100 * (n % 50), s, Path(tmp), args.policy))
-    meta = {"date": datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC"), "machine": platform.platform(),
-            "cpu": platform.processor() or platform.machine(), "python": sys.version.split()[0],
-            "command": "python -m benchmarks.bench_gcs " + " ".join(argv if argv is not None else sys.argv[1:]),
+    meta = {"date": utc_date(), "machine": machine(load_before), "cpu": cpu_model(),
+            "python": platform.python_version(), "command": command("benchmarks.bench_gcs", argv),
             "load_before": load_before}
     if args.json:
         print(json.dumps({"meta": meta, "results": results}, indent=2))
         return 0
-    print(f"# GCS reaction latency, policy {args.policy} ({meta['date']}, {meta['machine']}, Python {meta['python']})")
-    print(f"# {meta['command']}   (load average before: {meta['load_before']}, after: {_loadavg()})")
+    print(f"# GCS reaction latency, policy {args.policy} ({meta['date']})")
+    print(f"# machine: {meta['machine']}")
+    print(f"# command: {meta['command']}")
     print(f"{'agents':>6} {'event':<14} {'n':>4} {'median ms':>10} {'p99 ms':>8} {'target':>7}")
     for n, r in results.items():
         target = 100 if n <= 5 else 500

@@ -17,15 +17,12 @@ from __future__ import annotations
 
 import argparse
 import asyncio
-import os
-import platform
 import random
 import socket
 import statistics
 import subprocess
 import sys
 import time
-from datetime import datetime, timezone
 from pathlib import Path
 
 from acw.dialect import mavlink
@@ -34,6 +31,7 @@ from acw.link.lossy import LossyRelay
 from acw.link.signing import Signer
 from acw.simclock import SimClock
 from acw.tasks import Assignment, Task, TaskType
+from benchmarks.common import command, header, load_average, percentile, write_results
 
 LOCAL = ("127.0.0.1", 0)
 OUT = Path(__file__).resolve().parent.parent / "docs" / "bench" / "link.md"
@@ -54,12 +52,6 @@ def ten_tasks(seed: int = 0) -> list[Assignment]:
         else:
             out.append(Assignment(Task(f"task_{i}", TaskType.DELIVER, tool="hammer", human="human_target_2")))
     return out
-
-
-def pct(xs: list[float], p: float) -> float:
-    xs = sorted(xs)
-    k = min(len(xs) - 1, max(0, round(p / 100 * (len(xs) - 1))))
-    return xs[k]
 
 
 async def queue_latency(loss: float, reps: int, key: bytes, speedup: float) -> dict[str, object]:
@@ -97,8 +89,8 @@ async def queue_latency(loss: float, reps: int, key: bytes, speedup: float) -> d
     if relay:
         relay.close()
     return {"loss": loss, "reps": reps, "items": items, "failures": failures,
-            "delivered_median": statistics.median(delivered), "delivered_p99": pct(delivered, 99),
-            "acked_median": statistics.median(acked), "acked_p99": pct(acked, 99),
+            "delivered_median": statistics.median(delivered), "delivered_p99": percentile(delivered, 99),
+            "acked_median": statistics.median(acked), "acked_p99": percentile(acked, 99),
             "retries": gcs.stats.retries + agent.stats.retries}
 
 
@@ -196,21 +188,9 @@ def blast(port: int, n: int, rate: int, key_hex: str) -> None:
             time.sleep(ahead)
 
 
-def machine() -> str:
-    cpu = platform.processor() or ""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return f"{cpu}, {os.cpu_count()} CPUs, Linux {platform.release()}, Python {platform.python_version()}"
-
-
 async def run(args: argparse.Namespace) -> str:
     key = bytes(random.Random(1).randrange(256) for _ in range(32))
-    load0 = f"{os.getloadavg()[0]:.1f}"
+    load0 = load_average()
     lat = [await queue_latency(0.0, args.reps, key, args.speedup),
            await queue_latency(0.3, args.lossy_reps, key, args.speedup)]
     recv = {name: await receive_path(k, args.frames) for name, k in (("signed", key), ("insecure", None))}
@@ -218,14 +198,10 @@ async def run(args: argparse.Namespace) -> str:
     paced = {name: [await udp_paced(k, r) for r in args.rates] for name, k in (("signed", key), ("insecure", None))}
     ms = lambda s: f"{s * 1000:.1f} ms"  # noqa: E731
     lines = [
-        "# Link-layer benchmark",
-        "",
-        f"- date: {datetime.now(timezone.utc).strftime('%Y-%m-%d %H:%M UTC')}",
-        f"- machine: {machine()}; load average {load0} before, {os.getloadavg()[0]:.1f} after "
-        "(the machine was shared with other jobs: the UDP rows measure contention as much as the endpoint)",
-        f"- command: `{' '.join(['python -m benchmarks.bench_link', *sys.argv[1:]])}`",
-        f"- pymavlink {__import__('pymavlink').__version__}, MAVLink 2, signing on unless said",
-        "",
+        *header("Link-layer benchmark", command("benchmarks.bench_link"), load_before=load0,
+                machine_note=" (the machine was shared with other jobs: the UDP rows measure contention as much "
+                "as the endpoint)",
+                notes=[f"pymavlink {__import__('pymavlink').__version__}, MAVLink 2, signing on unless said"]),
         "## 10-task queue transfer, GCS → companion, loopback",
         "",
         f"Default timings (retry at most 0.25 s, adapted to the measured round trip, floor 10 ms; back-off ×2 "
@@ -288,8 +264,7 @@ def main() -> None:
     report = asyncio.run(run(args))
     print(report)
     if not args.no_write:
-        OUT.parent.mkdir(parents=True, exist_ok=True)
-        OUT.write_text(report)
+        write_results(OUT, report)
 
 
 if __name__ == "__main__":

@@ -13,9 +13,6 @@ Seeded and deterministic except for the timings; takes well under a minute.
 from __future__ import annotations
 
 import argparse
-import datetime as dt
-import os
-import platform
 import random
 import statistics
 import sys
@@ -26,17 +23,12 @@ from pathlib import Path
 from acw import paths
 from acw.config import load_planner, load_world
 
+from benchmarks.common import command, header, load_average, percentile, write_results
 from benchmarks.exhaustive import solve
 from benchmarks.planner_instances import random_snapshot
 from gcs.planner import plan
 
 SIZES = [(5, 10, 2.0), (20, 50, 20.0), (50, 200, 200.0)]  # agents, tasks, target ms
-
-
-def percentile(xs: list[float], q: float) -> float:
-    xs = sorted(xs)
-    k = min(len(xs) - 1, max(0, int(round(q / 100 * (len(xs) - 1)))))
-    return xs[k]
 
 
 def time_plans(world, config, n_agents: int, n_tasks: int, instances: int, repeats: int, policy: str):
@@ -80,18 +72,6 @@ def quality(world, config, n: int):
     return opt_ratio, thesis_ratio, thesis_opt, clean, leaves
 
 
-def machine() -> str:
-    cpu = platform.processor() or "unknown CPU"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return f"{cpu}, {os.cpu_count()} logical CPUs, {platform.system()} {platform.release()}, Python {platform.python_version()}"
-
-
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="fewer instances (a smoke run)")
@@ -99,6 +79,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-write", action="store_true", help="print only")
     args = ap.parse_args(argv)
     world, config = load_world(), load_planner()
+    load_before = load_average()
     counts = {5: (100, 5), 20: (30, 3), 50: (10, 3)} if not args.quick else {5: (20, 2), 20: (5, 2), 50: (2, 2)}
     n_quality = 200 if not args.quick else 30
 
@@ -127,17 +108,13 @@ def main(argv: list[str] | None = None) -> int:
     if args.no_write:
         return 0
     lines = [
-        "# Planner benchmark",
-        "",
-        f"- Date: {dt.datetime.now(dt.timezone.utc).strftime('%Y-%m-%d %H:%M UTC')}",
-        f"- Machine: {machine()} (shared with other jobs while measured)",
-        f"- Command: `python -m benchmarks.bench_planner{' --quick' if args.quick else ''}`",
-        "- Instances: `benchmarks/planner_instances.py` (seeded): random agent types, half on their pads and",
-        "  half in the air, batteries 0.25–1 (10 % with battery_enough false), tasks 30 % Deliver, 40 % Inspect",
-        "  (1–8 waypoints), 30 % Monitor (1–3 agents); one charging pad per agent.",
-        "- *first plan*: agents hold no queue; *replan*: the same scene with the agents holding that plan",
-        "  (the usual case in a run; includes the no-churn comparison with the previous choices).",
-        "",
+        *header("Planner benchmark", command("benchmarks.bench_planner", argv), load_before=load_before,
+                machine_note=" (shared with other jobs while measured)", notes=[
+                    "Instances: `benchmarks/planner_instances.py` (seeded): random agent types, half on their pads and\n"
+                    "  half in the air, batteries 0.25–1 (10 % with battery_enough false), tasks 30 % Deliver, 40 % Inspect\n"
+                    "  (1–8 waypoints), 30 % Monitor (1–3 agents); one charging pad per agent.",
+                    "*first plan*: agents hold no queue; *replan*: the same scene with the agents holding that plan\n"
+                    "  (the usual case in a run; includes the no-churn comparison with the previous choices)."]),
         "## Replan time (ms)",
         "",
         "Wall-clock time of `plan()`, and the CPU time of the planning thread over both (the machine's",
@@ -173,9 +150,7 @@ def main(argv: list[str] | None = None) -> int:
         f"| exhaustive search | {leaves} leaves in {q_time:.1f} s (with the two policies) |",
         "",
     ]
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text("\n".join(lines))
-    print(f"wrote {args.out}")
+    write_results(args.out, lines)
     return 0
 
 

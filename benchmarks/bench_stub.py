@@ -22,15 +22,15 @@ import argparse
 import asyncio
 import json
 import os
-import platform
 import selectors
 import socket
 import subprocess
 import sys
 import tempfile
 import time
-from datetime import datetime, timezone
 from pathlib import Path
+
+from benchmarks.common import command, header, write_results
 
 OUT = Path(__file__).resolve().parent.parent / "docs" / "bench" / "stub.md"
 # Ports above Linux's ephemeral range (32768-60999, where other processes' client sockets
@@ -253,7 +253,7 @@ def main() -> int:
     best_k = max((r["speedup"] for r in speed if r["ok"]), default=0)
     print(f"\nvehicles at 1x: {best_n}; speed-up with 5 vehicles: {best_k:g}")
     if not args.no_write:
-        write(scale, flying, speed, best_n, best_fly, best_k, " ".join(sys.argv[1:]))
+        write(scale, flying, speed, best_n, best_fly, best_k)
     return 0
 
 
@@ -267,32 +267,20 @@ def _capacity(scale: list[dict]) -> str:
             f"about {int(1 / per)} vehicles (extrapolated, not measured)") if per > 0 else ""
 
 
-def write(scale: list[dict], flying: list[dict], speed: list[dict], best_n: int, best_fly: int, best_k: float,
-          argv: str) -> None:
+NOTES = """\
+pymavlink {pymavlink}; the stub is one single-threaded process (at most one core); the far end (draining every port, counting heartbeats) is another
+streams per vehicle and link (sim Hz): HEARTBEAT, SYS_STATUS, BATTERY_STATUS, EXTENDED_SYS_STATE, GPS_RAW_INT, VFR_HUD 1; GLOBAL_POSITION_INT, LOCAL_POSITION_NED, ATTITUDE 5; HOME_POSITION 0.5; GPS_GLOBAL_ORIGIN 0.1 — about 21.6 frames/s per link, 43 per vehicle; GCS link signed
+physics: 50 steps per sim second for vehicles that are armed or in the air, 5 for those sitting disarmed on the ground"""
+
+
+def write(scale: list[dict], flying: list[dict], speed: list[dict], best_n: int, best_fly: int, best_k: float) -> None:
     import pymavlink
 
-    cpu = "unknown CPU"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    try:
-        load = os.getloadavg()[0]
-    except OSError:
-        load = float("nan")
     head = HEAD
-    text = f"""# SITL stub benchmark
-
-- date: {datetime.now(timezone.utc):%Y-%m-%d %H:%M} UTC
-- machine: {cpu}, {os.cpu_count()} CPUs, {platform.system()} {platform.release()}, Python {platform.python_version()}; load average {load:.1f} at the end (the machine is shared with other jobs while measured)
-- command: `python -m benchmarks.bench_stub {argv}`
-- pymavlink {getattr(pymavlink, '__version__', '?')}; the stub is one single-threaded process (at most one core); the far end (draining every port, counting heartbeats) is another
-- streams per vehicle and link (sim Hz): HEARTBEAT, SYS_STATUS, BATTERY_STATUS, EXTENDED_SYS_STATE, GPS_RAW_INT, VFR_HUD 1; GLOBAL_POSITION_INT, LOCAL_POSITION_NED, ATTITUDE 5; HOME_POSITION 0.5; GPS_GLOBAL_ORIGIN 0.1 — about 21.6 frames/s per link, 43 per vehicle; GCS link signed
-- physics: 50 steps per sim second for vehicles that are armed or in the air, 5 for those sitting disarmed on the ground
-
+    opening = "\n".join(header("SITL stub benchmark", command("benchmarks.bench_stub"),
+                               machine_note=" at the end (the machine is shared with other jobs while measured)",
+                               notes=NOTES.format(pymavlink=getattr(pymavlink, "__version__", "?")).splitlines()))
+    text = f"""{opening}
 "sim/(K·wall)" is sim time over K × wall time since the stub started, sampled every 50 ms through the measured window (after a warm-up); "Keeps up" = that ratio was at least 99 % in at least 90 % of the samples (the 10th percentile column), at least 99 % of the heartbeats due in the window arrived at the far end, and no handler errors. "worst" and "max lag" (the largest sim-time backlog seen) show the stalls of the shared machine.
 
 ## Vehicles at real time (1x) on one core
@@ -322,9 +310,7 @@ The 5 vehicles take off and fly a 40 m leg, then hold; all of it counts, in the 
 
 When the CPU cannot keep up, the stub does at most 50 catch-up steps per wake-up and lets sim time fall behind (reported as `lag`, and "behind by" in the status table) instead of skipping physics.
 """
-    OUT.parent.mkdir(parents=True, exist_ok=True)
-    OUT.write_text(text)
-    print(f"wrote {OUT}")
+    write_results(OUT, text)
 
 
 if __name__ == "__main__":
