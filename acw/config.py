@@ -235,9 +235,6 @@ PX4_API_PORT_BASE = 14540
 HIGH_API_PORT_BASE = 24540
 STUB_GCS_BIND_BASE = 18570
 STUB_API_BIND_BASE = 14580
-# Not a port of acw (MAVSDK 4.x runs in-process, no mavsdk_server, no gRPC): kept only while
-# acw/campaign/ports.py still checks that range is free; to go with that use.
-MAVSDK_GRPC_BASE = 50051
 
 
 def default_api_port(instance: int) -> int:
