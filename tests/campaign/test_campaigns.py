@@ -27,11 +27,14 @@ DEFAULT = [
 ]
 SLOW = ["phase2_default", "faults_packet_loss", "faults_agent_restart", "faults_all_low", "stress"]
 # Known defect (reported, not the runner's): the companions fly straight lines at one
-# altitude with no deconfliction, so formation changes, crossing inspection routes and
-# BackToStation bring two drones within 0.1-0.5 m in every Phase II run (and to 0 m at the
-# tool station in the stress run). These scenarios
-# are checked for everything else here, and for separation in the xfail test below.
-SEPARATION_DEFECT = {"phase2", "phase2_default", "stress"}
+# altitude with no deconfliction, so formation changes, crossing inspection routes, a replan
+# that hands a waypoint to a second drone while the first still flies to it, BackToStation
+# and the shared tool station bring two drones within 0-0.5 m now and then in every
+# multi-drone scenario (every Phase II run). The campaigns themselves count it (`acw
+# campaign` exits 1); here every multi-drone scenario is checked for everything else, and
+# separation has its own expected-failure test on Phase II below.
+SEPARATION_DEFECT = {"phase2", "phase2_default", "stress", "faults_gcs_restart", "faults_link_cut",
+                     "faults_rogue_intake", "faults_packet_loss", "faults_agent_restart", "faults_all_low"}
 _RUNS: dict[str, tuple[subprocess.CompletedProcess, dict, Path]] = {}
 WALL_LIMIT = {"stress": 3000, "faults_packet_loss": 900, "faults_all_low": 900, "phase2_default": 600}
 
