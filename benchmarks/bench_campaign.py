@@ -15,8 +15,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
 import subprocess
 import sys
 import tempfile
@@ -25,6 +23,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 from acw import paths
+from benchmarks.common import command, header, write_results
 
 M = paths.MISSIONS_DIR
 # Every shipped scenario but stress (20 vehicles: minutes per run, bounded separately).
@@ -74,33 +73,20 @@ def run(name: str, speedup: float, work: Path) -> dict:
     return row
 
 
-def machine() -> str:
-    cpu = "unknown CPU"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return f"{cpu}, {os.cpu_count()} logical CPUs, {platform.system()} {platform.release()}, Python {platform.python_version()}"
-
-
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--walls", default="1,5,10", help="speedups for the phase2 wall-time table (default: %(default)s)")
     ap.add_argument("--speedups", default="10,15,20,30", help="speedups tried for the reliability search (default: %(default)s)")
     ap.add_argument("--scenarios", default=",".join(DEFAULT_SET), help="scenarios of the reliability search")
     ap.add_argument("--runs", type=int, default=3, help="runs in a row that must pass (default: %(default)s)")
-    ap.add_argument("--ignore-invariant", action="append", default=None, metavar="NAME",
-                    help="an invariant whose violations do not fail a run (default: min_separation, a known "
-                         "defect of the companions reported separately; give 'none' to count everything)")
+    ap.add_argument("--ignore-invariant", action="append", default=[], metavar="NAME",
+                    help="an invariant whose violations do not fail a run (repeatable; default: every "
+                         "invariant counts)")
     ap.add_argument("--skip-walls", action="store_true")
     ap.add_argument("--skip-search", action="store_true")
     ap.add_argument("--out", type=Path, default=paths.ROOT / "docs" / "bench" / "campaign.md")
     args = ap.parse_args()
-    ignored = args.ignore_invariant if args.ignore_invariant is not None else ["min_separation"]
-    IGNORED.update(i for i in ignored if i != "none")
+    IGNORED.update(args.ignore_invariant)
     work = Path(tempfile.mkdtemp(prefix="acw-bench-campaign-"))
     started = datetime.now(timezone.utc)
     walls: list[dict] = []
@@ -142,20 +128,15 @@ def main() -> int:
 
 
 def write(args, started, walls, search, excluded, best, failed_at) -> None:
-    cmd = "python -m benchmarks.bench_campaign " + " ".join(sys.argv[1:])
-    lines = [
-        "# Campaign benchmark", "",
-        f"- Date: {started:%Y-%m-%d %H:%M} UTC",
-        f"- Machine: {machine()} (shared with other jobs while measured)",
-        f"- Command: `{cmd.strip()}`",
-        "- Every run is the real `acw campaign` command: the stub, one companion per drone (each with "
-        "MAVSDK in-process) and the GCS as separate processes; wall times include their start-up.",
-        f"- A run passes when every step passes and no invariant is violated"
-        + (f", except {', '.join(sorted(IGNORED))} (a known defect, reported with the campaigns: the companions "
-           "do not deconflict, so Phase II formation changes bring drones within 0.5 m at any speedup)" if IGNORED else "")
-        + ".",
-        "",
-    ]
+    lines = header(
+        "Campaign benchmark", command("benchmarks.bench_campaign"), started=started,
+        notes=[
+            "Every run is the real `acw campaign` command: the stub, one companion per drone (each with "
+            "MAVSDK in-process) and the GCS as separate processes; wall times include their start-up.",
+            "A run passes when every step passes and no invariant is violated"
+            + (f", except {', '.join(sorted(IGNORED))} (--ignore-invariant)" if IGNORED else "") + ".",
+        ],
+    )
     if walls:
         lines += ["## missions/phase2.yaml wall time", "",
                   "| speedup | verdict | wall (s), whole command | wall (s), timeline | sim (s) | sim / wall |", "|---|---|---|---|---|---|"]
@@ -180,8 +161,7 @@ def write(args, started, walls, search, excluded, best, failed_at) -> None:
         lines += ["", "| speedup | scenario | run | verdict | wall (s) |", "|---|---|---|---|---|"]
         lines += [f"| {r['speedup']:g}× | {r['scenario']} | {r.get('attempt')} | {r.get('verdict')} | {r['wall_total_s']:.0f} |"
                   for r in search]
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text("\n".join(lines) + "\n")
+    write_results(args.out, lines)
 
 
 if __name__ == "__main__":
