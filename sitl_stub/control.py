@@ -17,7 +17,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from acw.config import Vehicle
 from acw.link.signing import Signer, Verdict, Verifier
-from sitl_stub.params import ParamError, Params, f32
+from sitl_stub.params import ParamError, Params
 
 CTL_SYSID, CTL_COMPID = 255, mavlink.MAV_COMP_ID_USER1
 

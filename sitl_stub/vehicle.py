@@ -18,7 +18,7 @@ from acw.energy import EnergyModel
 from acw.geometry import Vec3, horizontal_distance
 from sitl_stub import kinematics
 from sitl_stub.battery import step_battery
-from sitl_stub.params import BAT_MODE_NAMES, ParamError, Params
+from sitl_stub.params import BAT_MODE_NAMES, Params
 from sitl_stub.px4 import Mode
 
 ACCEPTED = mavlink.MAV_RESULT_ACCEPTED

@@ -12,7 +12,6 @@ import sys
 from pathlib import Path
 
 import pytest
-from pymavlink.dialects.v20 import common as M
 
 from sitl_stub.params import Params
 from stubkit import GcsSocket, running_stub
