@@ -403,6 +403,38 @@ class Thresholds:
 
 
 @dataclass(frozen=True)
+class FlightLayers:
+    """Altitude-layered transit (docs/companion.md, "Flight scheme"): vehicle instance i
+    cruises at `base + (i mod count) × spacing` metres (ENU z), climbing and descending
+    vertically at the ends of a leg, so the horizontal legs of two vehicles never share a
+    height. Legs shorter than `direct_within` metres horizontally are flown straight.
+    `count: 0` turns layering off (straight lines, the thesis's flights)."""
+
+    base: float = 3.5
+    spacing: float = 0.75
+    count: int = 0
+    direct_within: float = 1.0
+
+    @property
+    def enabled(self) -> bool:
+        return self.count > 0
+
+    def altitude(self, instance: int) -> float | None:
+        """Transit altitude of vehicle instance i (None: layering off)."""
+        if not self.enabled:
+            return None
+        return self.base + (instance % self.count) * self.spacing
+
+    @property
+    def low(self) -> float:
+        return self.base
+
+    @property
+    def high(self) -> float:
+        return self.base + max(0, self.count - 1) * self.spacing
+
+
+@dataclass(frozen=True)
 class PlannerConfig:
     policy: str = "default"
     energy: EnergyModel = field(default_factory=EnergyModel)
@@ -413,6 +445,16 @@ class PlannerConfig:
     max_inspectors: int = 3
     recharge_target: float = 0.95
     source: str = "<memory>"
+    flight: FlightLayers = field(default_factory=FlightLayers)
+
+    def __post_init__(self) -> None:
+        # The one place flight layers reach the energy model, so planner, companion and the
+        # GCS's drain learning budget the same (longer) layered legs.
+        f, e = self.flight, self.energy
+        layers = (f.low, f.high, f.direct_within) if f.enabled else (None, None, e.transit_direct_within)
+        if (e.transit_low, e.transit_high, e.transit_direct_within) != layers:
+            object.__setattr__(self, "energy", replace(e, transit_low=layers[0], transit_high=layers[1],
+                                                       transit_direct_within=layers[2]))
 
 
 POLICIES = ("thesis", "default")
@@ -435,11 +477,16 @@ def _dataclass_from(r: _Reader, cls: type, optional: frozenset[str] = frozenset(
 
 def parse_planner(data: Any, source: str | Path = "<memory>") -> PlannerConfig:
     r = _Reader(source, data if data is not None else {})
-    r.no_extra(["policy", "energy", "weights", "timing", "thresholds", "max_monitor_number", "max_inspectors", "recharge_target"])
+    r.no_extra(["policy", "energy", "weights", "timing", "thresholds", "max_monitor_number", "max_inspectors",
+                "recharge_target", "flight"])
     policy = r.child("policy", "default").text()
     if policy not in POLICIES:
         raise r.child("policy").fail(f"unknown policy {policy!r} (choose from {', '.join(POLICIES)})")
-    energy = _dataclass_from(r.child("energy", {}), EnergyModel)
+    er = r.child("energy", {})
+    layer_keys = [k for k in ("transit_low", "transit_high", "transit_direct_within") if k in er.mapping()]
+    if layer_keys:
+        raise er.child(layer_keys[0]).fail("set by the flight: section, not under energy:")
+    energy = _dataclass_from(er, EnergyModel)
     try:
         energy.check()
     except ValueError as e:
@@ -457,7 +504,19 @@ def parse_planner(data: Any, source: str | Path = "<memory>") -> PlannerConfig:
         max_inspectors=r.child("max_inspectors", 3).integer(min=1, max=16),
         recharge_target=r.child("recharge_target", 0.95).number(min=0.1, max=1.0),
         source=str(source),
+        flight=_flight_layers(r.child("flight", {})),
     )
+
+
+def _flight_layers(r: _Reader) -> FlightLayers:
+    r.no_extra(["base", "spacing", "count", "direct_within"])
+    d = FlightLayers()
+    count = r.child("count", d.count).integer(min=0, max=64)
+    spacing = r.child("spacing", d.spacing).number(min=0)
+    if count > 1 and spacing < 0.5:
+        raise r.fail("spacing must be at least 0.5 m (the separation kept between layers)", "spacing")
+    return FlightLayers(base=r.child("base", d.base).number(min=0), spacing=spacing, count=count,
+                        direct_within=r.child("direct_within", d.direct_within).number(min=0))
 
 
 def load_planner(path: str | Path | None = None) -> PlannerConfig:

@@ -34,6 +34,13 @@ class EnergyModel:
     climb_speed: float = 1.0  # m/s vertical
     work_time: float = 10.0  # a faked low-level controller (take image, pick, deliver)
     monitor_horizon: float = 60.0  # monitoring never ends: budget this much of it
+    # Altitude-layered transit (acw.config.FlightLayers sets these; None: straight lines).
+    # A leg longer than transit_direct_within horizontally climbs or descends to the
+    # vehicle's layer, cruises there and descends or climbs to the target; the model does
+    # not know which layer, so it budgets the worst one (lowest or highest).
+    transit_low: float | None = None
+    transit_high: float | None = None
+    transit_direct_within: float = 1.0
 
     def check(self) -> None:
         if self.cruise_speed <= 0 or self.climb_speed <= 0:
@@ -45,8 +52,25 @@ class EnergyModel:
 
     # -- primitives ---------------------------------------------------------------
 
+    def layered(self, a: Vec3, b: Vec3) -> bool:
+        """Whether a → b is flown through a transit layer (climb, cruise, descend)."""
+        return (self.transit_low is not None and self.transit_high is not None
+                and math.hypot(b[0] - a[0], b[1] - a[1]) > self.transit_direct_within)
+
+    def _layer_climb(self, z: float) -> float:
+        """Worst vertical distance between z and any transit layer."""
+        return max(abs(self.transit_low - z), abs(self.transit_high - z))  # type: ignore[operator]
+
+    def path_length(self, a: Vec3, b: Vec3) -> float:
+        """Metres flown a → b: straight, or vertical + horizontal + vertical when layered."""
+        if not self.layered(a, b):
+            return distance(a, b)
+        return self._layer_climb(a[2]) + math.hypot(b[0] - a[0], b[1] - a[1]) + self._layer_climb(b[2])
+
     def flight_time(self, a: Vec3, b: Vec3) -> float:
         horiz = math.hypot(b[0] - a[0], b[1] - a[1])
+        if self.layered(a, b):
+            return horiz / self.cruise_speed + (self._layer_climb(a[2]) + self._layer_climb(b[2])) / self.climb_speed
         vert = abs(b[2] - a[2])
         return max(horiz / self.cruise_speed, vert / self.climb_speed)
 
@@ -54,9 +78,9 @@ class EnergyModel:
         return seconds * (self.hover_per_s + self.per_kg_s * payload_kg)
 
     def flight(self, a: Vec3, b: Vec3, payload_kg: float = 0.0) -> tuple[float, float]:
-        """(energy, seconds) to fly from a to b in a straight line."""
+        """(energy, seconds) to fly from a to b (straight, or through the transit layers)."""
         t = self.flight_time(a, b)
-        return self.per_metre * distance(a, b) + self.hover(t, payload_kg), t
+        return self.per_metre * self.path_length(a, b) + self.hover(t, payload_kg), t
 
     def charge_time(self, level: float, target: float) -> float:
         return max(0.0, target - level) / self.charge_per_s
@@ -221,26 +245,58 @@ class DrainEstimator:
     Fed with (predicted drain, observed drain) pairs over in-air intervals, it keeps an
     exponentially weighted ratio; `model()` returns the configured model scaled by it.
     Pure: the caller supplies the numbers from telemetry.
+
+    Why the jump test and the clamp: a battery can change for reasons no drain explains
+    (the stub's faker setting 100 % → 18 % in flight, a swapped or recalibrated pack, a
+    rise while airborne). Learned as consumption, one such step made the GCS believe a
+    vehicle drains several times faster and leave deliveries pending for good. So an
+    interval whose drop exceeds `jump_factor` × the predicted drain plus one telemetry
+    quantum (whole percents: a single 1 % step over a short interval is normal), or whose
+    level rose by more than a quantum, discards the window being accumulated instead of learning it; and the
+    ratio stays within [`min_ratio`, `max_ratio`] whatever the samples say.
     """
 
-    def __init__(self, base: EnergyModel, smoothing: float = 0.2, min_drain: float = 0.002) -> None:
+    def __init__(self, base: EnergyModel, smoothing: float = 0.2, min_drain: float = 0.002, *,
+                 jump_factor: float = 10.0, quantum: float = 0.01,
+                 min_ratio: float = 0.5, max_ratio: float = 4.0) -> None:
         self.base = base
         self.smoothing = smoothing
         self.min_drain = min_drain  # ignore intervals too short to measure
+        self.jump_factor = jump_factor  # above max_ratio: a fast but real drain is still learned
+        self.quantum = quantum  # telemetry resolution (BATTERY_STATUS: whole percents)
+        self.min_ratio, self.max_ratio = min_ratio, max_ratio
         self.ratio = 1.0
+        self.jumps = 0  # intervals discarded as jumps (diagnostics)
         self._pred = 0.0
         self._obs = 0.0
 
-    def observe(self, predicted: float, observed: float) -> None:
-        """Accumulate one interval; once enough drain is seen, update the ratio."""
-        if predicted <= 0 or observed < 0:
-            return
+    def is_jump(self, predicted: float, observed: float) -> bool:
+        """A level change no plausible drain explains: a rise beyond one quantum (a smaller
+        one is telemetry jitter, kept so it cancels the next drop), or a drop far above the model."""
+        return observed < -self.quantum or observed > self.jump_factor * max(predicted, 0.0) + self.quantum
+
+    def reset_window(self) -> None:
+        """Forget the interval being accumulated (the ratio learned so far stays)."""
+        self._pred = self._obs = 0.0
+
+    def observe(self, predicted: float, observed: float) -> bool:
+        """Accumulate one interval; once enough drain is seen, update the ratio.
+
+        Returns False when the interval was a jump (the window was reset, nothing learned)."""
+        if self.is_jump(predicted, observed):
+            self.jumps += 1
+            self.reset_window()
+            return False
+        if predicted <= 0:
+            return True
         self._pred += predicted
         self._obs += observed
         if self._pred >= self.min_drain:
             sample = self._obs / self._pred
-            self.ratio = (1 - self.smoothing) * self.ratio + self.smoothing * sample
-            self._pred = self._obs = 0.0
+            ratio = (1 - self.smoothing) * self.ratio + self.smoothing * sample
+            self.ratio = min(self.max_ratio, max(self.min_ratio, ratio))
+            self.reset_window()
+        return True
 
     def model(self) -> EnergyModel:
         return self.base.scaled(self.ratio)

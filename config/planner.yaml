@@ -32,3 +32,13 @@ thresholds:
 max_monitor_number: 8
 max_inspectors: 3
 recharge_target: 0.95
+
+# Altitude-layered transit (docs/companion.md, "Flight scheme"): vehicle instance i cruises
+# at base + (i mod count) * spacing metres, climbing/descending vertically at the ends of a
+# leg (legs under direct_within metres horizontally are flown straight). The energy model
+# budgets the layered legs. count: 0 = straight lines at one altitude (no deconfliction).
+flight:
+  base: 3.5
+  spacing: 0.75
+  count: 5
+  direct_within: 1.0

@@ -99,6 +99,7 @@ class Agent:
             agent_id=opts.agent_id, acw_type=opts.acw_type or vehicle.type, world=opts.world, planner=opts.planner,
             clock=self.clock, autopilot=self.autopilot, log=self.log,
             home_pad=home_pad(opts.world, vehicle), parking=parking_station(opts.world, vehicle),
+            transit_altitude=opts.planner.flight.altitude(vehicle.instance),
         )
         # Load before connecting anything: a bad tree file fails at once, with file and line.
         self.tree = load_tree(opts.tree or default_tree_path(), registry(self.ctx))

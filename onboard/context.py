@@ -69,6 +69,7 @@ class AgentContext:
     uplink: Uplink = field(default_factory=NullUplink)
     home_pad: str = ""  # the pad this agent recharges on (its start pad, else the nearest)
     parking: str = ""  # the parking station of BackToStation
+    transit_altitude: float | None = None  # this vehicle's flight layer (None: straight lines)
     queue: list[Assignment] = field(default_factory=list)
     queue_version: int = 0
     battery_enough: bool = True
@@ -192,7 +193,10 @@ class AgentContext:
         if not tool or tool not in self.world.tools:
             return None
         s = self.world.tool_position(tool)
-        return (s[0], s[1], s[2] + STATION_HOVER)
+        # With flight layers the tool is handled at the vehicle's own layer over the station,
+        # so two vehicles at the shared station are a layer apart, never at one point.
+        z = s[2] + STATION_HOVER if self.transit_altitude is None else max(s[2] + STATION_HOVER, self.transit_altitude)
+        return (s[0], s[1], z)
 
     def charging_pad(self) -> tuple[str, Vec3]:
         """The planner's pad for a Recharge task, else this agent's own pad."""

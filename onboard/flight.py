@@ -1,7 +1,10 @@
 """What the BT nodes need from an autopilot, and the flight moves they share.
 
 The thesis fakes its "go to" controllers with UAL's GoToWaypoint (§4.4); here the moves are
-PX4 actions through MAVSDK (onboard.autopilot). Nodes see only `AutopilotPort`, so tests can
+PX4 actions through MAVSDK (onboard.autopilot). Legs are flown altitude-layered when the
+planner config has a `flight:` section (docs/companion.md, "Flight scheme"): climb or
+descend vertically to this vehicle's own transit layer, cruise there, then descend or climb
+vertically onto the target — so two vehicles' horizontal legs never share a height. Nodes see only `AutopilotPort`, so tests can
 swap in a kinematic fake. A failed move raises FlightError, which nodes turn into a BT
 FAILURE and a report — never a crash.
 """
@@ -62,8 +65,25 @@ async def retry_pause(ctx: "AgentContext") -> None:
         await ctx.clock.sleep(wait)
 
 
+# A leg's intermediate point (top of the climb, end of the cruise) is reached within this.
+LEG_TOLERANCE = 0.3
+
+
+def transit_path(layer: float | None, direct_within: float, a: Vec3 | None, b: Vec3) -> list[Vec3]:
+    """The set-points of a leg a → b, the last one b: straight (no layer, a short hop) or
+    up/down to the layer over a, across at the layer, then down/up onto b. Points already
+    reached (a vehicle cruising at its layer) are left out."""
+    if layer is None or a is None or horizontal_distance(a, b) <= direct_within:
+        return [b]
+    points: list[Vec3] = [(a[0], a[1], layer), (b[0], b[1], layer), b]
+    while len(points) > 1 and distance(a, points[0]) <= LEG_TOLERANCE:
+        points.pop(0)
+    return points
+
+
 def travel_timeout(ctx: "AgentContext", a: Vec3 | None, b: Vec3) -> float:
-    """A generous bound on a straight flight a → b: twice the model's time plus 30 s."""
+    """A generous bound on a flight a → b: twice the model's time (layered legs included,
+    acw.energy) plus 30 s."""
     if a is None:
         return 120.0
     return 2.0 * ctx.planner.energy.flight_time(a, b) + 30.0
@@ -93,18 +113,21 @@ async def fly_to(
     horizontal: bool = False,
     retarget: float = 0.5,
 ) -> None:
-    """Take off if needed, then fly to `target` until within `tolerance` metres.
+    """Take off if needed, then fly to `target` (through this vehicle's layer, see
+    transit_path) until within `tolerance` metres.
 
-    `target` may be a function (a moving human): the set-point is re-sent when it moves by
-    more than `retarget` metres.
+    `target` may be a function (a moving human): the leg is re-planned from where the vehicle
+    is when the target moves by more than `retarget` metres.
     """
     ap = ctx.autopilot
     get = target if callable(target) else (lambda: target)  # type: ignore[assignment]
     await retry_pause(ctx)
     await ensure_airborne(ctx, tag)
     ctx.log.info(tag, line)
+    layer, direct = ctx.transit_altitude, ctx.planner.flight.direct_within
     goal = get()
-    await ap.goto(goal)
+    legs = transit_path(layer, direct, ap.position, goal)
+    await ap.goto(legs[0])
     deadline = ctx.clock.now() + travel_timeout(ctx, ap.position, goal)
     measure = horizontal_distance if horizontal else distance
     while True:
@@ -117,10 +140,14 @@ async def fly_to(
             raise FlightError("autopilot lost")
         if ctx.clock.now() > deadline:
             raise FlightError(f"did not reach {_fmt(goal)} in time")
+        if len(legs) > 1 and pos is not None and distance(pos, legs[0]) <= LEG_TOLERANCE:
+            legs.pop(0)
+            await ap.goto(legs[0])
         new = get()
         if distance(new, goal) > retarget:
             goal = new
-            await ap.goto(goal)
+            legs = transit_path(layer, direct, ap.position, goal)
+            await ap.goto(legs[0])
             deadline = ctx.clock.now() + travel_timeout(ctx, ap.position, goal)
         await asyncio.sleep(max(0.01, ctx.clock.wall(0.2)))
 
