@@ -252,8 +252,9 @@ class DrainEstimator:
     vehicle drains several times faster and leave deliveries pending for good. So an
     interval whose drop exceeds `jump_factor` × the predicted drain plus one telemetry
     quantum (whole percents: a single 1 % step over a short interval is normal), or whose
-    level rose by more than a quantum, discards the window being accumulated instead of learning it; and the
-    ratio stays within [`min_ratio`, `max_ratio`] whatever the samples say.
+    level rose by more than a quantum, discards the window being accumulated instead of
+    learning it; and the ratio stays within [`min_ratio`, `max_ratio`] whatever the samples
+    say.
     """
 
     def __init__(self, base: EnergyModel, smoothing: float = 0.2, min_drain: float = 0.002, *,

@@ -40,22 +40,25 @@ class Telemetry:
     def in_air(self) -> bool:
         return self.landed in (2, 3, 4)
 
-    def learn(self, now: float, model: EnergyModel) -> None:
-        """Feed the drain estimator with the interval since the last sample (in the air only)."""
+    def learn(self, now: float, model: EnergyModel) -> bool:
+        """Feed the drain estimator with the interval since the last sample (in the air only).
+
+        Returns False when the interval was a jump no drain explains (a faker's set level,
+        a rise while airborne): the estimator then resets its window instead of learning it."""
         if self.position is None or self.battery is None:
-            return
+            return True
         if self.drain is None:
             self.drain = DrainEstimator(model, min_drain=DRAIN_WINDOW)
         prev = self._sample
         self._sample = (now, self.position, self.battery)
         if prev is None or not self.in_air:
-            return
+            return True
         t0, p0, b0 = prev
         dt = now - t0
-        if dt <= 0 or self.battery > b0:  # charging or clock jump: not a drain sample
-            return
+        if dt <= 0:  # clock jump or a repeated sample: not a drain interval
+            return True
         predicted = model.hover(dt) + model.per_metre * distance(p0, self.position)
-        self.drain.observe(predicted, b0 - self.battery)
+        return self.drain.observe(predicted, b0 - self.battery)
 
     @property
     def drain_ratio(self) -> float:

@@ -254,7 +254,8 @@ class GcsServer:
             return
         # From a companion not (yet) registered — e.g. a result retried across a GCS restart —
         # the service still records a success, and judges anything else as not at the front.
-        self.svc.on_task_result(agent_id, codec.text(msg, "task_id"), outcome, codec.text(msg, "cause").strip().lower())
+        self.svc.on_task_result(agent_id, codec.text(msg, "task_id"), outcome, codec.text(msg, "cause").strip().lower(),
+                                queue_version=msg.queue_version)
 
     def _fleet_agent(self, msg: Any) -> str | None:
         sysid, compid = self._peer(msg)

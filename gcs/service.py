@@ -265,12 +265,24 @@ class GcsService:
         self.journal.event("battery_enough", id=agent_id, enough=enough)
         self.request_replan("battery_enough_true" if enough else "battery_enough_false")
 
-    def on_task_result(self, agent_id: str, task_id: str, outcome: TaskOutcome, cause: str = "") -> None:
+    def on_task_result(self, agent_id: str, task_id: str, outcome: TaskOutcome, cause: str = "",
+                       queue_version: int | None = None) -> None:
+        """Code 4.5. `queue_version` is the companion's queue version when the task ended
+        (ACW_TASK_RESULT.queue_version; None: unknown, taken as the one we last sent).
+
+        Why the version matters: the mirror (`agent.queue`) is what we last sent, and a result
+        about an older version must not edit it. A battery halt reported after the replan
+        already sent [recharge_1, task_3] would otherwise clear the mirror to [] while the
+        companion holds the new queue (Code 5.19's event in `phase2_default`)."""
         agent = self.registry.agents.get(agent_id)
+        current = self._result_is_current(agent, queue_version)
         st = self.store.get(task_id)
         tname = st.task.type.thesis_name if st else "?"
-        self.journal.event("task_result", agent=agent_id, id=task_id, outcome=outcome.name.lower(), cause=cause)
+        self.journal.event("task_result", agent=agent_id, id=task_id, outcome=outcome.name.lower(), cause=cause,
+                           queue_version=queue_version, current=current)
         if st is None or st.state.final:
+            if self._planned_result(agent, task_id, outcome, cause, current):
+                return
             self.journal.event("task_result_ignored", agent=agent_id, id=task_id, reason="no unfinished task with this id")
             return
         queue = agent.queue or () if agent else ()
@@ -283,30 +295,19 @@ class GcsService:
                 left = [w for w in st.task.waypoints if w not in set(st.done)]
                 if left:
                     self.journal.event("task_progress", id=task_id, agent=agent_id, remaining=len(left))
-                    self._drop_from_queue(agent, task_id)
+                    if current:
+                        self._drop_from_queue(agent, task_id)
                     self.request_replan("task_succeeded")
                     return
             with self.store.transaction():
                 self.store.set_state(task_id, TaskState.SUCCEEDED)
                 self.journal.event("task_succeeded", id=task_id, agent=agent_id)
-            self._drop_from_queue(agent, task_id)  # the companion pops it itself (Code 4.5)
+            if current:
+                self._drop_from_queue(agent, task_id)  # the companion pops it itself (Code 4.5)
             self.request_replan("task_succeeded")
             return
         # FAILURE or HALTED (Code 4.5 step 3)
-        if cause in EMPTYING_CAUSES and agent is not None:
-            # The emergency protocol emptied the companion's queue: mirror it, so the next
-            # plan's diff is against what it really holds.
-            agent.queue = ()
-        if cause == CAUSE_BATTERY:
-            self.log("INFO", f"[taskResultCB] {task_id} ({tname}) in {agent_id} FAILED due to low battery.")
-            self.journal.event("task_halted", id=task_id, agent=agent_id, cause=cause)
-            return  # planned, or handled by the battery-enough callback (Code 4.4)
-        if cause in EMPTYING_CAUSES:
-            # It lost the planner (or its autopilot failed safe) but we hear it: give it its work back.
-            self.log("WARN", f"[taskResultCB] {task_id} ({tname}) in {agent_id} halted ({cause}): "
-                             "its queue was emptied")
-            self.journal.event("task_halted", id=task_id, agent=agent_id, cause=cause)
-            self.request_replan("agent_emptied_queue")
+        if self._halted(agent, agent_id, task_id, tname, cause, current):
             return
         front = bool(queue) and queue[0].id == task_id
         if outcome is TaskOutcome.HALTED or cause.startswith(CAUSE_REPLAN) or not front:
@@ -320,6 +321,64 @@ class GcsService:
         # Unlike a success, the companion keeps a failed task (Code 4.5): the replan's new
         # queue (without it) is what removes it there.
         self.request_replan("task_failed")
+
+    @staticmethod
+    def _result_is_current(agent: Agent | None, queue_version: int | None) -> bool:
+        """Does a result refer to the queue version the mirror holds? Unknown (None) counts as
+        yes, so callers without a version behave as before."""
+        if agent is None:
+            return False
+        return queue_version is None or agent.queue is None or queue_version == agent.queue_version
+
+    def _halted(self, agent: Agent | None, agent_id: str, task_id: str, tname: str, cause: str,
+                current: bool) -> bool:
+        """The emergency protocol's halts (battery, planner lost, failsafe): True when handled."""
+        if cause not in EMPTYING_CAUSES:
+            return False
+        if agent is not None and current:
+            # The companion emptied the queue we mirror: mirror it, so the next plan's diff is
+            # against what it really holds. A halt of an older version leaves the mirror alone:
+            # the newer queue we sent since then is what the companion gets and holds.
+            agent.queue = ()
+        if cause == CAUSE_BATTERY:
+            self.log("INFO", f"[taskResultCB] {task_id} ({tname}) in {agent_id} FAILED due to low battery.")
+            self.journal.event("task_halted", id=task_id, agent=agent_id, cause=cause)
+            return True  # planned, or handled by the battery-enough callback (Code 4.4)
+        # It lost the planner (or its autopilot failed safe) but we hear it: give it its work back.
+        self.log("WARN", f"[taskResultCB] {task_id} ({tname}) in {agent_id} halted ({cause}): "
+                         "its queue was emptied")
+        self.journal.event("task_halted", id=task_id, agent=agent_id, cause=cause)
+        self.request_replan("agent_emptied_queue")
+        return True
+
+    def _planned_result(self, agent: Agent | None, task_id: str, outcome: TaskOutcome, cause: str,
+                        current: bool) -> bool:
+        """A result for a planner-created entry (a Recharge: never in the store): True when handled.
+
+        Why: the companion pops a finished Recharge itself; ignoring its result left
+        [recharge_1, task_3] as the mirror (and the plan's starting point) while the
+        companion already monitored. Success or failure pops it from that agent's mirror
+        and replans, as Code 4.5 does for any task ("reallocating just in case")."""
+        entry = next((e for e in (agent.queue or ()) if e.id == task_id), None) if agent else None
+        if agent is None or entry is None or entry.type is not TaskType.RECHARGE:
+            return False
+        tname = entry.type.thesis_name
+        if outcome is TaskOutcome.HALTED or cause in EMPTYING_CAUSES:
+            if not self._halted(agent, agent.id, task_id, tname, cause, current):
+                self.log("INFO", f"[taskResultCB] {task_id} ({tname}) in {agent.id} FAILED but seems to be planned")
+                self.journal.event("task_halted", id=task_id, agent=agent.id, cause=cause or "replan", planned=True)
+            return True
+        if current:
+            self._drop_from_queue(agent, task_id)  # finish_task pops it on either outcome
+        if outcome is TaskOutcome.SUCCESS:
+            self.log("INFO", f"[taskResultCB] ({agent.id}) {task_id}({tname}) SUCCEEDED. Reallocating just in case...")
+            self.journal.event("task_succeeded", id=task_id, agent=agent.id, planned=True)
+            self.request_replan("task_succeeded")
+        else:
+            self.log("WARN", f"[taskResultCB] ({agent.id}) {task_id}({tname}) FAILED. Reallocating...")
+            self.journal.event("task_failed", id=task_id, agent=agent.id, cause=cause, planned=True)
+            self.request_replan("task_failed")
+        return True
 
     @staticmethod
     def _running(a: Agent) -> str | None:
@@ -357,6 +416,7 @@ class GcsService:
                      landed: int | None = None, armed: bool | None = None, mode: str | None = None) -> None:
         t = self.registry.vehicle(sysid)
         now = self.now()
+        before = t.battery
         if position is not None:
             t.position = position
         if battery is not None:
@@ -368,8 +428,11 @@ class GcsService:
         if mode is not None:
             t.mode = mode
         t.last_seen = now
-        if battery is not None:
-            t.learn(now, self.config.energy)
+        if battery is not None and not t.learn(now, self.config.energy):
+            # Set, swapped or faked, not drained: journaled so a campaign can tell it from a drain.
+            a = self.registry.by_sysid(sysid)
+            self.journal.event("battery_jump", id=a.id if a else None, sysid=sysid,
+                               before=before, after=battery, drain_ratio=round(t.drain_ratio, 3))
 
     def check_energy(self) -> list[str]:
         """Thesis §3.4 "battery drain faster than expected": with each vehicle's learned drain,
