@@ -31,7 +31,7 @@ from onboard.bt.nodes import registry
 from onboard.bt.status import StatusTracker
 from onboard.context import AgentContext
 from onboard.emergency import check_battery, check_failsafe, check_planner_beacon
-from onboard.flight import AutopilotPort, FlightError
+from onboard.flight import AutopilotPort, FlightError, land_here
 from onboard.gcs_link import GcsLink
 from onboard.log import AgentLog, TransitionLog
 
@@ -41,6 +41,11 @@ MIN_TICK_WALL = 0.02
 BT_STATUS_MIN_WALL = 0.1
 # Unchanged status is repeated every sim second, but not more often than this (wall seconds).
 BT_STATUS_REPEAT_WALL = 0.5
+# Mission over: a vehicle not parked within this many sim seconds (BackToStation failing again
+# and again, a failsafe that keeps it in the air) is landed where it is, so the process ends.
+MISSION_OVER_LIMIT = 90.0
+# Exit status when even that landing fails: the vehicle is left in the air, the reason logged.
+EXIT_CANNOT_LAND = 3
 
 
 @dataclass
@@ -158,7 +163,13 @@ class Agent:
         ctx, root = self.ctx, self.tree.root
         period = max(1.0 / (self.opts.tick_rate * self.opts.speedup), MIN_TICK_WALL)
         last_sent_wall, last_sent_sim = 0.0, -1e9
+        over_since: float | None = None
         while not self._stop.is_set():
+            if ctx.mission_over:
+                over_since = self.clock.now() if over_since is None else over_since
+                if self.clock.now() - over_since > MISSION_OVER_LIMIT:
+                    await self._land_where_it_is()
+                    return
             grounded = check_failsafe(ctx)
             if grounded:
                 if ctx.mission_over and not ctx.autopilot.in_air:
@@ -188,6 +199,26 @@ class Agent:
             except asyncio.TimeoutError:
                 pass
 
+    async def _land_where_it_is(self) -> None:
+        """Mission over took too long: stop the tree and land here; exit 3 if that fails too."""
+        ctx, log = self.ctx, self.log
+        self.tree.root.stop(Status.INVALID)
+        ap = ctx.autopilot
+        log.warn("AgentNode", f"Mission over: not parked after {MISSION_OVER_LIMIT:.0f} s, landing where the vehicle is")
+        try:
+            if ap.in_air and ap.failsafe:
+                await wait_until_landed(ctx, 90.0)  # PX4's own failsafe is landing it: not fought
+            else:
+                await land_here(ctx, "AgentNode")
+        except FlightError as e:
+            log.error("AgentNode", f"Mission over: cannot land ({e}); leaving the vehicle as it is")
+            log.event("mission_over_done", reached_station=False, reason=f"cannot land: {e}",
+                      position=list(ctx.position or ()))
+            self.exit_code = EXIT_CANNOT_LAND
+            return
+        log.event("mission_over_done", reached_station=False, reason="landed where it was",
+                  position=list(ctx.position or ()))
+
     async def _shutdown(self, tracker: StatusTracker, transitions: TransitionLog) -> None:
         root = self.tree.root
         root.stop(Status.INVALID)  # halts whatever still runs (Code 5.9's halt lines)
@@ -205,6 +236,15 @@ class Agent:
         self.log.event("stop", exit_code=self.exit_code, images=len(self.ctx.images))
         transitions.close()
         self.log.close()
+
+
+async def wait_until_landed(ctx: AgentContext, timeout: float) -> None:
+    """Wait (sim s) for the vehicle to be on the ground, whoever lands it; FlightError on time-out."""
+    deadline = ctx.clock.now() + timeout
+    while ctx.autopilot.in_air:
+        if ctx.clock.now() > deadline or not ctx.autopilot.connected:
+            raise FlightError("still in the air" if ctx.autopilot.connected else "autopilot lost")
+        await asyncio.sleep(max(0.01, ctx.clock.wall(0.5)))
 
 
 def agent_command(agent_id: str, *, python: str | None = None, **options: Any) -> list[str]:

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import asyncio
 import math
+import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
 from typing import Any, Callable
@@ -34,6 +35,8 @@ except ImportError:  # pragma: no cover - mavsdk is a declared dependency
 FAILSAFE_MODES = {"RETURN_TO_LAUNCH"}
 # PX4's default BAT_CRIT_THR, used when the parameter cannot be read.
 DEFAULT_CRITICAL_LEVEL = 0.07
+# Wall seconds close() waits for MAVSDK to release its threads and socket.
+CLOSE_TIMEOUT = 5.0
 
 
 class MavsdkAutopilot:
@@ -131,10 +134,18 @@ class MavsdkAutopilot:
         m, self._mavsdk = self._mavsdk, None
         self._cmd.shutdown(wait=False, cancel_futures=True)
         if m is not None:
-            try:
-                m.destroy()
-            except Exception:
-                pass
+            # On a daemon thread, waited for a bounded time: a vehicle that stopped answering
+            # must not keep the companion from exiting.
+            done = threading.Thread(target=self._destroy, args=(m,), name="mavsdk-destroy", daemon=True)
+            done.start()
+            done.join(CLOSE_TIMEOUT)
+
+    @staticmethod
+    def _destroy(m: Any) -> None:
+        try:
+            m.destroy()
+        except Exception:
+            pass
 
     def _on_mavsdk_log(self, level: Any, message: str, file: str | None, line: int) -> bool:
         """MAVSDK's own log: warnings and errors go to the journal, nothing to the console."""
@@ -154,11 +165,16 @@ class MavsdkAutopilot:
 
     def _on_in_air(self, v: bool, _ud: Any = None) -> None:
         self.in_air = bool(v)
+        self._failsafe_done()
 
     def _on_armed(self, v: bool, _ud: Any = None) -> None:
         self.armed = bool(v)
+        self._failsafe_done()
+
+    def _failsafe_done(self) -> None:
+        """Landed and disarmed: PX4's failsafe is done with the vehicle. Checked on both
+        callbacks, since MAVSDK may report 'disarmed' before 'not in air'."""
         if not self.armed and not self.in_air and self.failsafe:
-            # Landed and disarmed: PX4's failsafe is done with the vehicle.
             self.failsafe = ""
             self._emit("failsafe_over")
 

@@ -69,8 +69,32 @@ def main(args: argparse.Namespace) -> int:
         connect_timeout=args.connect_timeout,
     )
     try:
-        return asyncio.run(run_agent(opts))
+        code = asyncio.run(run_agent(opts))
     except TreeLoadError as e:
         die(str(e))
     except KeyboardInterrupt:
-        return 130
+        code = 130
+    exit_watchdog(code)
+    return code
+
+
+# Wall seconds the interpreter gets to exit once the agent is done.
+EXIT_GRACE = 10.0
+
+
+def exit_watchdog(code: int) -> None:
+    """The process ends even if a MAVSDK command thread is stuck in a call to a vehicle that no
+    longer answers (Python joins executor threads at exit): after EXIT_GRACE wall seconds it
+    leaves with the agent's own exit status. Journals and logs are closed by then."""
+    import os
+    import sys
+    import threading
+
+    def force() -> None:
+        print(f"acw agent: a MAVSDK thread did not finish within {EXIT_GRACE:.0f} s; exiting {code}",
+              file=sys.stderr, flush=True)
+        os._exit(code)
+
+    timer = threading.Timer(EXIT_GRACE, force)
+    timer.daemon = True
+    timer.start()

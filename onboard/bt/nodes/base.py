@@ -64,7 +64,19 @@ class AsyncAction(py_trees.behaviour.Behaviour):
     def initialise(self) -> None:
         if self.TASK_NODE:
             self.ctx.mark_started()
-        self._job = asyncio.get_running_loop().create_task(self.run(), name=f"bt:{self.name}")
+        job = asyncio.get_running_loop().create_task(self.run(), name=f"bt:{self.name}")
+        job.add_done_callback(self._retrieve)
+        self._job = job
+
+    def _retrieve(self, job: asyncio.Task) -> None:
+        """Every job's outcome is read, even when the node is halted or the tree is no longer
+        ticked (the vehicle's failsafe): no error is left unretrieved, each one is journaled."""
+        if job.cancelled():
+            return
+        exc = job.exception()
+        if exc is not None and job is not self._job:
+            self.ctx.log.event("flight_failure" if isinstance(exc, FlightError) else "node_error",
+                               node=self.tag, error=str(exc), after_halt=True)
 
     def update(self) -> Status:
         job = self._job
