@@ -152,7 +152,13 @@ class AgentContext:
         human = self.human_position(h.task.human)
         if h.type is TaskType.MONITOR:
             count = max(1, len(h.agents) or h.task.number)
-            return slot_position(human, h.formation or "line", count, h.slot, h.task.distance)
+            slot = slot_position(human, h.formation or "line", count, h.slot, h.task.distance)
+            if self.transit_altitude is not None:
+                # Each drone of a formation holds its slot at its own flight layer: entering,
+                # re-slotting and following are then level moves a layer apart, never vertical
+                # moves through a neighbour's height.
+                slot = (slot[0], slot[1], self.transit_altitude)
+            return slot
         # Deliver: HANDOVER_DISTANCE metres from the human, on the side the drone comes from.
         pos = self.position or human
         dx, dy = pos[0] - human[0], pos[1] - human[1]

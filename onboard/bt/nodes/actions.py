@@ -25,7 +25,10 @@ class GoNearWP(AsyncAction):
         wp = self.ctx.next_waypoint()
         if wp is None:
             return False
-        await fly_to(self.ctx, self.tag, wp, self.ctx.planner.thresholds.near_waypoint / 2, "Moving near WP...")
+        # The waypoint is re-read while flying: a new queue that keeps the task but hands this
+        # waypoint to another drone re-targets the flight instead of flying on to it.
+        target = lambda: self.ctx.next_waypoint() or wp  # noqa: E731
+        await fly_to(self.ctx, self.tag, target, self.ctx.planner.thresholds.near_waypoint / 2, "Moving near WP...")
         return True
 
 
