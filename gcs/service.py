@@ -283,7 +283,11 @@ class GcsService:
         if st is None or st.state.final:
             if self._planned_result(agent, task_id, outcome, cause, current):
                 return
-            self.journal.event("task_result_ignored", agent=agent_id, id=task_id, reason="no unfinished task with this id")
+            reason = "no unfinished task with this id"
+            if agent is not None and not current:
+                # Typically a Recharge whose success crossed the replan that already dropped it.
+                reason += f" (about queue version {queue_version}; {agent_id} was since sent {agent.queue_version})"
+            self.journal.event("task_result_ignored", agent=agent_id, id=task_id, reason=reason)
             return
         queue = agent.queue or () if agent else ()
         mine = next((e for e in queue if e.id == task_id), None)

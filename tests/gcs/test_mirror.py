@@ -201,3 +201,18 @@ def test_recharge_result_of_another_agent_is_still_ignored(svc):
     svc.on_task_result("uav_2", "recharge_1", TaskOutcome.SUCCESS)
     assert mirror(svc) == ("recharge_1", "task_3")
     assert [e["agent"] for e in events(svc, "task_result_ignored")] == ["uav_2"]
+
+
+def test_recharge_success_after_the_replan_dropped_it_is_ignored_with_the_versions(svc):
+    """The companion says battery-enough true, then recharge_1 succeeded: the replan on the
+    flag already sent [task_3], so the (older) success changes nothing and says why."""
+    old, new = low_battery_replan(svc)
+    svc.toy.low.clear()  # type: ignore[attr-defined]
+    svc.on_battery_enough("uav_1", True)
+    svc.flush()
+    assert mirror(svc) == ("task_3",)
+    latest = svc.registry.agents["uav_1"].queue_version
+    svc.on_task_result("uav_1", "recharge_1", TaskOutcome.SUCCESS, queue_version=new)
+    assert mirror(svc) == ("task_3",) and svc.flush() is None
+    (ignored,) = events(svc, "task_result_ignored")
+    assert f"queue version {new}" in ignored["reason"] and f"sent {latest}" in ignored["reason"]
