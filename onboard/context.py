@@ -159,9 +159,15 @@ class AgentContext:
                 # moves through a neighbour's height.
                 slot = (slot[0], slot[1], self.transit_altitude)
             return slot
-        # Deliver: HANDOVER_DISTANCE metres from the human, on the side the drone comes from.
+        # Deliver: HANDOVER_DISTANCE metres from the human, on the side the drone comes from;
+        # with flight layers on a bearing of its own (layer k of n: k/n of a turn), so two
+        # drones delivering to one human never share the hand-over point.
         pos = self.position or human
         dx, dy = pos[0] - human[0], pos[1] - human[1]
+        f = self.planner.flight
+        if self.transit_altitude is not None and f.spacing > 0:
+            k = round((self.transit_altitude - f.base) / f.spacing)
+            dx, dy = math.cos(2 * math.pi * k / f.count), math.sin(2 * math.pi * k / f.count)
         norm = math.hypot(dx, dy)
         if norm < 1e-3:
             dx, dy, norm = 1.0, 0.0, 1.0

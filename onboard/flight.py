@@ -140,6 +140,14 @@ async def fly_to(
             raise FlightError("autopilot lost")
         if ctx.clock.now() > deadline:
             raise FlightError(f"did not reach {_fmt(goal)} in time")
+        if not ap.in_air and not ap.armed:
+            # Landed under us (a goto accepted in the last metre of a preempted landing, then
+            # PX4's auto-disarm): take off again rather than wait for the time-out.
+            await ensure_airborne(ctx, tag)
+            legs = transit_path(layer, direct, ap.position, goal)
+            await ap.goto(legs[0])
+            deadline = ctx.clock.now() + travel_timeout(ctx, ap.position, goal)
+            continue
         if len(legs) > 1 and pos is not None and distance(pos, legs[0]) <= LEG_TOLERANCE:
             legs.pop(0)
             await ap.goto(legs[0])
