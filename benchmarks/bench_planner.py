@@ -3,7 +3,7 @@
     python -m benchmarks.bench_planner [--quick] [--out docs/bench/planner.md]
 
 Time: median and p99 of `plan()` for 5 agents × 10 tasks, 20 × 50 and 50 × 200 (targets
-2, 20, 200 ms), both the first plan of a scene and the replan of the same scene once the
+2, 20, 200 ms) and for 5 agents with a 40- or 100-waypoint inspection (target 20 ms), both the first plan of a scene and the replan of the same scene once the
 agents hold that plan (the common case in a run: the no-churn check included).
 Quality: on 200 random 3 × 5 instances, the default policy's objective against the
 exhaustive optimum (target: within 5 % on 95 % of them) and against the thesis policy.
@@ -22,13 +22,78 @@ from pathlib import Path
 
 from acw import paths
 from acw.config import load_planner, load_world
+from acw.formations import formation_for
+from acw.tasks import AcwType, Assignment, Task, TaskType
 
 from benchmarks.common import command, header, load_average, percentile, write_results
 from benchmarks.exhaustive import solve
 from benchmarks.planner_instances import random_snapshot
-from gcs.planner import plan
+from gcs.planner import AgentState, Snapshot, plan
 
 SIZES = [(5, 10, 2.0), (20, 50, 20.0), (50, 200, 200.0)]  # agents, tasks, target ms
+LARGE_WPS = (40, 100)  # "large inspection" rows: 5 agents, one inspection this long
+LARGE_TARGET_MS = 20.0
+
+
+def lawnmower(n: int) -> tuple[tuple[float, float, float], ...]:
+    """n waypoints in rows of 10, 4 m apart, flown boustrophedon (missions/faults_packet_loss.yaml)."""
+    out = []
+    for i in range(n):
+        r, c = divmod(i, 10)
+        out.append((-20.0 + 4.0 * (c if r % 2 == 0 else 9 - c), -40.0 + 4.0 * r, 3.0))
+    return tuple(out)
+
+
+def large_inspection_snapshot(world, config, n_wps: int, arriving: bool = False) -> Snapshot:
+    """5 agents on their pads with a delivery, a small inspection, a 2-agent monitoring, an
+    n-waypoint inspection and a second delivery. `arriving`: the campaign's slow moment
+    instead, two agents monitoring task_3 when the long inspection task_4 arrives."""
+    pads = list(world.charging_pads)
+    types = [AcwType.PHYSICAL, AcwType.INSPECTION, AcwType.INSPECTION, AcwType.SAFETY, AcwType.PHYSICAL]
+    bats = [1.0, 0.9, 0.8, 0.95, 0.7]
+    agents = [AgentState(f"uav_{i + 1}", types[i], world.charging_pads[pads[i]], battery=bats[i], home_pad=pads[i])
+              for i in range(5)]
+    monitor = Task("task_3", TaskType.MONITOR, human="human_target_1", distance=2.0, number=2)
+    long = Task("task_4", TaskType.INSPECT, waypoints=lawnmower(n_wps))
+    if arriving:
+        h = world.humans["human_target_1"]
+        for i, slot, dy in ((0, 0, -2.0), (4, 1, 2.0)):
+            entry = Assignment(monitor, agents=("uav_1", "uav_5"), formation=formation_for(2), slot=slot)
+            agents[i] = replace(agents[i], position=(h[0], h[1] + dy, h[2]), queue=(entry,))
+        return Snapshot(tuple(agents), (monitor, long), world, config)
+    tasks = (Task("task_1", TaskType.DELIVER, tool="hammer", human="human_target_2"),
+             Task("task_2", TaskType.INSPECT, waypoints=((0, 0, 2), (10, 10, 2), (0, 10, 2), (10, 0, 2))),
+             monitor, long, Task("task_5", TaskType.DELIVER, tool="wrench", human="human_target_3"))
+    return Snapshot(tuple(agents), tasks, world, config)
+
+
+def frugal(config):
+    """The planner config with a battery 3-5x more frugal: with the shipped numbers and the
+    layered flight scheme (every 4 m leg climbs to a transit layer), 100 waypoints in 3
+    shares do not fit one charge each and the inspection is pending, which times a search
+    that gives up instead of the split being measured."""
+    return replace(config, energy=replace(config.energy, hover_per_s=0.0003, per_metre=0.0001))
+
+
+def time_large(world, config, n_wps: int, repeats: int, policy: str = "default"):
+    """Both scenes of large_inspection_snapshot (frugal battery): first plans, replans
+    holding them, CPU."""
+    config = frugal(config)
+    first, again, cpu = [], [], []
+    for arriving in (False, True):
+        snap = large_inspection_snapshot(world, config, n_wps, arriving)
+        for _ in range(repeats):
+            t0, c0 = time.perf_counter(), time.thread_time()
+            p = plan(snap, policy)
+            first.append((time.perf_counter() - t0) * 1e3)
+            cpu.append((time.thread_time() - c0) * 1e3)
+        held = replace(snap, agents=tuple(replace(a, queue=p.queues[a.id]) for a in snap.agents))
+        for _ in range(repeats):
+            t0, c0 = time.perf_counter(), time.thread_time()
+            plan(held, policy)
+            again.append((time.perf_counter() - t0) * 1e3)
+            cpu.append((time.thread_time() - c0) * 1e3)
+    return first, again, cpu
 
 
 def time_plans(world, config, n_agents: int, n_tasks: int, instances: int, repeats: int, policy: str):
@@ -94,6 +159,14 @@ def main(argv: list[str] | None = None) -> int:
                   f"p99 {percentile(first, 99):.2f} ms; replan median {statistics.median(again):.2f} ms "
                   f"p99 {percentile(again, 99):.2f} ms; CPU median {statistics.median(cpu):.2f} ms "
                   f"p99 {percentile(cpu, 99):.2f} ms (target {target:g} ms)", flush=True)
+    large = []
+    for n_wps in LARGE_WPS:
+        for policy in ("default", "thesis"):
+            first, again, cpu = time_large(world, config, n_wps, 20 if not args.quick else 3, policy)
+            large.append((n_wps, policy, first, again, cpu))
+            print(f"5 agents, {n_wps}-waypoint inspection {policy}: first plan median {statistics.median(first):.2f} ms "
+                  f"p99 {percentile(first, 99):.2f} ms; replan median {statistics.median(again):.2f} ms "
+                  f"p99 {percentile(again, 99):.2f} ms; CPU p99 {percentile(cpu, 99):.2f} ms", flush=True)
     t0 = time.perf_counter()
     opt_ratio, thesis_ratio, thesis_opt, clean, leaves = quality(world, config, n_quality)
     q_time = time.perf_counter() - t0
@@ -129,6 +202,19 @@ def main(argv: list[str] | None = None) -> int:
         lines.append(f"| {n_agents} × {n_tasks} | {policy} | {statistics.median(first):.2f} | {percentile(first, 99):.2f} | "
                      f"{statistics.median(again):.2f} | {percentile(again, 99):.2f} | {statistics.median(cpu):.2f} | "
                      f"{percentile(cpu, 99):.2f} | < {target:g} | {pend:.1f} |")
+    for n_wps, policy, first, again, cpu in large:
+        lines.append(f"| 5 × 5 and 5 × 2, {n_wps}-waypoint inspection | {policy} | {statistics.median(first):.2f} | "
+                     f"{percentile(first, 99):.2f} | {statistics.median(again):.2f} | {percentile(again, 99):.2f} | "
+                     f"{statistics.median(cpu):.2f} | {percentile(cpu, 99):.2f} | < {LARGE_TARGET_MS:g} | – |")
+    lines += [
+        "",
+        "*Large inspection* (`large_inspection_snapshot`): 5 agents on their pads, a delivery, a 4-waypoint",
+        "inspection, a 2-agent monitoring, the long inspection (a 4 m lawnmower) and a second delivery; and the",
+        "campaign's slow moment (missions/faults_packet_loss.yaml), two agents monitoring when the long",
+        "inspection arrives (2 tasks: the coordinate descent runs). Both scenes pooled, 20 plans each, with a",
+        "more frugal battery (`frugal`): with the shipped energy numbers and the layered flight scheme the",
+        "100-waypoint inspection does not fit 3 inspectors' charges and is left pending.",
+    ]
     lines += [
         "",
         f"## Quality on {n_quality} random 3 agents × 5 tasks instances",

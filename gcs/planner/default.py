@@ -15,7 +15,9 @@ served within a type, inside every queue), plus what the thesis left as future w
 Search: tasks in priority order, each given the choice with the least increase of the
 objective (greedy insertion at the end of queues, which is exact for the time terms
 because queues are in priority order); then, on small instances, coordinate descent over
-every task's choice with a fixed budget of rebuilds (deterministic, no clocks).
+every task's choice with a budget of rebuilds that shrinks with the instance's size
+(deterministic counts, no clocks). Splits, slots and energy estimates are memoised within
+one call: the searches retry the same entries from the same cursors many times.
 """
 
 from __future__ import annotations
@@ -38,8 +40,12 @@ Choice = tuple[str, ...]  # the agents serving a task, in connection order
 KEEP_MARGIN_ABS = 1.0  # keep the previous choice if at most this much worse (objective units)
 KEEP_MARGIN_REL = 0.02  # ... plus this fraction of the best (per task, and for the whole plan)
 SMALL = 20  # coordinate descent only on instances with at most this many agent-task pairs
-SMALL_WAYPOINTS = 40  # ... and at most this many waypoints in all
 SEARCH_REBUILDS = 200  # ... and at most this many rebuilds (a count, not a clock: deterministic)
+# ... and at most SEARCH_WORK / (agent-task pairs + waypoints) rebuilds: a rebuild and its
+# replay cost about that much, so a long inspection gets fewer (a 40-waypoint one took 0.3-0.5 s
+# with 200 rebuilds) while the small instances the quality benchmark measures keep 80 or more
+# (their optimality figures are the same with 1500 as with 200 rebuilds).
+SEARCH_WORK = 2000
 POOL = 4  # greedy: exact trials of the best few agents by a cheap estimate
 
 
@@ -75,6 +81,9 @@ class Builder:
                     self.prev.setdefault(e.id, {})[a.id] = e
         self.stranded: set[str] = set()  # agents that cannot even reach a pad
         self.tours: dict[str, list] = {}  # inspect task id -> its waypoints chained once
+        # (task id, choice, each agent's start) -> entries: rebuilds (coordinate descent, the
+        # no-churn plan) retry the same choice from the same cursors; a split costs O(n).
+        self.shares: dict[tuple, list[Assignment]] = {}
         self.running: dict[str, Assignment] = {}
         for a in self.agents:
             run = a.running_entry()
@@ -186,6 +195,13 @@ class Builder:
     def entries(self, task: Task, choice: Choice, cursors: dict[str, Cursor]) -> list[Assignment]:
         """The queue entries of `choice`: waypoint subsets or slots, reusing the previous ones
         when the same agents serve the same task (no churn)."""
+        key = (task.id, choice, tuple((cursors[a].pos, cursors[a].time) for a in choice))
+        got = self.shares.get(key)
+        if got is None:
+            got = self.shares[key] = self._entries(task, choice, cursors)
+        return got
+
+    def _entries(self, task: Task, choice: Choice, cursors: dict[str, Cursor]) -> list[Assignment]:
         prev = self.prev.get(task.id, {})
         same = prev and set(prev) == set(choice)
         if task.type is TaskType.DELIVER:
@@ -342,12 +358,15 @@ class Builder:
         return objective(self.snap, queues, replay(self.ctx, self.snap, queues))[0]
 
     def improve(self, outcome: Outcome, budget: int) -> Outcome:
-        """Coordinate descent: try every choice of every task, keep strict improvements."""
-        n_wps = sum(len(t.waypoints) for t in self.tasks)
-        rebuilds = budget if len(self.tasks) * len(self.agents) <= SMALL and n_wps <= SMALL_WAYPOINTS else 0
+        """Coordinate descent: try every choice of every task, keep strict improvements.
+        Each distinct set of forced choices is built once (a rebuild is deterministic)."""
+        pairs = len(self.tasks) * len(self.agents)
+        size = pairs + sum(len(t.waypoints) for t in self.tasks)
+        rebuilds = min(budget, SEARCH_WORK // max(1, size)) if pairs <= SMALL else 0
         if rebuilds <= 0:
             return outcome
         best, best_val = outcome, self.total(outcome)
+        tried: set[tuple] = set()
         improved = True
         while improved and rebuilds > 0:
             improved = False
@@ -362,6 +381,10 @@ class Builder:
                     # the earlier ones and let the greedy redo the later ones.
                     earlier = {t.id: best.choices[t.id] for t in self.tasks[: self.tasks.index(task)] if t.id in best.choices}
                     for forced in ({**best.choices, task.id: choice}, {**earlier, task.id: choice}):
+                        key = tuple(sorted(forced.items()))
+                        if key in tried:  # the same forced choices build the same plan
+                            continue
+                        tried.add(key)
                         rebuilds -= 1
                         cand = self.build(forced)
                         val = self.total(cand)

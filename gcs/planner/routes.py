@@ -11,6 +11,7 @@ Two splits, one per policy:
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from typing import Sequence
@@ -100,6 +101,13 @@ def balanced_split(
 
     Every agent gets at least one waypoint when there are enough of them. `tour`: the
     waypoints already chained (`chain(waypoints)`), to reuse across agent sets.
+
+    Short tours (few cut positions) are searched exhaustively for the least (latest, total)
+    finish. Long ones would cost O(n^(k-1)) cuts per agent order, which made a 40-waypoint
+    replan take a second: there a piece's finish only grows when the piece grows (flight
+    times obey the triangle inequality), so for each first cut the best second cut sits where
+    the middle piece's finish crosses the last one's, found by one pointer sweep (O(n) per
+    agent order), then a bounded local search moves the cuts while that improves.
     """
     k = len(starts)
     wps = list(waypoints)
@@ -109,68 +117,129 @@ def balanced_split(
     k_eff = min(k, len(wps))
     tour = list(tour) if tour is not None else chain(wps)
     n = len(tour)
-    # Prefix times along the tour: leg[i] = time from tour[i-1] to tour[i].
+    work = model.work_time
+    # Prefix times along the tour: prefix[j] - prefix[i] = flying tour[i..j] and imaging all
+    # but the first. fwd[a][i] + prefix[j] / back[a][j] - prefix[i]: agent a flying tour[i..j]
+    # from tour[i] / from tour[j], less the first image.
     prefix = [0.0] * n
     for i in range(1, n):
-        prefix[i] = prefix[i - 1] + model.flight_time(tour[i - 1], tour[i]) + model.work_time
-
+        prefix[i] = prefix[i - 1] + model.flight_time(tour[i - 1], tour[i]) + work
     reach = [[t0 + model.flight_time(pos, p) for p in tour] for pos, t0 in starts]
-    work = model.work_time
+    fwd = [[r[i] - prefix[i] for i in range(n)] for r in reach]
+    back = [[r[j] + prefix[j] for j in range(n)] for r in reach]
 
-    def piece(agent: int, i: int, j: int) -> tuple[float, bool]:
-        """Finish time of `agent` flying tour[i..j]; True when flown backwards."""
-        row = reach[agent]
-        fwd, back = row[i], row[j]
-        inner = prefix[j] - prefix[i] + work
-        return ((back if back < fwd else fwd) + inner, back < fwd)
+    def finish(agent: int, i: int, j: int) -> float:
+        f, b = fwd[agent][i] + prefix[j], back[agent][j] - prefix[i]
+        return (b if b < f else f) + work
 
-    best: tuple[float, float, list[tuple[int, int, int, bool]]] | None = None
-    perms = list(itertools.permutations(range(k), k_eff))
-    for cuts in _cut_candidates(n, k_eff):
-        bounds = [0, *cuts, n]
-        segs = [(bounds[s], bounds[s + 1] - 1) for s in range(k_eff)]
-        table = [[piece(a, i, j) for (i, j) in segs] for a in range(k)]
-        for agents in perms:
-            worst = total = 0.0
-            for s_, a in enumerate(agents):
-                f = table[a][s_][0]
-                total += f
-                if f > worst:
-                    worst = f
-            if best is None or (worst, total) < best[:2]:
-                best = (worst, total, [(a, *segs[s_], table[a][s_][1]) for s_, a in enumerate(agents)])
+    def score(agents: tuple[int, ...], bounds: tuple[int, ...]) -> tuple[float, float]:
+        worst = total = 0.0
+        for s_, a in enumerate(agents):
+            f = finish(a, bounds[s_], bounds[s_ + 1] - 1)
+            total += f
+            if f > worst:
+                worst = f
+        return worst, total
+
+    best: tuple[float, float, tuple[int, ...], tuple[int, ...]] | None = None
+    for agents in itertools.permutations(range(k), k_eff):
+        if k_eff == 2:
+            got = _best2(agents, n, finish)
+        elif k_eff == 3 and n > EXHAUSTIVE_TOUR:
+            got = _polish(_sweep3(agents, n, finish), agents, n, score)
+        else:  # short tours (and k > 3, which the planner never asks for): every cut
+            got = min((score(agents, b) + (b,) for b in ((0, *c, n) for c in _cut_candidates(n, k_eff))))
+        if best is None or got[:2] < best[:2]:
+            best = (got[0], got[1], agents, got[2])
     assert best is not None
+    _, _, agents, bounds = best
     out: list[tuple[Vec3, ...]] = [()] * k
-    for a, i, j, rev in best[2]:
+    for s_, a in enumerate(agents):
+        i, j = bounds[s_], bounds[s_ + 1] - 1
         seg = tour[i : j + 1]
+        rev = back[a][j] - prefix[i] < fwd[a][i] + prefix[j]
         out[a] = tuple(seg[::-1] if rev else seg)  # the tour is already short: keep its order
     return out
 
 
+EXHAUSTIVE_TOUR = 12  # tours up to this long: every cut (C(11, 2) = 55 per agent order)
+POLISH_MOVES = 64  # at most this many improving cut moves per agent order (a count, not a clock)
+
+
+def _best2(agents: tuple[int, ...], n: int, finish) -> tuple[float, float, tuple[int, ...]]:
+    """Two pieces 0..c-1, c..n-1: every cut (O(n))."""
+    p0, p1 = agents
+    best = None
+    for c in range(1, n):
+        f0, f1 = finish(p0, 0, c - 1), finish(p1, c, n - 1)
+        cand = (f0 if f0 > f1 else f1, f0 + f1, (0, c, n))
+        if best is None or cand[:2] < best[:2]:
+            best = cand
+    assert best is not None
+    return best
+
+
+def _sweep3(agents: tuple[int, ...], n: int, finish) -> tuple[float, float, tuple[int, ...]]:
+    """Three pieces 0..a-1, a..b-1, b..n-1: for every a, the b where the middle piece's finish
+    crosses the last one's (and the b just before). The crossing b never moves back as a
+    grows (the middle piece shrinks), so one pointer serves every a: O(n)."""
+    p0, p1, p2 = agents
+    last = [finish(p2, b, n - 1) if b > 1 else 0.0 for b in range(n)]
+    best = None
+    b = 2
+    for a in range(1, n - 1):
+        f0 = finish(p0, 0, a - 1)
+        b = max(b, a + 1)
+        while b < n - 1 and finish(p1, a, b - 1) < last[b]:
+            b += 1
+        for bb in (b, b - 1) if b - 1 > a else (b,):
+            f1, f2 = finish(p1, a, bb - 1), last[bb]
+            worst = f0 if f0 > f1 else f1
+            if f2 > worst:
+                worst = f2
+            cand = (worst, f0 + f1 + f2, (0, a, bb, n))
+            if best is None or cand[:2] < best[:2]:
+                best = cand
+    assert best is not None
+    return best
+
+
+def _polish(best, agents: tuple[int, ...], n: int, score) -> tuple[float, float, tuple[int, ...]]:
+    """Move single cuts by one while (latest, total) improves, at most POLISH_MOVES times."""
+    w, t, bounds = best
+    for _ in range(POLISH_MOVES):
+        improved = False
+        for c in range(1, len(bounds) - 1):
+            for d in (-1, 1):
+                nb = list(bounds)
+                nb[c] += d
+                if not nb[c - 1] < nb[c] < nb[c + 1]:
+                    continue
+                cand = score(agents, tuple(nb))
+                if cand < (w, t):
+                    w, t, bounds, improved = cand[0], cand[1], tuple(nb), True
+        if not improved:
+            break
+    return w, t, bounds
+
+
 def chain(waypoints: Sequence[Vec3]) -> list[Vec3]:
     """The waypoints as one short open tour from the first of the list (cut by balanced_split)."""
-    wps = list(waypoints)
+    return list(_chain(tuple(tuple(w) for w in waypoints)))
+
+
+@functools.lru_cache(maxsize=256)
+def _chain(wps: tuple[Vec3, ...]) -> tuple[Vec3, ...]:
+    """Memoised (a pure function of the list): every replan of a long inspection reuses its
+    tour instead of redoing nearest neighbour and 2-opt (O(n^2) each)."""
     if len(wps) <= 2:
         return wps
-    return [wps[0], *order_route(wps[0], wps[1:])]
+    return (wps[0], *order_route(wps[0], wps[1:]))
 
 
 def _cut_candidates(n: int, k: int):
-    """Cut positions splitting n tour points into k non-empty contiguous pieces."""
+    """Every way to cut n tour points into k non-empty contiguous pieces."""
     if k == 1:
         yield ()
         return
-    if k == 2:
-        for c in range(1, n):
-            yield (c,)
-        return
-    # k >= 3: every cut for short tours; near-equal thirds ± a window for long ones.
-    if n <= 40 or k > 3:
-        yield from itertools.combinations(range(1, n), k - 1)
-        return
-    w = 8
-    a0, b0 = n // 3, 2 * n // 3
-    for a in range(max(1, a0 - w), min(n - 1, a0 + w) + 1):
-        for b in range(max(a + 1, b0 - w), min(n, b0 + w + 1)):
-            if b < n:
-                yield (a, b)
+    yield from itertools.combinations(range(1, n), k - 1)

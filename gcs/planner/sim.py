@@ -9,7 +9,7 @@ every policy's plan is judged by the same code (gcs.planner.objective).
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Mapping, Sequence
 
 from acw.config import World
@@ -45,6 +45,12 @@ class Context:
     home_pads: dict[str, str]  # agents without one (more agents than pads) get no recharge
     recharge_target: float
     pad_at: dict[str, Vec3]  # home pad positions
+    # Energy estimates memoised within one plan() call: (id(entry), agent, start, holding,
+    # battery for recharges) -> (entry, estimate), that key + the pad check -> the trip to the
+    # pad, and the recharge entries step_with_recharge adds. Searches retry the same entry
+    # from the same point many times (a long inspection costs one flight per waypoint); the
+    # memo holds the entry, so its id cannot be reused by another object while the key exists.
+    memo: dict = field(default_factory=dict, compare=False, repr=False)
 
 
 def make_context(snap: Snapshot) -> Context:
@@ -103,10 +109,18 @@ def step(ctx: Context, cur: Cursor, entry: Assignment, *, pad_check: str | None 
     """
     model = ctx.models[cur.agent]
     task = entry.task
-    est = estimate(model, entry, cur.pos, ctx.world, holding=cur.holding, battery=cur.battery, humans=ctx.humans)
+    key = (id(entry), cur.agent, cur.pos, cur.holding, cur.battery if task.type is TaskType.RECHARGE else None)
+    hit = ctx.memo.get(key)
+    if hit is not None:
+        est = hit[1]
+    else:
+        est = estimate(model, entry, cur.pos, ctx.world, holding=cur.holding, battery=cur.battery, humans=ctx.humans)
+        ctx.memo[key] = (entry, est)
+    aux = ctx.memo.get((key, pad_check))
+    if aux is None:
+        aux = ctx.memo[(key, pad_check)] = _aux(ctx, cur, est, task, model, pad_check)
     if task.type is TaskType.RECHARGE:
-        pad = ctx.world.charging_pads[task.pad]
-        fly_e, fly_t = model.flight(cur.pos, pad, payload(ctx, cur.holding))
+        fly_e = aux
         drained = fly_e
         level = max(cur.battery - fly_e, cur.battery - est.energy)
         ok = cur.battery - fly_e >= 0.0
@@ -114,14 +128,7 @@ def step(ctx: Context, cur: Cursor, entry: Assignment, *, pad_check: str | None 
     else:
         drained = est.energy
         level = cur.battery - est.energy
-        ok = True
-        if pad_check is not None:
-            if pad_check == "home" and cur.agent in ctx.pad_at:
-                pad = ctx.pad_at[cur.agent]
-            else:
-                pad = min(ctx.world.charging_pads.values(), key=lambda p: _d2(est.end, p))
-            back = model.flight(est.end, pad, payload(ctx, est.holding))[0]
-            ok = level - back >= model.reserve - 1e-12
+        ok = pad_check is None or level - aux >= model.reserve - 1e-12
         if task.type is TaskType.MONITOR:
             served = cur.time + est.duration - model.monitor_horizon
         else:
@@ -135,6 +142,20 @@ def step(ctx: Context, cur: Cursor, entry: Assignment, *, pad_check: str | None 
         cur.entries + (entry,), cur.steps + (s,), cur.monitoring or task.type is TaskType.MONITOR,
     )
     return new, s
+
+
+def _aux(ctx: Context, cur: Cursor, est, task: Task, model: EnergyModel, pad_check: str | None) -> float:
+    """What step() needs besides the estimate, memoised with it: a recharge's flight to its
+    pad, or the trip from the entry's end to the pad the check uses (0 without a check)."""
+    if task.type is TaskType.RECHARGE:
+        return model.flight(cur.pos, ctx.world.charging_pads[task.pad], payload(ctx, cur.holding))[0]
+    if pad_check is None:
+        return 0.0
+    if pad_check == "home" and cur.agent in ctx.pad_at:
+        pad = ctx.pad_at[cur.agent]
+    else:
+        pad = min(ctx.world.charging_pads.values(), key=lambda p: _d2(est.end, p))
+    return model.flight(est.end, pad, payload(ctx, est.holding))[0]
 
 
 def step_with_recharge(ctx: Context, cur: Cursor, entry: Assignment) -> Cursor | None:
@@ -151,7 +172,10 @@ def step_with_recharge(ctx: Context, cur: Cursor, entry: Assignment) -> Cursor |
     n = sum(1 for e in cur.entries if e.type is TaskType.RECHARGE) + 1
     while f"recharge_{n}" in taken:
         n += 1
-    rc = Assignment(recharge_task(n, ctx.home_pads[cur.agent], ctx.recharge_target), agents=(cur.agent,))
+    rc = ctx.memo.get(("recharge", cur.agent, n))  # one object per plan() call: memo hits
+    if rc is None:
+        rc = Assignment(recharge_task(n, ctx.home_pads[cur.agent], ctx.recharge_target), agents=(cur.agent,))
+        ctx.memo[("recharge", cur.agent, n)] = rc
     got = step(ctx, cur, rc)
     if got is None:
         return None

@@ -7,9 +7,10 @@ from dataclasses import replace
 
 import pytest
 
+from acw.energy import EnergyModel
 from acw.tasks import AcwType, Task, TaskType
-from gcs.planner import AgentState, Snapshot, plan
-from gcs.planner.routes import balanced_split, round_robin, route_time
+from gcs.planner import AgentState, Snapshot, evaluate, plan
+from gcs.planner.routes import balanced_split, chain, round_robin, route_time
 from gcs.planner.sim import home_pads
 
 from .invariants import check_plan
@@ -72,8 +73,8 @@ def test_one_pad_per_vehicle(world, planner_config):
     assert sorted(pads.values()) == sorted(world.charging_pads)
 
 
-def test_balanced_split_beats_round_robin_on_the_longest_route(planner_config):
-    m = planner_config.energy
+def test_balanced_split_beats_round_robin_on_the_longest_route():
+    m = EnergyModel()  # straight legs: the bound below is about the split, not the flight scheme
     wps = [(0, 0, 2), (2, 0, 2), (4, 0, 2), (40, 0, 2), (42, 0, 2), (44, 0, 2)]
     starts = [((0.0, -5.0, 0.0), 0.0), ((42.0, -5.0, 0.0), 0.0)]
     longest = lambda shares: max(route_time(m, s[0], r) for s, r in zip(starts, shares))  # noqa: E731
@@ -180,3 +181,34 @@ def test_run_time_human_positions_move_the_slots(world, planner_config):
         a, b = plan(base, policy), plan(moved, policy)
         assert a.timeline[0].end != b.timeline[0].end
         assert b.timeline[0].end[:2] == (32.0, 30.0)  # slot 0 faces east, 2 m away
+
+
+@pytest.mark.parametrize("arriving", [False, True])
+def test_a_100_waypoint_inspection_is_split_validly(world, planner_config, arriving):
+    """Long inspections take the fast split (pointer sweep, not every cut): still every
+    waypoint exactly once, each share a contiguous run of the chained tour (flown in order),
+    at most 3 inspectors, priorities kept, the timeline what evaluate() replays."""
+    from benchmarks.bench_planner import large_inspection_snapshot
+
+    # A frugal battery: 100 waypoints in 3 shares must fit one charge whatever the flight
+    # scheme (else the inspection is pending, which is not what this test is about).
+    config = replace(planner_config, energy=replace(planner_config.energy, hover_per_s=0.0003, per_metre=0.0001))
+    snap = large_inspection_snapshot(world, config, 100, arriving)
+    p = plan(snap, "default")
+    assert p == plan(snap, "default")  # deterministic
+    task = next(t for t in snap.tasks if t.id == "task_4")
+    shares = [e.waypoints for q in p.queues.values() for e in q if e.id == "task_4"]
+    assert 1 <= len(shares) <= 3 and all(shares)
+    assert sorted(w for s in shares for w in s) == sorted(task.waypoints)
+    tour = chain(task.waypoints)
+    for s in shares:
+        i = tour.index(s[0])
+        run = tour[i : i + len(s)] if tour[i : i + len(s)] == list(s) else tour[i - len(s) + 1 : i + 1][::-1]
+        assert run == list(s), "a share is not a contiguous piece of the tour"
+    rank = {TaskType.DELIVER: 0, TaskType.INSPECT: 1, TaskType.MONITOR: 2}
+    for q in p.queues.values():
+        kinds = [rank[e.type] for e in q if e.type is not TaskType.RECHARGE]
+        assert kinds == sorted(kinds)
+    assert not p.pending
+    assert evaluate(snap, p.queues).objective == pytest.approx(p.objective)
+    check_plan(snap, p, feasible=True)
