@@ -36,9 +36,11 @@ recharge_target: 0.95
 # Altitude-layered transit (docs/companion.md, "Flight scheme"): vehicle instance i cruises
 # at base + (i mod count) * spacing metres, climbing/descending vertically at the ends of a
 # leg (legs under direct_within metres horizontally are flown straight). The energy model
-# budgets the layered legs. count: 0 = straight lines at one altitude (no deconfliction).
+# budgets the layered legs (at the worst layer). count: 0 = straight lines at one altitude.
+# 9 layers: coprime with the 5-vehicle type cycle of synthetic fleets, so vehicles of one
+# type (the Physical-ACWs sharing the tool station) get different layers.
 flight:
   base: 3.5
-  spacing: 0.75
-  count: 5
+  spacing: 0.6
+  count: 9
   direct_within: 1.0

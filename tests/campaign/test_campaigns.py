@@ -26,15 +26,6 @@ DEFAULT = [
     "faults_gcs_restart", "faults_link_cut", "faults_rogue_intake",
 ]
 SLOW = ["phase2_default", "faults_packet_loss", "faults_agent_restart", "faults_all_low", "stress"]
-# Known defect (reported, not the runner's): the companions fly straight lines at one
-# altitude with no deconfliction, so formation changes, crossing inspection routes, a replan
-# that hands a waypoint to a second drone while the first still flies to it, BackToStation
-# and the shared tool station bring two drones within 0-0.5 m now and then in every
-# multi-drone scenario (every Phase II run). The campaigns themselves count it (`acw
-# campaign` exits 1); here every multi-drone scenario is checked for everything else, and
-# separation has its own expected-failure test on Phase II below.
-SEPARATION_DEFECT = {"phase2", "phase2_default", "stress", "faults_gcs_restart", "faults_link_cut",
-                     "faults_rogue_intake", "faults_packet_loss", "faults_agent_restart", "faults_all_low"}
 _RUNS: dict[str, tuple[subprocess.CompletedProcess, dict, Path]] = {}
 WALL_LIMIT = {"stress": 3000, "faults_packet_loss": 900, "faults_all_low": 900, "phase2_default": 600}
 
@@ -73,8 +64,7 @@ def _run(name: str, tmp_path: Path):
 @pytest.mark.timeout(600)
 @pytest.mark.parametrize("name", DEFAULT)
 def test_campaign(name: str, tmp_path: Path) -> None:
-    allow = frozenset({"min_separation"}) if name in SEPARATION_DEFECT else frozenset()
-    data = run_campaign(name, tmp_path, allow=allow)
+    data = run_campaign(name, tmp_path)
     if name == "phase2":
         # The five agents were planned as the corrected Code 5.12 says, and uav_4 rejoined.
         starts = {p["name"]: p["starts"] for p in data["processes"]}
@@ -85,14 +75,14 @@ def test_campaign(name: str, tmp_path: Path) -> None:
 @pytest.mark.timeout(3600)
 @pytest.mark.parametrize("name", SLOW)
 def test_slow_campaign(name: str, tmp_path: Path) -> None:
-    allow = frozenset({"min_separation"}) if name in SEPARATION_DEFECT else frozenset()
-    run_campaign(name, tmp_path, allow=allow)
+    run_campaign(name, tmp_path)
 
 
-@pytest.mark.xfail(reason="companions do not deconflict: drones pass within 0.1-0.5 m in Phase II (reported)", strict=False)
 @pytest.mark.timeout(600)
 def test_phase2_separation(tmp_path: Path) -> None:
-    data = run_campaign("phase2", tmp_path, allow=frozenset({"min_separation"}))
+    """The companions' altitude-layered transit (docs/companion.md) keeps every pair of
+    airborne drones at least 0.5 m apart away from pads and stations."""
+    data = run_campaign("phase2", tmp_path)
     close = [v["detail"] for v in data["violations"] if v["invariant"] == "min_separation"]
     assert not close, "; ".join(close)
 
