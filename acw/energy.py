@@ -23,6 +23,9 @@ if TYPE_CHECKING:
     from acw.tasks import Assignment
 
 
+_LEG_MEMO = 1 << 15  # legs memoised per model before the memo starts over
+
+
 @dataclass(frozen=True)
 class EnergyModel:
     hover_per_s: float = 0.001  # drained per sim second in the air (1000 s of hover)
@@ -50,6 +53,11 @@ class EnergyModel:
         if not 0 <= self.reserve < 1:
             raise ValueError("reserve must be in [0, 1)")
 
+    def __post_init__(self) -> None:
+        # Memo of the pure leg functions below (the planner asks for the same legs many times
+        # per replan). Not a field: equality, hashing, repr and replace() ignore it; bounded.
+        object.__setattr__(self, "_legs", {})
+
     # -- primitives ---------------------------------------------------------------
 
     def layered(self, a: Vec3, b: Vec3) -> bool:
@@ -61,26 +69,46 @@ class EnergyModel:
         """Worst vertical distance between z and any transit layer."""
         return max(abs(self.transit_low - z), abs(self.transit_high - z))  # type: ignore[operator]
 
+    def _leg(self, a: Vec3, b: Vec3) -> tuple[float, float]:
+        """(path length, flight time) of a → b, memoised (unhashable points: computed)."""
+        key = (a, b)
+        legs = self._legs  # type: ignore[attr-defined]
+        try:
+            hit = legs.get(key)
+        except TypeError:
+            return self._leg_uncached(a, b)
+        if hit is None:
+            hit = self._leg_uncached(a, b)
+            if len(legs) >= _LEG_MEMO:
+                legs.clear()
+            legs[key] = hit
+        return hit
+
+    def _leg_uncached(self, a: Vec3, b: Vec3) -> tuple[float, float]:
+        horiz = math.hypot(b[0] - a[0], b[1] - a[1])
+        low, high = self.transit_low, self.transit_high
+        if low is not None and high is not None and horiz > self.transit_direct_within:
+            za, zb = a[2], b[2]
+            ca = max(abs(low - za), abs(high - za))
+            cb = max(abs(low - zb), abs(high - zb))
+            return ca + horiz + cb, horiz / self.cruise_speed + (ca + cb) / self.climb_speed
+        vert = abs(b[2] - a[2])
+        return distance(a, b), max(horiz / self.cruise_speed, vert / self.climb_speed)
+
     def path_length(self, a: Vec3, b: Vec3) -> float:
         """Metres flown a → b: straight, or vertical + horizontal + vertical when layered."""
-        if not self.layered(a, b):
-            return distance(a, b)
-        return self._layer_climb(a[2]) + math.hypot(b[0] - a[0], b[1] - a[1]) + self._layer_climb(b[2])
+        return self._leg(a, b)[0]
 
     def flight_time(self, a: Vec3, b: Vec3) -> float:
-        horiz = math.hypot(b[0] - a[0], b[1] - a[1])
-        if self.layered(a, b):
-            return horiz / self.cruise_speed + (self._layer_climb(a[2]) + self._layer_climb(b[2])) / self.climb_speed
-        vert = abs(b[2] - a[2])
-        return max(horiz / self.cruise_speed, vert / self.climb_speed)
+        return self._leg(a, b)[1]
 
     def hover(self, seconds: float, payload_kg: float = 0.0) -> float:
         return seconds * (self.hover_per_s + self.per_kg_s * payload_kg)
 
     def flight(self, a: Vec3, b: Vec3, payload_kg: float = 0.0) -> tuple[float, float]:
         """(energy, seconds) to fly from a to b (straight, or through the transit layers)."""
-        t = self.flight_time(a, b)
-        return self.per_metre * self.path_length(a, b) + self.hover(t, payload_kg), t
+        length, t = self._leg(a, b)
+        return self.per_metre * length + t * (self.hover_per_s + self.per_kg_s * payload_kg), t
 
     def charge_time(self, level: float, target: float) -> float:
         return max(0.0, target - level) / self.charge_per_s
@@ -140,10 +168,11 @@ def estimate(
         wps = entry.waypoints or task.waypoints
         e = t = 0.0
         here = start
+        work_e, work_t = model.hover(model.work_time, payload), model.work_time
         for w in wps:
             de, dt = model.flight(here, w, payload)
-            e += de + model.hover(model.work_time, payload)
-            t += dt + model.work_time
+            e += de + work_e
+            t += dt + work_t
             here = w
         return Estimate(e, t, here, holding)
     if task.type is TaskType.MONITOR:

@@ -13,6 +13,7 @@ See docs/planner.md.
 
 from __future__ import annotations
 
+import gc
 from dataclasses import replace
 from typing import Mapping, Sequence
 
@@ -31,10 +32,24 @@ def plan(snapshot: Snapshot, policy: str = "default") -> Plan:
     """Queues for every agent of `snapshot` under `policy` ("thesis" or "default")."""
     if policy not in POLICIES:
         raise ValueError(f"unknown policy {policy!r} (choose from {', '.join(POLICIES)})")
+    # No cyclic garbage collection while planning: the searches allocate many short-lived
+    # tuples and cursors (freed by reference counting), which otherwise trigger collections
+    # whose full passes walk the caller's whole heap (the p99 of the replan time).
+    collecting = gc.isenabled()
+    if collecting:
+        gc.disable()
+    try:
+        return _plan(snapshot, policy)
+    finally:
+        if collecting:
+            gc.enable()
+
+
+def _plan(snapshot: Snapshot, policy: str) -> Plan:
     order = {t.id: i for i, t in enumerate(snapshot.tasks)}
     snapshot, refused = _valid_only(snapshot)
     if refused:
-        p = plan(snapshot, policy)
+        p = _plan(snapshot, policy)
         return replace(p, pending=tuple(sorted(p.pending + tuple(refused), key=lambda x: order.get(x[0], -1))))
     ctx = make_context(snapshot)
     if policy == "thesis":
