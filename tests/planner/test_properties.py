@@ -11,6 +11,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from benchmarks.planner_instances import random_snapshot
+from gcs.planner.default import KEEP_MARGIN_ABS, KEEP_MARGIN_REL
 from gcs.planner import evaluate, plan
 
 from .invariants import check_plan
@@ -66,7 +67,10 @@ def test_plans_are_deterministic_and_the_objective_is_the_evaluators(world, plan
 
 
 def test_replanning_an_unchanged_scene_changes_nothing(world, planner_config):
-    """No churn: agents holding exactly the queues of the last plan keep them."""
+    """No churn: agents holding exactly the queues of the last plan keep them, unless the
+    replan found a plan clearly better than the held one (docs/planner.md: the previous
+    choices are kept unless the new plan beats them by more than the keep margin; the
+    search is heuristic, so starting from the held plan can reveal a better one)."""
 
     @settings(max_examples=40, deadline=None)
     @given(snapshots(world, planner_config))
@@ -74,7 +78,9 @@ def test_replanning_an_unchanged_scene_changes_nothing(world, planner_config):
         p = plan(snap, "default")
         held = replace(snap, agents=tuple(replace(a, queue=p.queues[a.id], running=None) for a in snap.agents))
         q = plan(held, "default")
-        assert q.changed_agents(p.queues) == []
+        if q.changed_agents(p.queues):
+            margin = KEEP_MARGIN_ABS + KEEP_MARGIN_REL * abs(q.objective)
+            assert p.objective > q.objective + margin, (p.objective, q.objective)
 
     run()
 
