@@ -75,6 +75,23 @@ def frugal(config):
     return replace(config, energy=replace(config.energy, hover_per_s=0.0003, per_metre=0.0001))
 
 
+def time_first_and_replan(snap, policy: str, repeats: int, first: list, again: list, cpu: list):
+    """Time `repeats` first plans of `snap`, then `repeats` replans with every agent holding
+    that plan (wall ms into first/again, CPU ms into cpu); returns the plan."""
+    for _ in range(repeats):
+        t0, c0 = time.perf_counter(), time.thread_time()
+        p = plan(snap, policy)
+        first.append((time.perf_counter() - t0) * 1e3)
+        cpu.append((time.thread_time() - c0) * 1e3)
+    held = replace(snap, agents=tuple(replace(a, queue=p.queues[a.id]) for a in snap.agents))
+    for _ in range(repeats):
+        t0, c0 = time.perf_counter(), time.thread_time()
+        plan(held, policy)
+        again.append((time.perf_counter() - t0) * 1e3)
+        cpu.append((time.thread_time() - c0) * 1e3)
+    return p
+
+
 def time_large(world, config, n_wps: int, repeats: int, policy: str = "default"):
     """Both scenes of large_inspection_snapshot (frugal battery): first plans, replans
     holding them, CPU."""
@@ -82,17 +99,7 @@ def time_large(world, config, n_wps: int, repeats: int, policy: str = "default")
     first, again, cpu = [], [], []
     for arriving in (False, True):
         snap = large_inspection_snapshot(world, config, n_wps, arriving)
-        for _ in range(repeats):
-            t0, c0 = time.perf_counter(), time.thread_time()
-            p = plan(snap, policy)
-            first.append((time.perf_counter() - t0) * 1e3)
-            cpu.append((time.thread_time() - c0) * 1e3)
-        held = replace(snap, agents=tuple(replace(a, queue=p.queues[a.id]) for a in snap.agents))
-        for _ in range(repeats):
-            t0, c0 = time.perf_counter(), time.thread_time()
-            plan(held, policy)
-            again.append((time.perf_counter() - t0) * 1e3)
-            cpu.append((time.thread_time() - c0) * 1e3)
+        time_first_and_replan(snap, policy, repeats, first, again, cpu)
     return first, again, cpu
 
 
@@ -102,17 +109,7 @@ def time_plans(world, config, n_agents: int, n_tasks: int, instances: int, repea
     pending = 0
     for _ in range(instances):
         snap = random_snapshot(rng, world, n_agents, n_tasks, config, max_wps=8, spread=50.0)
-        for _ in range(repeats):
-            t0, c0 = time.perf_counter(), time.thread_time()
-            p = plan(snap, policy)
-            first.append((time.perf_counter() - t0) * 1e3)
-            cpu.append((time.thread_time() - c0) * 1e3)
-        held = replace(snap, agents=tuple(replace(a, queue=p.queues[a.id]) for a in snap.agents))
-        for _ in range(repeats):
-            t0, c0 = time.perf_counter(), time.thread_time()
-            plan(held, policy)
-            again.append((time.perf_counter() - t0) * 1e3)
-            cpu.append((time.thread_time() - c0) * 1e3)
+        p = time_first_and_replan(snap, policy, repeats, first, again, cpu)
         # Unserved: pending, or queued but dropped by the replay (battery, after a monitor).
         dropped = {st.task_id for st in p.timeline if st.dropped} - {st.task_id for st in p.timeline if not st.dropped}
         pending += len(p.pending) + len(dropped)
