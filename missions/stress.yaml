@@ -6,6 +6,10 @@
 name: stress
 description: 20 vehicles, 100 tasks over time, battery events.
 synthetic_fleet: 20
+# One flight layer per vehicle (4.0-15.4 m at the planner config's 0.6 m spacing): with its
+# 9 layers for 20 vehicles, two drones of one layer crossing broke the 0.5 m separation.
+# base 4.0 keeps layer 0 a metre above the 3 m inspection waypoints.
+flight: {count: 20, base: 4.0}
 policy: default
 speedup: 4
 seed: 7

@@ -66,6 +66,11 @@ class RunFiles:
         return self.root / "fleet.yaml"
 
     @property
+    def planner(self) -> Path:
+        """The planner config with a scenario's `flight:` override (only for such scenarios)."""
+        return self.root / "planner.yaml"
+
+    @property
     def key(self) -> Path:
         return self.root / "signing.key"
 

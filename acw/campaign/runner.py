@@ -1,6 +1,7 @@
 """Plays one scenario against real processes and decides pass or fail.
 
-A run: lease a port offset, write the run's fleet file and signing key, start the stub
+A run: lease a port offset, write the run's fleet file, signing key and (for a scenario with
+a `flight:` header) planner config, start the stub
 (with an extra output to the runner's telemetry listener), the GCS and one companion per
 vehicle (each behind its own relay flow, netem.py), then play the timeline step by step in
 sim time while background tasks keep the observation fresh (GCS status, journals, console
@@ -145,6 +146,7 @@ class Runner:
             + yaml.safe_dump(fleet_to_dict(self.fleet), sort_keys=False))
         # What the processes will read (a vehicle subset is renumbered from instance 0).
         self.fleet = load_fleet(self.files.fleet, self.sc.world)
+        planner = write_planner(self.files, self.sc)
         from acw.link.keys import ensure_key, load_key
 
         ensure_key(self.files.key)
@@ -161,10 +163,10 @@ class Runner:
         relay_ports = {a: await self.relay.add(a) for a in self.sc.agents}
         sc, k = self.sc, self.speedup
         env = {"ACW_KEY": str(self.files.key), "PYTHONUNBUFFERED": "1"}
-        self.sup.add("stub", commands.stub_argv(self.files, sc.world_path, sc.planner_path, k, [f"127.0.0.1:{tport}"]), env)
-        self.sup.add("gcs", commands.gcs_argv(self.files, sc.world_path, sc.planner_path, k, sc.policy, sc.auto_permit_after), env)
+        self.sup.add("stub", commands.stub_argv(self.files, sc.world_path, planner, k, [f"127.0.0.1:{tport}"]), env)
+        self.sup.add("gcs", commands.gcs_argv(self.files, sc.world_path, planner, k, sc.policy, sc.auto_permit_after), env)
         for a in sc.agents:
-            self.sup.add(a, commands.agent_argv(self.files, a, sc.world_path, sc.planner_path, k, relay_ports[a]), env)
+            self.sup.add(a, commands.agent_argv(self.files, a, sc.world_path, planner, k, relay_ports[a]), env)
         self._tails = [("gcs", Tail(self.files.log("gcs")))] + [(a, Tail(self.files.log(a))) for a in sc.agents]
         self._agent_journals = [(a, JsonTail(self.files.journal(a))) for a in sc.agents]
         self._gcs_journal = JsonTail(self.files.journal("gcs"))
@@ -447,6 +449,20 @@ class Runner:
         ]
         all_ran = all(s.verdict == "pass" for s in r.steps)
         r.verdict = "pass" if all_ran and not r.violations and not r.error else "fail"
+
+
+def write_planner(files: commands.RunFiles, sc: Scenario) -> Path:
+    """The planner config every process of the run reads: the scenario's planner_config file
+    itself, or, when the header has `flight:`, that file's data with the override merged
+    (checked when the scenario was loaded) written to the run directory as planner.yaml."""
+    if sc.planner_data is None:
+        return sc.planner_path
+    given = ", ".join(f"{k}: {v}" for k, v in (sc.flight_override or {}).items())
+    files.planner.write_text(
+        f"# Written by acw campaign for this run: {sc.planner_path}\n"
+        f"# with the flight: override of {sc.path} ({given}).\n"
+        + yaml.safe_dump(sc.planner_data, sort_keys=False))
+    return files.planner
 
 
 async def run_scenario(scenario: Scenario, opts: RunOptions) -> RunResult:

@@ -20,11 +20,14 @@ from acw.campaign.yamlmarks import LDict, LList, MarkedError, load as load_marke
 from acw.config import (
     ConfigError,
     Fleet,
+    FlightLayers,
     PlannerConfig,
     World,
+    _load_yaml,
     load_fleet,
     load_planner,
     load_world,
+    parse_planner,
     synthetic_fleet,
 )
 from acw.config import POLICIES
@@ -139,13 +142,18 @@ class Scenario:
     tasks: list[str]  # every task id the timeline adds (for "no acknowledged task lost")
     stub_options: dict[str, Any] = field(default_factory=dict)
     key: str = ""  # "" = a fresh key for the run
+    # The header's `flight:` (keys of FlightLayers) and the planner config file's data with
+    # it merged over the file's flight: section, which the runner writes to the run's
+    # planner.yaml for every process. None: no `flight:`, the processes read planner_path.
+    flight_override: dict[str, Any] | None = None
+    planner_data: dict[str, Any] | None = None
 
 
 # --------------------------------------------------------------------------- parser
 
 HEADER_KEYS = {
     "name", "description", "world", "fleet", "vehicles", "synthetic_fleet", "planner_config",
-    "policy", "speedup", "seed", "time_limit", "agents_start_at", "auto_permit_after",
+    "flight", "policy", "speedup", "seed", "time_limit", "agents_start_at", "auto_permit_after",
     "invariants", "stub", "timeline",
 }
 TRIGGER_KEYS = {"at", "after", "wait_until", "timeout"}
@@ -294,6 +302,9 @@ def _parse(p: _P, h: LDict, file: Path) -> Scenario:
     p.world = world
     p.humans = set(world.humans)
     planner_path, planner = _config(p, h, "planner_config", paths.DEFAULT_PLANNER, load_planner)
+    flight_override = planner_data = None
+    if "flight" in h:
+        planner, flight_override, planner_data = _flight(p, h, planner_path)
     p.planner = planner
     if "synthetic_fleet" in h:
         if "fleet" in h or "vehicles" in h:
@@ -364,7 +375,41 @@ def _parse(p: _P, h: LDict, file: Path) -> Scenario:
         planner_path=planner_path, planner=planner, policy=policy, speedup=speedup, seed=seed,
         time_limit=time_limit, agents_start_at=agents_start_at, auto_permit_after=auto_permit,
         invariants=invariants, steps=steps, agents=p.agents, tasks=list(p.tasks), stub_options=stub,
+        flight_override=flight_override, planner_data=planner_data,
     )
+
+
+FLIGHT_KEYS = tuple(FlightLayers.__dataclass_fields__)
+
+
+def planner_with_flight(planner_path: Path, flight: dict[str, Any]) -> dict[str, Any]:
+    """The planner config file's data with `flight` merged over its flight: section (every
+    other section exactly as in the file)."""
+    raw = _load_yaml(planner_path)
+    data = dict(raw) if isinstance(raw, dict) else {}
+    section = data.get("flight")
+    data["flight"] = {**(section if isinstance(section, dict) else {}), **flight}
+    return data
+
+
+def _flight(p: _P, h: LDict, planner_path: Path) -> tuple[PlannerConfig, dict[str, Any], dict[str, Any]]:
+    """`flight:` in the header: overrides of the planner config's flight: section, checked by
+    the planner config's own parser (acw.config.parse_planner) on the merged data."""
+    line = h.line_of("flight")
+    m = p.mapping(h["flight"], line, "flight")
+    override = dict(m)  # plain values (safe_dump refuses LDict)
+    try:
+        data = planner_with_flight(planner_path, override)
+        planner = parse_planner(data, planner_path)
+    except ConfigError as e:
+        key = e.key.split(".")
+        sub = key[1] if key[0] == "flight" and len(key) > 1 else key[0]
+        if sub in m:
+            raise p.err(m.line_of(sub), f"flight.{sub}: {e.problem}") from None
+        if sub in FLIGHT_KEYS:  # e.g. the file's spacing too small for the count given here
+            raise p.err(line, f"flight.{sub} (from {planner_path}): {e.problem}") from None
+        raise p.err(line, f"flight: {e}") from None
+    return planner, override, data
 
 
 def _invariants(p: _P, h: LDict) -> Invariants:
