@@ -18,6 +18,7 @@ import yaml
 from acw import paths
 from acw.energy import EnergyModel
 from acw.geometry import GeoOrigin, Vec3
+from acw.separation import Clearance
 from acw.tasks import AcwType, MAX_ID_LEN
 
 
@@ -408,12 +409,24 @@ class FlightLayers:
     cruises at `base + (i mod count) × spacing` metres (ENU z), climbing and descending
     vertically at the ends of a leg, so the horizontal legs of two vehicles never share a
     height. Legs shorter than `direct_within` metres horizontally are flown straight.
-    `count: 0` turns layering off (straight lines, the thesis's flights)."""
+    `count: 0` turns layering off (straight lines, the thesis's flights).
+
+    Separation (acw.separation, docs/companion.md): before each part of a leg a companion
+    waits, at most `max_hold` sim seconds, until no other vehicle's path comes within
+    `clear_horizontal` metres across and `clear_vertical` metres up or down of its own.
+    `max_hold: 0` turns the wait off."""
 
     base: float = 3.5
     spacing: float = 0.75
     count: int = 0
     direct_within: float = 1.0
+    clear_horizontal: float = 1.0
+    clear_vertical: float = 0.5
+    max_hold: float = 30.0
+
+    @property
+    def clearance(self) -> Clearance:
+        return Clearance(self.clear_horizontal, self.clear_vertical)
 
     @property
     def enabled(self) -> bool:
@@ -509,14 +522,20 @@ def parse_planner(data: Any, source: str | Path = "<memory>") -> PlannerConfig:
 
 
 def _flight_layers(r: _Reader) -> FlightLayers:
-    r.no_extra(["base", "spacing", "count", "direct_within"])
+    r.no_extra(["base", "spacing", "count", "direct_within", "clear_horizontal", "clear_vertical", "max_hold"])
     d = FlightLayers()
     count = r.child("count", d.count).integer(min=0, max=64)
     spacing = r.child("spacing", d.spacing).number(min=0)
     if count > 1 and spacing < 0.5:
         raise r.fail("spacing must be at least 0.5 m (the separation kept between layers)", "spacing")
+    vertical = r.child("clear_vertical", d.clear_vertical).number(min=0)
+    if count > 1 and vertical > spacing:
+        raise r.fail(f"clear_vertical ({vertical:g} m) must not exceed the layer spacing ({spacing:g} m), "
+                     "or cruising vehicles on neighbouring layers would block each other", "clear_vertical")
     return FlightLayers(base=r.child("base", d.base).number(min=0), spacing=spacing, count=count,
-                        direct_within=r.child("direct_within", d.direct_within).number(min=0))
+                        direct_within=r.child("direct_within", d.direct_within).number(min=0),
+                        clear_horizontal=r.child("clear_horizontal", d.clear_horizontal).number(min=0),
+                        clear_vertical=vertical, max_hold=r.child("max_hold", d.max_hold).number(min=0))
 
 
 def load_planner(path: str | Path | None = None) -> PlannerConfig:

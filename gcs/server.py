@@ -30,6 +30,7 @@ from gcs.journal import Journal
 from gcs.registry import Agent
 from gcs.service import Answer, GcsService
 from gcs.store import Store
+from gcs.traffic import TrafficBoard
 
 log = logging.getLogger(__name__)
 
@@ -85,6 +86,7 @@ class GcsServer:
         self.ep: Endpoint | None = None
         self.svc: GcsService | None = None
         self.lists: ListTransfers | None = None
+        self.traffic = TrafficBoard()
         self.exit_code = 0
 
     # ------------------------------------------------------------ life cycle
@@ -111,6 +113,7 @@ class GcsServer:
             ("ACW_PERMISSION_REQUEST", self._on_permission_request), ("ACW_PERMISSION_GRANT", self._on_permit),
             ("ACW_MISSION_OVER", self._on_mission_over), ("ACW_TASK_CANCEL", self._on_cancel),
             ("ACW_HUMAN_POSE", self._on_human_pose), ("ACW_QUERY", self._on_query),
+            ("ACW_INTENT", self._on_intent),
             ("HEARTBEAT", self._on_heartbeat), ("GLOBAL_POSITION_INT", self._on_global_position),
             ("LOCAL_POSITION_NED", self._on_local_position), ("BATTERY_STATUS", self._on_battery_status),
             ("EXTENDED_SYS_STATE", self._on_ext_state),
@@ -208,6 +211,7 @@ class GcsServer:
             except KeyError:
                 pass
         self.send_humans(svc.registry.humans)
+        self.send_traffic()
         for a in svc.unsynced():
             if a.id not in self._transfers and not svc.mission_over:
                 # The last transfer failed (peer silent for a while, then back): send it again.
@@ -216,6 +220,22 @@ class GcsServer:
         svc.tick()
         if svc.ended:
             self.stop()
+
+    def send_traffic(self) -> None:
+        """Tell each companion where the other airborne vehicles are and are going (separation)."""
+        svc, ep = self.svc, self.ep
+        assert svc and ep
+        now = self.clock.now()
+        entries = self.traffic.picture(svc.registry.telemetry.values(), now)
+        if not entries:
+            return
+        for a in svc.registry.connected():
+            others = [e for e in entries if e[0] != a.sysid]
+            for msg in codec.pack_traffic(others, (a.sysid, a.compid), int(now * 1e6)):
+                try:
+                    ep.send(msg, (a.sysid, a.compid))
+                except KeyError:
+                    break
 
     # ------------------------------------------------------------ companions
 
@@ -332,6 +352,15 @@ class GcsServer:
         if not self._is_tool(msg) or self.svc is None:
             return
         self._reply(self._peer(msg), msg.ack_seq, "", self.svc.set_mission_over())
+
+    def _on_intent(self, msg: Any) -> None:
+        a = self._agent_of(msg)
+        if a is None:
+            return
+        assert self.svc
+        goal = (float(msg.x), float(msg.y), float(msg.z))
+        if self.traffic.on_intent(a.sysid, goal, bool(msg.holding), self.clock.now()):
+            self.svc.journal.event("separation_hold" if msg.holding else "separation_clear", id=a.id)
 
     def _on_human_pose(self, msg: Any) -> None:
         """From a tool, a human pose is a move request (`acw human move`), answered like an intake."""

@@ -47,6 +47,8 @@ class ScriptedCompanion:
         self.mission_over = False
         self.permissions: list[str] = []
         self.humans: dict[str, tuple[float, float, float]] = {}
+        self.traffic: dict[int, tuple[Any, Any]] = {}  # sysid → (position, set-point) from ACW_TRAFFIC
+        self._intent: tuple[tuple[float, float, float], bool] | None = None
         self.planner_beacons = 0
         self.changed = asyncio.Event()
         self.ep: Endpoint | None = None
@@ -62,6 +64,7 @@ class ScriptedCompanion:
         self.ep.subscribe("ACW_MISSION_OVER", self._on_mission_over)
         self.ep.subscribe("ACW_PERMISSION_GRANT", self._on_permission)
         self.ep.subscribe("ACW_HUMAN_POSE", self._on_human)
+        self.ep.subscribe("ACW_TRAFFIC", self._on_traffic)
         self.ep.every(1.0, self._beacon)
         return self
 
@@ -80,6 +83,7 @@ class ScriptedCompanion:
             state=0, queue_version=self.version, battery_enough=int(self.battery_enough), tool="",
             current_task=self.queue[0].id if self.queue else "", session=self.session,
             time_usec=int(self.clock.now() * 1e6)))
+        self._send_intent()
 
     def _poke(self) -> None:
         self.changed.set()
@@ -112,6 +116,24 @@ class ScriptedCompanion:
     def _on_human(self, msg: Any) -> None:
         self.humans[codec.text(msg, "human_id")] = (msg.x, msg.y, msg.z)
         self._poke()
+
+    def _on_traffic(self, msg: Any) -> None:
+        for sysid, pos, goal in codec.unpack_traffic(msg):
+            self.traffic[sysid] = (pos, goal)
+        self._poke()
+
+    def intent(self, goal: tuple[float, float, float], holding: bool = False) -> None:
+        """Announce a set-point, as the companion's flight code does (ACW_INTENT, then with
+        every beacon)."""
+        self._intent = (goal, holding)
+        self._send_intent()
+
+    def _send_intent(self) -> None:
+        if self._intent is None or self.ep is None:
+            return
+        (goal, holding) = self._intent
+        self.ep.send(codec.make("ACW_INTENT", time_usec=int(self.clock.now() * 1e6), x=goal[0], y=goal[1],
+                                z=goal[2], holding=int(holding)))
 
     def _on_permission(self, msg: Any) -> None:
         self.permissions.append(codec.text(msg, "task_id"))

@@ -17,6 +17,7 @@ from acw.config import PlannerConfig, World
 from acw.energy import nearest_pad
 from acw.formations import slot_position
 from acw.geometry import Vec3, horizontal_distance
+from acw.separation import Traffic
 from acw.simclock import SimClock
 from acw.tasks import AcwType, Assignment, TaskOutcome, TaskType
 from onboard.flight import AutopilotPort
@@ -32,6 +33,8 @@ FULL_LEVEL = 0.99
 MAX_FLIGHT_FAILURES = 3
 # Sim seconds between a failed flight and the next attempt (no command storm on a refusing vehicle).
 FLIGHT_RETRY_DELAY = 5.0
+# Relayed traffic older than this (sim seconds) is not trusted: the GCS sends it every second.
+TRAFFIC_STALE = 3.0
 
 
 class Uplink(Protocol):
@@ -42,6 +45,8 @@ class Uplink(Protocol):
     def battery_enough(self, enough: bool, task_id: str, remaining: float, required: float) -> None: ...
 
     def permission_request(self, task_id: str, tool: str, human: str) -> None: ...
+
+    def intent(self, goal: Vec3 | None, holding: bool) -> None: ...
 
 
 class NullUplink:
@@ -54,6 +59,9 @@ class NullUplink:
         pass
 
     def permission_request(self, task_id: str, tool: str, human: str) -> None:
+        pass
+
+    def intent(self, goal: Vec3 | None, holding: bool) -> None:
         pass
 
 
@@ -84,6 +92,11 @@ class AgentContext:
     failsafe_reported: str = ""
     planner_was_lost: bool = False
     flight_retry_at: float = 0.0  # sim time before which no new flight is tried (after a failure)
+    # Separation (acw.separation): other vehicles from the GCS's ACW_TRAFFIC,
+    # sysid → (sim time received, position, set-point or None), and this vehicle's own intent.
+    traffic: dict[int, tuple[float, Vec3, Vec3 | None]] = field(default_factory=dict)
+    setpoint: Vec3 | None = None
+    holding: bool = False
     _started: tuple[str, str] | None = None  # (id, type) of the head task once a node worked on it
     _flight_failures: int = 0
     _background: set = field(default_factory=set)
@@ -140,6 +153,12 @@ class AgentContext:
             if not any(math.dist(w, d) < 1e-6 for d in done):
                 return w
         return None
+
+    def others(self) -> list[Traffic]:
+        """Other airborne vehicles as last relayed by the GCS, if recent (separation)."""
+        now = self.clock.now()
+        return [Traffic(f"vehicle {sysid}", pos, goal) for sysid, (at, pos, goal) in sorted(self.traffic.items())
+                if now - at <= TRAFFIC_STALE]
 
     def human_position(self, human: str) -> Vec3:
         return self.humans.get(human) or self.world.humans[human]

@@ -4,9 +4,16 @@ The thesis fakes its "go to" controllers with UAL's GoToWaypoint (§4.4); here t
 PX4 actions through MAVSDK (onboard.autopilot). Legs are flown altitude-layered when the
 planner config has a `flight:` section (docs/companion.md, "Flight scheme"): climb or
 descend vertically to this vehicle's own transit layer, cruise there, then descend or climb
-vertically onto the target — so two vehicles' horizontal legs never share a height. Nodes see only `AutopilotPort`, so tests can
-swap in a kinematic fake. A failed move raises FlightError, which nodes turn into a BT
-FAILURE and a report — never a crash.
+vertically onto the target — so two vehicles' horizontal legs never share a height.
+
+Layers cannot separate the vertical parts of legs, so each part waits until it is clear of
+the other vehicles' paths (docs/companion.md, "Separation"; acw.separation): before a climb
+or descent the vehicle holds where it is, and a vehicle cruising at its own layer (where
+holding is always safe) also stops mid-leg when another's path comes to cross its own.
+Every set-point is announced to the GCS (ACW_INTENT), which relays them to the others.
+
+Nodes see only `AutopilotPort`, so tests can swap in a kinematic fake. A failed move
+raises FlightError, which nodes turn into a BT FAILURE and a report — never a crash.
 """
 
 from __future__ import annotations
@@ -16,6 +23,7 @@ import math
 from typing import TYPE_CHECKING, Callable, Protocol
 
 from acw.geometry import Vec3, distance, horizontal_distance
+from acw.separation import Traffic, first_blocker
 
 if TYPE_CHECKING:
     from onboard.context import AgentContext
@@ -81,6 +89,63 @@ def transit_path(layer: float | None, direct_within: float, a: Vec3 | None, b: V
     return points
 
 
+async def command(ctx: "AgentContext", point: Vec3) -> None:
+    """Send a set-point and announce it to the GCS, so the others can keep clear of it."""
+    ctx.setpoint = point
+    await ctx.autopilot.goto(point)
+    ctx.uplink.intent(point, ctx.holding)
+
+
+def blocker(ctx: "AgentContext", goal: Vec3) -> Traffic | None:
+    """The other vehicle whose path comes too close to this vehicle's move to `goal`, if any."""
+    pos, f = ctx.autopilot.position, ctx.planner.flight
+    if pos is None or f.max_hold <= 0:
+        return None
+    if _level(pos, goal):
+        pos = (pos[0], pos[1], goal[2])  # a cruise is level: judge it at its height, not the last of a climb
+    return first_blocker(pos, goal, ctx.others(), f.clearance)
+
+
+async def hold_until_clear(ctx: "AgentContext", tag: str, goal: Vec3) -> tuple[float, bool]:
+    """Hold where the vehicle is while another vehicle's path crosses the move to `goal`.
+
+    Returns (sim seconds held, whether it gave up after `max_hold` — two vehicles each in
+    the other's way, which a hold cannot solve, must not wait for ever)."""
+    other = blocker(ctx, goal)
+    if other is None:
+        return 0.0, False
+    ap, f = ctx.autopilot, ctx.planner.flight
+    start = ctx.clock.now()
+    ctx.holding = True
+    ctx.log.info(tag, f"Holding for separation: {other.name} in the way to {_fmt(goal)}")
+    ctx.log.event("separation_hold", blocker=other.name, goal=list(goal))
+    gave_up = False
+    try:
+        if ap.position is not None:
+            await command(ctx, ap.position)
+        while other is not None:
+            await asyncio.sleep(max(0.01, ctx.clock.wall(0.2)))
+            if ap.failsafe:
+                raise FlightError(f"vehicle failsafe ({ap.failsafe})")
+            if not ap.connected:
+                raise FlightError("autopilot lost")
+            if ctx.clock.now() - start > f.max_hold:
+                ctx.log.warn(tag, f"Separation: {other.name} still in the way after {f.max_hold:.0f} s; going on")
+                gave_up = True
+                break
+            other = blocker(ctx, goal)
+    finally:
+        ctx.holding = False
+    held = ctx.clock.now() - start
+    ctx.log.event("separation_clear", held=round(held, 1), gave_up=gave_up)
+    return held, gave_up
+
+
+def _level(a: Vec3 | None, b: Vec3) -> bool:
+    """A move that stays at one height: a cruise, where holding mid-way is safe."""
+    return a is not None and abs(a[2] - b[2]) < LEG_TOLERANCE
+
+
 def travel_timeout(ctx: "AgentContext", a: Vec3 | None, b: Vec3) -> float:
     """A generous bound on a flight a → b: twice the model's time (layered legs included,
     acw.energy) plus 30 s."""
@@ -98,6 +163,9 @@ async def ensure_airborne(ctx: "AgentContext", tag: str) -> None:
     ctx.log.info(tag, "Calling take_off")
     alt = ctx.planner.thresholds.takeoff_altitude
     ground = ap.position[2] if ap.position else 0.0
+    if ap.position is not None:
+        ctx.setpoint = (ap.position[0], ap.position[1], ground + alt)
+        ctx.uplink.intent(ctx.setpoint, False)
     await ap.takeoff(alt)
     await wait_until(ctx, lambda: ap.in_air and ap.position is not None and ap.position[2] >= ground + alt - 0.5,
                      60.0, "take-off")
@@ -126,10 +194,19 @@ async def fly_to(
     ctx.log.info(tag, line)
     layer, direct = ctx.transit_altitude, ctx.planner.flight.direct_within
     goal = get()
-    legs = transit_path(layer, direct, ap.position, goal)
-    await ap.goto(legs[0])
     deadline = ctx.clock.now() + travel_timeout(ctx, ap.position, goal)
     measure = horizontal_distance if horizontal else distance
+    forced = False  # this part of the leg was started after giving up a hold: no more holds
+
+    async def start_part(point: Vec3) -> None:
+        """Hold until the part to `point` is clear, then fly it (the deadline moves with holds)."""
+        nonlocal deadline, forced
+        held, forced = await hold_until_clear(ctx, tag, point)
+        deadline += held
+        await command(ctx, point)
+
+    legs = transit_path(layer, direct, ap.position, goal)
+    await start_part(legs[0])
     while True:
         pos = ap.position
         if pos is not None and measure(pos, goal) <= tolerance:
@@ -145,18 +222,20 @@ async def fly_to(
             # PX4's auto-disarm): take off again rather than wait for the time-out.
             await ensure_airborne(ctx, tag)
             legs = transit_path(layer, direct, ap.position, goal)
-            await ap.goto(legs[0])
             deadline = ctx.clock.now() + travel_timeout(ctx, ap.position, goal)
+            await start_part(legs[0])
             continue
         if len(legs) > 1 and pos is not None and distance(pos, legs[0]) <= LEG_TOLERANCE:
             legs.pop(0)
-            await ap.goto(legs[0])
+            await start_part(legs[0])
+        elif not forced and _level(pos, legs[0]) and blocker(ctx, legs[0]) is not None:
+            await start_part(legs[0])  # stop mid-cruise until the crossing path has passed
         new = get()
         if distance(new, goal) > retarget:
             goal = new
             legs = transit_path(layer, direct, ap.position, goal)
-            await ap.goto(legs[0])
             deadline = ctx.clock.now() + travel_timeout(ctx, ap.position, goal)
+            await start_part(legs[0])
         await asyncio.sleep(max(0.01, ctx.clock.wall(0.2)))
 
 
@@ -165,6 +244,9 @@ async def land_here(ctx: "AgentContext", tag: str) -> None:
     ap = ctx.autopilot
     if ap.in_air:
         ctx.log.info(tag, "Calling land")
+        if ap.position is not None:
+            ctx.setpoint = (ap.position[0], ap.position[1], 0.0)
+            ctx.uplink.intent(ctx.setpoint, False)
         await ap.land()
         await wait_until(ctx, lambda: not ap.in_air, 90.0, "landing")
     if ap.armed:

@@ -61,6 +61,7 @@ class GcsLink:
         self.ep.subscribe("ACW_HUMAN_POSE", self._on_human_pose)
         self.ep.subscribe("ACW_PERMISSION_GRANT", self._on_permission)
         self.ep.subscribe("ACW_MISSION_OVER", self._on_mission_over)
+        self.ep.subscribe("ACW_TRAFFIC", self._on_traffic)
         self.ep.every(t.beacon_period, self.send_beacon)
 
     async def close(self, flush_timeout: float = 3.0) -> None:
@@ -108,6 +109,14 @@ class GcsLink:
         if hid:
             self.ctx.humans[hid] = (float(msg.x), float(msg.y), float(msg.z))
 
+    def _on_traffic(self, msg: Any) -> None:
+        if not self._from_gcs(msg):
+            return
+        now = self.clock.now()
+        for sysid, pos, goal in codec.unpack_traffic(msg):
+            if sysid != self.sysid:
+                self.ctx.traffic[sysid] = (now, pos, goal)
+
     def _on_permission(self, msg: Any) -> None:
         agent = codec.text(msg, "agent_id")
         if agent and agent != self.ctx.agent_id:
@@ -136,6 +145,15 @@ class GcsLink:
             state=AGENT_STATES[ctx.state_name()], queue_version=ctx.queue_version & 0xFFFFFFFF,
             battery_enough=int(ctx.battery_enough), tool=ctx.held_tool, current_task=head.id if head else "",
             session=self.session, time_usec=int(self.clock.now() * 1e6)))
+        self.intent(ctx.setpoint, ctx.holding)
+
+    def intent(self, goal: Any, holding: bool) -> None:
+        """Where this vehicle is going (ACW_INTENT): on every set-point and with the beacon."""
+        if self.ep is None:
+            return
+        x, y, z = goal if goal is not None else (codec.NAN, codec.NAN, codec.NAN)
+        self.ep.send(codec.make("ACW_INTENT", time_usec=int(self.clock.now() * 1e6), x=x, y=y, z=z,
+                                holding=int(holding)))
 
     def send_bt_status(self, states: list[int], tree_hash: int) -> None:
         if self.ep is None:

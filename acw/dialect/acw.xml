@@ -279,5 +279,28 @@
       <field type="uint16_t" name="parts">Number of parts.</field>
       <field type="char[200]" name="text">Chunk of the document.</field>
     </message>
+    <!-- 46040-46049: separation (docs/companion.md "Separation") -->
+    <message id="46040" name="ACW_INTENT">
+      <description>Companion to GCS, on every new set-point and 1 Hz: where this vehicle is going, so the GCS can tell the others (ACW_TRAFFIC). Not acknowledged: the next one repeats it.</description>
+      <field type="uint64_t" name="time_usec" units="us">Companion's sim time.</field>
+      <field type="float" name="x" units="m">Set-point east, local ENU from the world origin (NaN: none).</field>
+      <field type="float" name="y" units="m">Set-point north.</field>
+      <field type="float" name="z" units="m">Set-point up.</field>
+      <field type="uint8_t" name="holding">1 while the vehicle holds for another one to pass.</field>
+    </message>
+    <message id="46041" name="ACW_TRAFFIC">
+      <description>GCS to each companion, 1 Hz: up to 8 airborne vehicles per message (several messages for larger fleets), where each is (autopilot telemetry) and its set-point (its ACW_INTENT), local ENU.</description>
+      <field type="uint8_t" name="target_system">Agent's system id.</field>
+      <field type="uint8_t" name="target_component">Agent's component id.</field>
+      <field type="uint64_t" name="time_usec" units="us">GCS sim time.</field>
+      <field type="uint8_t" name="count">Entries used in the arrays below.</field>
+      <field type="uint8_t[8]" name="sysid">Vehicle system ids.</field>
+      <field type="float[8]" name="x" units="m">Positions east.</field>
+      <field type="float[8]" name="y" units="m">Positions north.</field>
+      <field type="float[8]" name="z" units="m">Positions up.</field>
+      <field type="float[8]" name="goal_x" units="m">Set-points east (NaN: unknown).</field>
+      <field type="float[8]" name="goal_y" units="m">Set-points north.</field>
+      <field type="float[8]" name="goal_z" units="m">Set-points up.</field>
+    </message>
   </messages>
 </mavlink>

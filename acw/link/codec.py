@@ -9,11 +9,13 @@
   doubles, ids as UTF-8).
 - `pack_bt_states` / `unpack_bt_states`: behaviour-tree node states, 2 bits a node.
 - `split_text` / `join_text`: long UTF-8 documents (query replies) in 200-byte parts.
+- `pack_traffic` / `unpack_traffic`: other vehicles' positions and set-points (separation).
 - Enum conversions between acw.tasks and the dialect.
 """
 
 from __future__ import annotations
 
+import math
 import zlib
 from typing import Any, Iterable, Sequence
 
@@ -311,6 +313,44 @@ def unpack_bt_states(msg: Message, into: list[int] | None = None) -> list[int]:
     out = into if into is not None and len(into) == n else [0] * n
     for k in range(min(BT_NODES_PER_MESSAGE, n - msg.first)):
         out[msg.first + k] = (msg.states[k // 4] >> (2 * (k % 4))) & 3
+    return out
+
+
+# ---------------------------------------------------------------- traffic (separation)
+
+TRAFFIC_PER_MESSAGE = 8  # ACW_TRAFFIC arrays hold 8 vehicles
+NAN = float("nan")
+
+# One vehicle of the traffic picture: (sysid, position, set-point or None).
+TrafficEntry = tuple[int, tuple[float, float, float], "tuple[float, float, float] | None"]
+
+
+def pack_traffic(entries: Sequence[TrafficEntry], target: tuple[int, int], time_usec: int = 0) -> list[Message]:
+    """ACW_TRAFFIC messages (8 vehicles each) for one companion; none for no traffic."""
+    msgs = []
+    for first in range(0, len(entries), TRAFFIC_PER_MESSAGE):
+        part = entries[first:first + TRAFFIC_PER_MESSAGE]
+        goals = [g if g is not None else (NAN, NAN, NAN) for _, _, g in part]
+        msgs.append(make(
+            "ACW_TRAFFIC", target_system=target[0], target_component=target[1], time_usec=time_usec,
+            count=len(part), sysid=[s for s, _, _ in part],
+            x=[p[0] for _, p, _ in part], y=[p[1] for _, p, _ in part], z=[p[2] for _, p, _ in part],
+            goal_x=[g[0] for g in goals], goal_y=[g[1] for g in goals], goal_z=[g[2] for g in goals]))
+    return msgs
+
+
+def unpack_traffic(msg: Message) -> list[TrafficEntry]:
+    """The entries of one ACW_TRAFFIC; entries with sysid 0 (unused slots) or a non-finite
+    position are dropped (a garbled or hostile message must not put a phantom vehicle anywhere)."""
+    out: list[TrafficEntry] = []
+    for k in range(min(int(msg.count), TRAFFIC_PER_MESSAGE)):
+        pos = (float(msg.x[k]), float(msg.y[k]), float(msg.z[k]))
+        if int(msg.sysid[k]) == 0 or not all(map(math.isfinite, pos)):
+            continue
+        goal: tuple[float, float, float] | None = (float(msg.goal_x[k]), float(msg.goal_y[k]), float(msg.goal_z[k]))
+        if not all(map(math.isfinite, goal)):  # type: ignore[arg-type]
+            goal = None
+        out.append((int(msg.sysid[k]), pos, goal))
     return out
 
 

@@ -12,7 +12,8 @@ from acw.link import codec
 from acw.simclock import SimClock
 from acw.tasks import Assignment
 
-RECORDED = ("ACW_AGENT_BEACON", "ACW_TASK_RESULT", "ACW_BATTERY_ENOUGH", "ACW_BT_STATUS", "ACW_PERMISSION_REQUEST")
+RECORDED = ("ACW_AGENT_BEACON", "ACW_TASK_RESULT", "ACW_BATTERY_ENOUGH", "ACW_BT_STATUS", "ACW_PERMISSION_REQUEST",
+            "ACW_INTENT")
 
 
 class GcsStandIn:
@@ -29,6 +30,7 @@ class GcsStandIn:
         self.mission_over = False
         self.plan_version = 0
         self.beaconing = True
+        self.traffic: list[codec.TrafficEntry] = []  # other vehicles, sent with every beacon (ACW_TRAFFIC)
 
     async def start(self) -> "GcsStandIn":
         self.ep = await Endpoint.server(("127.0.0.1", self.port), sysid=GCS_SYSID, compid=GCS_COMPID,
@@ -67,6 +69,8 @@ class GcsStandIn:
             self.ep.send(codec.make("ACW_PLANNER_BEACON", target_system=peer[0], target_component=peer[1],
                                     time_usec=int(self.clock.now() * 1e6), plan_version=self.plan_version,
                                     mission_over=int(self.mission_over), session=1), peer)
+            for msg in codec.pack_traffic(self.traffic, peer, int(self.clock.now() * 1e6)):
+                self.ep.send(msg, peer)
 
     async def wait_agent(self, sysid: int, timeout: float = 30.0) -> tuple[int, int]:
         await self.wait_for("ACW_AGENT_BEACON", lambda f: f["_src"][0] == sysid, timeout)

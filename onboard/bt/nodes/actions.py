@@ -13,7 +13,7 @@ import asyncio
 from acw.tasks import TaskOutcome, TaskType
 from onboard.bt.nodes.base import AsyncAction
 from onboard.context import FULL_LEVEL
-from onboard.flight import FlightError, ensure_airborne, fly_to, land_here, wait_until
+from onboard.flight import FlightError, command, ensure_airborne, fly_to, land_here, wait_until
 
 
 def _controller_time(ctx) -> float:
@@ -101,7 +101,7 @@ class MonitorHumanTarget(AsyncAction):
                 raise FlightError(f"vehicle failsafe ({ctx.autopilot.failsafe})")
             if goal is None or max(abs(a - b) for a, b in zip(goal, target)) > 0.3:
                 goal = target
-                await ctx.autopilot.goto(goal)
+                await command(ctx, goal)
             await asyncio.sleep(max(0.01, ctx.clock.wall(0.5)))
 
     def on_halt(self) -> None:

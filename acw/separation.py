@@ -1,0 +1,110 @@
+"""Keeping vehicles apart: does the move I am about to make cross another vehicle's?
+
+Flight layers (acw.config.FlightLayers) keep cruising vehicles apart by construction: each
+cruises at a height of its own. What layers cannot separate are the vertical parts of a leg
+(the climb from a waypoint to the layer, the descent onto the next one) and the vehicles
+hovering at a task below the layers: a descent passes through every lower layer. So each
+companion learns where the others are and where they are going (the GCS relays it, message
+ACW_TRAFFIC, docs/companion.md "Separation") and asks this module, before each part of a
+leg, whether the part is clear. A move is a straight segment from where the vehicle is to
+its set-point; another vehicle is the segment from where it is to its own set-point (or
+just its position when the set-point is unknown). The test ignores timing on purpose: it
+asks whether the two swept paths come close, which is conservative and needs no clocks.
+
+Pure geometry: no sockets, no clocks.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Iterable
+
+from acw.geometry import Vec3
+
+
+@dataclass(frozen=True)
+class Clearance:
+    """How close two swept paths may come: both gaps must be breached for a conflict, so
+    two layers `vertical` metres or more apart never conflict however they cross."""
+
+    horizontal: float = 1.0
+    vertical: float = 0.5
+
+
+@dataclass(frozen=True)
+class Traffic:
+    """Another vehicle as its companion sees it: where it is and where it is going."""
+
+    name: str
+    position: Vec3
+    goal: Vec3 | None = None  # its current set-point; None: unknown, only the position counts
+
+    @property
+    def path(self) -> tuple[Vec3, Vec3]:
+        return self.position, self.goal if self.goal is not None else self.position
+
+
+def _z_window(a: Vec3, b: Vec3, lo: float, hi: float) -> tuple[float, float] | None:
+    """The parameter range [s0, s1] ⊂ [0, 1] of a → b whose height lies in [lo, hi]."""
+    dz = b[2] - a[2]
+    if abs(dz) < 1e-9:
+        return (0.0, 1.0) if lo <= a[2] <= hi else None
+    s0, s1 = (lo - a[2]) / dz, (hi - a[2]) / dz
+    if s0 > s1:
+        s0, s1 = s1, s0
+    s0, s1 = max(0.0, s0), min(1.0, s1)
+    return (s0, s1) if s0 <= s1 else None
+
+
+def _point(a: Vec3, b: Vec3, s: float) -> tuple[float, float]:
+    return a[0] + (b[0] - a[0]) * s, a[1] + (b[1] - a[1]) * s
+
+
+def _point_segment_2d(p: tuple[float, float], a: tuple[float, float], b: tuple[float, float]) -> float:
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    n = dx * dx + dy * dy
+    s = 0.0 if n < 1e-12 else max(0.0, min(1.0, ((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / n))
+    return math.hypot(p[0] - a[0] - s * dx, p[1] - a[1] - s * dy)
+
+
+def _cross(o: tuple[float, float], a: tuple[float, float], b: tuple[float, float]) -> float:
+    return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+
+def segment_gap_2d(a0: tuple[float, float], a1: tuple[float, float],
+                   b0: tuple[float, float], b1: tuple[float, float]) -> float:
+    """Smallest distance between two segments of the plane (0 when they cross)."""
+    d1, d2 = _cross(b0, b1, a0), _cross(b0, b1, a1)
+    d3, d4 = _cross(a0, a1, b0), _cross(a0, a1, b1)
+    if ((d1 > 0) != (d2 > 0)) and ((d3 > 0) != (d4 > 0)) and d1 and d2 and d3 and d4:
+        return 0.0
+    return min(_point_segment_2d(a0, b0, b1), _point_segment_2d(a1, b0, b1),
+               _point_segment_2d(b0, a0, a1), _point_segment_2d(b1, a0, a1))
+
+
+def conflicts(a0: Vec3, a1: Vec3, b0: Vec3, b1: Vec3, clearance: Clearance) -> bool:
+    """Whether paths a0 → a1 and b0 → b1 come within the clearance of each other.
+
+    Each path is cut to the part whose height is within `vertical` of the other path's
+    height range; the horizontal gap of those parts decides. Exact for the level and
+    vertical segments of layered flight, conservative for slanted ones."""
+    v = clearance.vertical
+    lo_b, hi_b = min(b0[2], b1[2]) - v, max(b0[2], b1[2]) + v
+    lo_a, hi_a = min(a0[2], a1[2]) - v, max(a0[2], a1[2]) + v
+    wa = _z_window(a0, a1, lo_b + 1e-9, hi_b - 1e-9)
+    wb = _z_window(b0, b1, lo_a + 1e-9, hi_a - 1e-9)
+    if wa is None or wb is None:
+        return False
+    gap = segment_gap_2d(_point(a0, a1, wa[0]), _point(a0, a1, wa[1]),
+                         _point(b0, b1, wb[0]), _point(b0, b1, wb[1]))
+    return gap < clearance.horizontal
+
+
+def first_blocker(start: Vec3, goal: Vec3, others: Iterable[Traffic], clearance: Clearance) -> Traffic | None:
+    """The first other vehicle whose path comes too close to start → goal, else None."""
+    for other in others:
+        b0, b1 = other.path
+        if conflicts(start, goal, b0, b1, clearance):
+            return other
+    return None

@@ -1,0 +1,85 @@
+"""acw.separation: when two swept paths come too close, for the moves of layered flight
+(level cruises, vertical climbs and descents, hovering points), the traffic codec, and the
+flight config's separation keys."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from acw.config import ConfigError, parse_planner
+from acw.link import codec
+from acw.separation import Clearance, Traffic, conflicts, first_blocker, segment_gap_2d
+
+C = Clearance(horizontal=1.0, vertical=0.5)
+
+
+def test_level_cruises_on_neighbouring_layers_never_conflict() -> None:
+    # Crossing paths 0.6 m apart in height (one layer): clear, however they cross.
+    assert not conflicts((0, -10, 4.0), (0, 10, 4.0), (-10, 0, 4.6), (10, 0, 4.6), C)
+    # The same crossing at one height conflicts.
+    assert conflicts((0, -10, 4.0), (0, 10, 4.0), (-10, 0, 4.2), (10, 0, 4.2), C)
+
+
+def test_a_descent_through_a_cruise_conflicts_only_where_they_meet() -> None:
+    cruise = ((-10, 0, 5.0), (10, 0, 5.0))
+    assert conflicts((0.5, 0, 8.0), (0.5, 0, 3.0), *cruise, C)  # the column stands on the cruise line
+    assert not conflicts((0, 2.0, 8.0), (0, 2.0, 3.0), *cruise, C)  # 2 m beside it
+    assert not conflicts((0.5, 0, 8.0), (0.5, 0, 6.0), *cruise, C)  # stops 1 m above it
+
+
+def test_a_hovering_vehicle_blocks_a_descent_onto_it_but_not_a_cruise_above() -> None:
+    hover = ((10.2, 10, 2.9), (10.2, 10, 2.9))
+    assert conflicts((10, 10, 3.5), (10, 10, 2.0), *hover, C)
+    assert not conflicts((0, 10, 3.5), (10, 10, 3.5), *hover, C)  # 0.6 m above it
+    assert not conflicts((0, 10, 3.4), (10, 10, 3.4), (10.2, 10, 2.9), (10.2, 10, 2.9), Clearance(1.0, 0.4))
+
+
+def test_the_vertical_gap_is_strict_at_the_clearance() -> None:
+    # Exactly `vertical` apart: not a conflict (layers a clearance apart must never block).
+    assert not conflicts((0, 0, 3.5), (10, 0, 3.5), (5, 0, 3.0), (5, 0, 3.0), C)
+    assert conflicts((0, 0, 3.49), (10, 0, 3.49), (5, 0, 3.0), (5, 0, 3.0), C)
+
+
+def test_parallel_and_crossing_segment_gaps() -> None:
+    assert segment_gap_2d((0, 0), (10, 0), (0, 1), (10, 1)) == pytest.approx(1.0)
+    assert segment_gap_2d((0, 0), (10, 0), (5, -1), (5, 1)) == 0.0
+    assert segment_gap_2d((0, 0), (1, 0), (3, 0), (4, 0)) == pytest.approx(2.0)
+    assert segment_gap_2d((0, 0), (0, 0), (3, 4), (3, 4)) == pytest.approx(5.0)  # two points
+
+
+def test_first_blocker_names_the_vehicle_in_the_way() -> None:
+    others = [Traffic("far", (30, 30, 3.0)), Traffic("in the way", (5, 0.3, 10.0), (5, 0.3, 2.0))]
+    assert first_blocker((0, 0, 4.0), (10, 0, 4.0), others, C).name == "in the way"
+    assert first_blocker((0, 5, 4.0), (10, 5, 4.0), others, C) is None
+    assert first_blocker((0, 0, 4.0), (10, 0, 4.0), [], C) is None
+
+
+def test_traffic_round_trip_in_messages_of_eight() -> None:
+    entries = [(i + 1, (float(i), -float(i), 3.0 + i), None if i % 2 else (1.0, 2.0, 3.0)) for i in range(11)]
+    msgs = codec.pack_traffic(entries, (3, 191), 42)
+    assert [m.count for m in msgs] == [8, 3]
+    back = [e for m in msgs for e in codec.unpack_traffic(m)]
+    assert [s for s, _, _ in back] == [s for s, _, _ in entries]
+    for (_, p, g), (_, q, h) in zip(entries, back):
+        assert q == pytest.approx(p) and (g is None) == (h is None)
+    assert codec.pack_traffic([], (3, 191)) == []
+
+
+def test_a_garbled_traffic_entry_is_dropped_not_believed() -> None:
+    (msg,) = codec.pack_traffic([(5, (1.0, 2.0, 3.0), None), (6, (4.0, 5.0, 6.0), (1.0, 1.0, 1.0))], (3, 191))
+    msg.x[0] = math.inf
+    msg.goal_z[1] = math.nan
+    assert codec.unpack_traffic(msg) == [(6, (4.0, 5.0, 6.0), None)]
+    msg.count = 200  # more than the arrays hold
+    assert len(codec.unpack_traffic(msg)) == 1
+
+
+def test_separation_config_keys() -> None:
+    f = parse_planner({"flight": {"count": 4, "spacing": 0.6, "clear_horizontal": 2.0, "max_hold": 5}}).flight
+    assert f.clearance == Clearance(2.0, 0.5) and f.max_hold == 5
+    with pytest.raises(ConfigError, match="clear_vertical"):
+        parse_planner({"flight": {"count": 4, "spacing": 0.6, "clear_vertical": 0.7}})
+    with pytest.raises(ConfigError, match="max_hold"):
+        parse_planner({"flight": {"max_hold": -1}})
