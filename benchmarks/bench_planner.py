@@ -29,6 +29,7 @@ from benchmarks.common import command, header, load_average, percentile, write_r
 from benchmarks.exhaustive import solve
 from benchmarks.planner_instances import random_snapshot
 from gcs.planner import AgentState, Snapshot, plan
+from gcs.planning import plan_snapshot
 
 SIZES = [(5, 10, 2.0), (20, 50, 20.0), (50, 200, 200.0)]  # agents, tasks, target ms
 LARGE_WPS = (40, 100)  # "large inspection" rows: 5 agents, one inspection this long
@@ -77,16 +78,18 @@ def frugal(config):
 
 def time_first_and_replan(snap, policy: str, repeats: int, first: list, again: list, cpu: list):
     """Time `repeats` first plans of `snap`, then `repeats` replans with every agent holding
-    that plan (wall ms into first/again, CPU ms into cpu); returns the plan."""
+    that plan (wall ms into first/again, CPU ms into cpu); returns the plan. Timed through
+    gcs.planning.plan_snapshot, the service's call: the planner with the cyclic garbage
+    collector paused."""
     for _ in range(repeats):
         t0, c0 = time.perf_counter(), time.thread_time()
-        p = plan(snap, policy)
+        p = plan_snapshot(snap, policy)
         first.append((time.perf_counter() - t0) * 1e3)
         cpu.append((time.thread_time() - c0) * 1e3)
     held = replace(snap, agents=tuple(replace(a, queue=p.queues[a.id]) for a in snap.agents))
     for _ in range(repeats):
         t0, c0 = time.perf_counter(), time.thread_time()
-        plan(held, policy)
+        plan_snapshot(held, policy)
         again.append((time.perf_counter() - t0) * 1e3)
         cpu.append((time.thread_time() - c0) * 1e3)
     return p
@@ -187,7 +190,8 @@ def main(argv: list[str] | None = None) -> int:
                     "  (the usual case in a run; includes the no-churn comparison with the previous choices)."]),
         "## Replan time (ms)",
         "",
-        "Wall-clock time of `plan()`, and the CPU time of the planning thread over both (the machine's",
+        "Wall-clock time of `plan()` called as the GCS service calls it (`gcs.planning.plan_snapshot`: the",
+        "cyclic garbage collector paused around it), and the CPU time of the planning thread over both (the machine's",
         "other jobs inflate wall-clock times; the CPU time is what the planner itself costs).",
         "*Unserved*: tasks left pending, or queued but dropped by the replay (the battery cannot do",
         "them, or they sit behind a monitoring task that never ends).",

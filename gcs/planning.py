@@ -7,8 +7,10 @@ one file, and tests can hand the service any callable with the same shape.
 
 from __future__ import annotations
 
+import gc
+from contextlib import contextmanager
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any, Callable, Iterator, Mapping, Sequence
 
 from acw.config import PlannerConfig, World
 from acw.geometry import Vec3
@@ -59,8 +61,36 @@ def core_planner(agents: Sequence[AgentView], tasks: Sequence[Task], world: Worl
     snap_fields = getattr(P.Snapshot, "__dataclass_fields__", {})
     skw: dict[str, Any] = dict(agents=tuple(states), tasks=tuple(tasks), world=world, humans=dict(humans), config=config)
     skw = {k: v for k, v in skw.items() if not snap_fields or k in snap_fields}
-    plan = P.plan(P.Snapshot(**skw), policy)
+    plan = plan_snapshot(P.Snapshot(**skw), policy)
     return from_plan(plan)
+
+
+@contextmanager
+def collector_paused() -> Iterator[None]:
+    """No cyclic garbage collection inside the block (the collector's state is restored).
+
+    Why: a replan allocates many short-lived tuples (freed by reference counting) whose
+    count still triggers collections, and a full one walks the whole service heap: those
+    were most of the replan-time outliers. Here and not in gcs.planner because the switch
+    is process-wide state, and the planner is a pure function of its snapshot.
+    """
+    collecting = gc.isenabled()
+    if collecting:
+        gc.disable()
+    try:
+        yield
+    finally:
+        if collecting:
+            gc.enable()
+
+
+def plan_snapshot(snapshot: Any, policy: str) -> Any:
+    """gcs.planner.plan(snapshot, policy) as the service runs it: with the collector paused
+    (benchmarks/bench_planner.py times this call)."""
+    from gcs import planner as P
+
+    with collector_paused():
+        return P.plan(snapshot, policy)
 
 
 def from_plan(plan: Any) -> PlanView:

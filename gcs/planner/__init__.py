@@ -13,7 +13,6 @@ See docs/planner.md.
 
 from __future__ import annotations
 
-import gc
 from dataclasses import replace
 from typing import Mapping, Sequence
 
@@ -21,7 +20,7 @@ from acw.tasks import Assignment, TaskError, TaskType, validate_task
 
 from gcs.planner.model import AgentState, Plan, Snapshot, Step
 from gcs.planner.objective import objective
-from gcs.planner.sim import Context, make_context, replay
+from gcs.planner.sim import Context, make_context, replay, timeline
 
 POLICIES = ("thesis", "default")
 
@@ -29,20 +28,14 @@ __all__ = ["AgentState", "Plan", "Snapshot", "Step", "POLICIES", "plan", "evalua
 
 
 def plan(snapshot: Snapshot, policy: str = "default") -> Plan:
-    """Queues for every agent of `snapshot` under `policy` ("thesis" or "default")."""
+    """Queues for every agent of `snapshot` under `policy` ("thesis" or "default").
+
+    Pure: it does not touch the garbage collector either; the GCS calls it through
+    gcs.planning.plan_snapshot, which pauses the collector around it (process-wide state).
+    """
     if policy not in POLICIES:
         raise ValueError(f"unknown policy {policy!r} (choose from {', '.join(POLICIES)})")
-    # No cyclic garbage collection while planning: the searches allocate many short-lived
-    # tuples and cursors (freed by reference counting), which otherwise trigger collections
-    # whose full passes walk the caller's whole heap (the p99 of the replan time).
-    collecting = gc.isenabled()
-    if collecting:
-        gc.disable()
-    try:
-        return _plan(snapshot, policy)
-    finally:
-        if collecting:
-            gc.enable()
+    return _plan(snapshot, policy)
 
 
 def _plan(snapshot: Snapshot, policy: str) -> Plan:
@@ -63,7 +56,7 @@ def _plan(snapshot: Snapshot, policy: str) -> Plan:
         queues = {a.id: cursors[a.id].entries for a in snapshot.agents}
         # Its queues are feasible by construction, so the timeline it built is the one a
         # replay would give (tests check evaluate() agrees): no need to replay it.
-        steps = [s for a in snapshot.agents for s in cursors[a.id].steps]
+        steps = [s for a in snapshot.agents for s in timeline(cursors[a.id])]
         return finish(snapshot, ctx, policy, queues, pending, notes, steps)
     queues = {a.id: cursors[a.id].entries for a in snapshot.agents}
     return finish(snapshot, ctx, policy, queues, pending, notes)

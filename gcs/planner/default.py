@@ -23,6 +23,7 @@ one call: the searches retry the same entries from the same cursors many times.
 from __future__ import annotations
 
 import itertools
+import math
 from dataclasses import dataclass
 from typing import Iterable
 
@@ -30,8 +31,8 @@ from acw.tasks import Assignment, Task, TaskType, can_execute
 
 from gcs.planner.model import AgentState, Snapshot
 from gcs.planner.objective import INTERRUPT_S, PENDING_S, WEIGHTS, ENERGY_WEIGHT, objective
-from gcs.planner.routes import balanced_split, chain, dist
-from gcs.planner.sim import Context, Cursor, recharge_task, replay, start_cursor, step, step_with_recharge
+from gcs.planner.routes import Tour, balanced_split, chain, dist
+from gcs.planner.sim import Context, Cursor, payload, recharge_task, replay, start_cursor, step, step_with_recharge
 from gcs.planner.slots import best_slots, slot_points
 from gcs.planner.thesis import inspector_count
 
@@ -47,6 +48,7 @@ SEARCH_REBUILDS = 200  # ... and at most this many rebuilds (a count, not a cloc
 # (their optimality figures are the same with 1500 as with 200 rebuilds).
 SEARCH_WORK = 2000
 POOL = 4  # greedy: exact trials of the best few agents by a cheap estimate
+PROBES = 8  # ... of an inspection: the flight to the nearest of its first, last and 6 more waypoints
 
 
 @dataclass
@@ -80,10 +82,16 @@ class Builder:
                 if e.id in live and e.type is live[e.id].type:
                     self.prev.setdefault(e.id, {})[a.id] = e
         self.stranded: set[str] = set()  # agents that cannot even reach a pad
-        self.tours: dict[str, list] = {}  # inspect task id -> its waypoints chained once
+        # Task type -> the agents whose type can execute it (checked for every trial).
+        self.capable: dict[TaskType, frozenset[str]] = {
+            tt: frozenset(a.id for a in self.agents if can_execute(a.type, tt)) for tt in TaskType}
+        self.tours: dict[str, tuple[Tour, list[int]]] = {}  # inspect task id -> tour()
         # (task id, choice, each agent's start) -> entries: rebuilds (coordinate descent, the
         # no-churn plan) retry the same choice from the same cursors; a split costs O(n).
         self.shares: dict[tuple, list[Assignment]] = {}
+        # (task id, choice, waypoints, formation, slot) -> the entry: an Assignment costs ~2.5 us
+        # to build and the searches make the same ones from many cursors (see entry()).
+        self.made: dict[tuple, Assignment] = {}
         self.running: dict[str, Assignment] = {}
         for a in self.agents:
             run = a.running_entry()
@@ -110,7 +118,7 @@ class Builder:
                 if got is None:  # cannot even reach its pad: plan nothing for it
                     self.stranded.add(a.id)
                 else:
-                    cur = got[0]
+                    cur = got
             out[a.id] = cur
         return out
 
@@ -157,11 +165,12 @@ class Builder:
             opts = [(a,) for a in ranked[:POOL]]
             spare = [(a,) for a in ranked[POOL:]]
         elif task.type is TaskType.INSPECT:
-            wps = task.waypoints
+            tour, probes = self.tour(task)
 
-            def est(a: str) -> float:
+            def est(a: str) -> float:  # the flight to the nearest probe (the splits reuse the flights)
                 c = cursors[a]
-                return c.time + min(model.flight_time(c.pos, w) for w in (wps[0], wps[-1], *wps[1:-1][:6]))
+                flights = tour.flights(c.pos)
+                return c.time + (min(flights) if probes is None else min([flights[i] for i in probes]))
 
             ranked = sorted(able, key=lambda a: (est(a), self.index[a]))
             kmax = self.max_inspectors(task, len(able))
@@ -195,7 +204,7 @@ class Builder:
     def entries(self, task: Task, choice: Choice, cursors: dict[str, Cursor]) -> list[Assignment]:
         """The queue entries of `choice`: waypoint subsets or slots, reusing the previous ones
         when the same agents serve the same task (no churn)."""
-        key = (task.id, choice, tuple((cursors[a].pos, cursors[a].time) for a in choice))
+        key = (task.id, choice, *[(cursors[a].pos, cursors[a].time) for a in choice])
         got = self.shares.get(key)
         if got is None:
             got = self.shares[key] = self._entries(task, choice, cursors)
@@ -205,22 +214,21 @@ class Builder:
         prev = self.prev.get(task.id, {})
         same = prev and set(prev) == set(choice)
         if task.type is TaskType.DELIVER:
-            return [Assignment(task, agents=choice)]
+            return [self.entry(task, choice)]
         model = self.snap.config.energy
         if task.type is TaskType.INSPECT:
             if same and sorted(w for a in choice for w in prev[a].waypoints) == sorted(task.waypoints):
                 shares = [prev[a].waypoints for a in choice]
             else:
-                if task.id not in self.tours:
-                    self.tours[task.id] = chain(task.waypoints)
-                tour = self.tours[task.id]
+                tour = self.tour(task)[0]
                 if len(choice) == 1:  # the chained tour, entered from its nearer end
                     pos = cursors[choice[0]].pos
-                    shares = [tuple(tour) if dist(pos, tour[0]) <= dist(pos, tour[-1]) else tuple(reversed(tour))]
+                    near = dist(pos, tour.points[0]) <= dist(pos, tour.points[-1])
+                    shares = [tour.forward if near else tour.backward]
                 else:
                     starts = [(cursors[a].pos, cursors[a].time) for a in choice]
                     shares = balanced_split(task.waypoints, starts, model, tour)
-            return [Assignment(task, agents=choice, waypoints=s) for s in shares]
+            return [self.entry(task, choice, waypoints=s) for s in shares]
         human = self.ctx.humans[task.human]
         formation, slots = slot_points(human, len(choice), task.distance)
         if same and sorted(prev[a].slot for a in choice) == list(range(len(choice))) and all(
@@ -229,14 +237,41 @@ class Builder:
             picks = [prev[a].slot for a in choice]
         else:
             picks = best_slots([cursors[a].pos for a in choice], slots, model)
-        return [Assignment(task, agents=choice, formation=formation, slot=s) for s in picks]
+        return [self.entry(task, choice, formation=formation, slot=s) for s in picks]
+
+    def tour(self, task: Task) -> tuple[Tour, list[int] | None]:
+        """The inspection's tour (its waypoints chained, once per plan() call) and the indices
+        in it of the waypoints greedy_options ranks agents by: the first, the last and up to
+        six others in list order (None: all of them, up to 8 waypoints)."""
+        got = self.tours.get(task.id)
+        if got is None:
+            tour = Tour(chain(task.waypoints), self.snap.config.energy)
+            wps = task.waypoints
+            probes = None
+            if len(wps) > PROBES:
+                where = {p: i for i, p in reversed(list(enumerate(tour.points)))}
+                probes = [where[tuple(w)] for w in (wps[0], wps[-1], *wps[1:-1][: PROBES - 2])]
+            got = self.tours[task.id] = (tour, probes)
+        return got
+
+    def entry(self, task: Task, choice: Choice, waypoints: tuple = (), formation: str = "", slot: int = 0) -> Assignment:
+        """One Assignment object per distinct entry within a plan() call (entries are
+        immutable, and the same object also lets the energy memo, keyed by its id, hit)."""
+        key = (task.id, choice, waypoints, formation, slot)
+        try:
+            got = self.made.get(key)
+        except TypeError:  # waypoints given as lists (a hand-made previous queue): no memo
+            return Assignment(task, agents=choice, waypoints=waypoints, formation=formation, slot=slot)
+        if got is None:
+            got = self.made[key] = Assignment(task, agents=choice, waypoints=waypoints, formation=formation, slot=slot)
+        return got
 
     def apply(self, task: Task, choice: Choice, cursors: dict[str, Cursor]) -> tuple[dict[str, Cursor], float] | None:
         """New cursors and the objective's increase, or None if a chosen agent cannot."""
-        if any(cursors[a].monitoring or a in self.stranded for a in choice) or not all(
-            can_execute(self.agents[self.index[a]].type, task.type) for a in choice
-        ):
-            return None  # monitoring never ends: nothing can follow it
+        capable = self.capable[task.type]
+        for a in choice:
+            if a not in capable or a in self.stranded or cursors[a].monitoring:
+                return None  # monitoring never ends: nothing can follow it
         new: dict[str, Cursor] = {}
         served: list[float] = []
         energy = 0.0
@@ -247,7 +282,7 @@ class Builder:
             if got is None:
                 return None
             new[aid] = got
-            served.append(got.steps[-1].served)
+            served.append(got.trace[-1][1])
             energy += got.energy - cur.energy
             run = self.running.get(aid)
             if run is not None and not cur.entries and run.id == task.id and run.type is task.type and got.entries[0].id == task.id:
@@ -295,6 +330,8 @@ class Builder:
         prev = self.prev_choice(task)
         best = kept = None
         for choice in options:
+            if best is not None and choice != prev and self.lower_bound(task, choice, cursors) >= best[1][1]:
+                continue  # it cannot replace the best so far: trying it would change nothing
             got = self.apply(task, choice, cursors)
             if got is None:
                 continue
@@ -307,6 +344,39 @@ class Builder:
             if kept[1][1] <= best[1][1] + margin:
                 return kept
         return best
+
+    def lower_bound(self, task: Task, choice: Choice, cursors: dict[str, Cursor]) -> float:
+        """No more than what apply() would return for `choice` (-inf when there is no cheap
+        bound), so pick() skips the trials that cannot win: one inspector flying the whole
+        tour (a third of the trials of a 5 x 10 replan, and most lose). Its entry lasts at
+        least the flight to the tour's first point (from where it is, or from its pad after a
+        recharge; no triangle inequality assumed), the tour and every image; it is served that
+        long after the cursor's time at the earliest (after a recharge, also the flight to the
+        pad and the charge from no more than the battery now), and drains at least the hover
+        rate all along; a kept running task takes at most INTERRUPT_S off. Lowered by far more
+        than rounding could add."""
+        if task.type is not TaskType.INSPECT or len(choice) != 1 or choice == self.prev_choice(task):
+            return -math.inf  # (the previous choice's agents reuse its waypoints, not the tour)
+        aid = choice[0]
+        cur = cursors[aid]
+        tour = self.tour(task)[0]
+        pts, flights = tour.points, tour.flights(cur.pos)
+        i = 0 if dist(cur.pos, pts[0]) <= dist(cur.pos, pts[-1]) else -1  # as _entries enters it
+        rest = tour.prefix()[-1] + self.snap.config.energy.work_time
+        fly = via = flights[i]
+        pad = self.ctx.pad_at.get(aid)
+        agent_model = self.ctx.models[aid]
+        if pad is not None:  # a recharge first: to the pad, charge (from no more than now), then from there
+            model = self.snap.config.energy
+            via = model.flight_time(pad, pts[i])
+            charge = agent_model.charge_time(cur.battery, self.ctx.recharge_target)
+            fly = min(fly, model.flight_time(cur.pos, pad) + charge + via)
+        rate = agent_model.hover(1.0, payload(self.ctx, cur.holding))
+        bound = WEIGHTS[TaskType.INSPECT] * (cur.time + fly + rest) + ENERGY_WEIGHT * 100.0 * rate * (min(flights[i], via) + rest)
+        run = self.running.get(aid)
+        if run is not None and run.id == task.id:
+            bound -= WEIGHTS[run.type] * INTERRUPT_S
+        return bound - 1e-9 * abs(bound) - 1e-6
 
     def pick_spare(self, task: Task, cursors: dict[str, Cursor], main: list[Choice], spare: list[Choice]):
         """The best options had no battery: try the others, one agent at a time."""

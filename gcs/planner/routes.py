@@ -91,16 +91,50 @@ def route_time(model: EnergyModel, start: Vec3, points: Sequence[Vec3]) -> float
     return t
 
 
+class Tour:
+    """An inspection's waypoints chained once (`chain`), with the flight times every split of
+    it needs, computed once per plan() call: the searches split the same tour among many
+    agent sets, and rank agents by their flight to it, from the same few positions."""
+
+    def __init__(self, points: Sequence[Vec3], model: EnergyModel) -> None:
+        self.points = list(points)
+        self.forward, self.backward = tuple(self.points), tuple(reversed(self.points))
+        self.model = model
+        self._prefix: list[float] | None = None
+        self._flights: dict[Vec3, list[float]] = {}
+
+    def prefix(self) -> list[float]:
+        """prefix[j] - prefix[i]: flying points[i..j] and imaging all but the first."""
+        if self._prefix is None:
+            pts, work = self.points, self.model.work_time
+            self._prefix = prefix = [0.0] * len(pts)
+            for i in range(1, len(pts)):
+                prefix[i] = prefix[i - 1] + self.model.flight_time(pts[i - 1], pts[i]) + work
+        return self._prefix
+
+    def flights(self, pos: Vec3) -> list[float]:
+        """Flight time from `pos` to every point, in tour order."""
+        try:
+            row = self._flights.get(pos)
+        except TypeError:  # an unhashable position (a list): not memoised
+            return [self.model.flight_time(pos, p) for p in self.points]
+        if row is None:
+            flight_time = self.model.flight_time
+            row = self._flights[pos] = [flight_time(pos, p) for p in self.points]
+        return row
+
+
 def balanced_split(
     waypoints: Sequence[Vec3],
     starts: Sequence[tuple[Vec3, float]],
     model: EnergyModel,
-    tour: Sequence[Vec3] | None = None,
+    tour: Sequence[Vec3] | Tour | None = None,
 ) -> list[tuple[Vec3, ...]]:
     """One route per agent (same order as `starts` = (position, time free)), min-max finish.
 
     Every agent gets at least one waypoint when there are enough of them. `tour`: the
-    waypoints already chained (`chain(waypoints)`), to reuse across agent sets.
+    waypoints already chained (`chain(waypoints)`), or a `Tour` of them with `model`, to
+    reuse across agent sets.
 
     Short tours (few cut positions) are searched exhaustively for the least (latest, total)
     finish. Long ones would cost O(n^(k-1)) cuts per agent order, which made a 40-waypoint
@@ -115,18 +149,18 @@ def balanced_split(
         out = [order_route(starts[0][0], wps)] if starts else []
         return out + [()] * (k - len(out))
     k_eff = min(k, len(wps))
-    tour = list(tour) if tour is not None else chain(wps)
-    n = len(tour)
+    if not (isinstance(tour, Tour) and tour.model is model):
+        tour = Tour(chain(wps) if tour is None else tour, model)
+    points = tour.points
+    n = len(points)
     work = model.work_time
     # Prefix times along the tour: prefix[j] - prefix[i] = flying tour[i..j] and imaging all
     # but the first. fwd[a][i] + prefix[j] / back[a][j] - prefix[i]: agent a flying tour[i..j]
     # from tour[i] / from tour[j], less the first image.
-    prefix = [0.0] * n
-    for i in range(1, n):
-        prefix[i] = prefix[i - 1] + model.flight_time(tour[i - 1], tour[i]) + work
-    reach = [[t0 + model.flight_time(pos, p) for p in tour] for pos, t0 in starts]
-    fwd = [[r[i] - prefix[i] for i in range(n)] for r in reach]
-    back = [[r[j] + prefix[j] for j in range(n)] for r in reach]
+    prefix = tour.prefix()
+    reach = [[t0 + t for t in tour.flights(pos)] for pos, t0 in starts]
+    fwd = [[r - p for r, p in zip(row, prefix)] for row in reach]
+    back = [[r + p for r, p in zip(row, prefix)] for row in reach]
 
     def finish(agent: int, i: int, j: int) -> float:
         f, b = fwd[agent][i] + prefix[j], back[agent][j] - prefix[i]
@@ -141,22 +175,33 @@ def balanced_split(
                 worst = f
         return worst, total
 
+    head = tail = None
+    if k_eff == 2 or (k_eff == 3 and n <= EXHAUSTIVE_TOUR):
+        # head[a][c] / tail[a][c]: agent a's finish for tour[:c] / tour[c:], computed once
+        # for every agent order (each agent takes the first or last piece in several).
+        ends = [_ends(fwd[a], back[a], prefix, work) for a in range(k)]
+        head, tail = [h for h, _ in ends], [t for _, t in ends]
     best: tuple[float, float, tuple[int, ...], tuple[int, ...]] | None = None
     for agents in itertools.permutations(range(k), k_eff):
+        got: tuple[float, float, tuple[int, ...]] | None
         if k_eff == 2:
-            got = _best2(agents, n, finish)
+            got = _best2(head[agents[0]], tail[agents[1]], n)
         elif k_eff == 3 and n > EXHAUSTIVE_TOUR:
             got = _polish(_sweep3(agents, n, finish), agents, n, score)
-        else:  # short tours (and k > 3, which the planner never asks for): every cut
+        elif k_eff == 3:
+            mid = agents[1]
+            got = _every3(head[agents[0]], (fwd[mid], back[mid], prefix, work), tail[agents[2]], n,
+                          best[:2] if best else None)
+        else:  # k > 3, which the planner never asks for: every cut
             got = min((score(agents, b) + (b,) for b in ((0, *c, n) for c in _cut_candidates(n, k_eff))))
-        if best is None or got[:2] < best[:2]:
+        if got is not None and (best is None or got[:2] < best[:2]):
             best = (got[0], got[1], agents, got[2])
     assert best is not None
     _, _, agents, bounds = best
     out: list[tuple[Vec3, ...]] = [()] * k
     for s_, a in enumerate(agents):
         i, j = bounds[s_], bounds[s_ + 1] - 1
-        seg = tour[i : j + 1]
+        seg = points[i : j + 1]
         rev = back[a][j] - prefix[i] < fwd[a][i] + prefix[j]
         out[a] = tuple(seg[::-1] if rev else seg)  # the tour is already short: keep its order
     return out
@@ -166,17 +211,65 @@ EXHAUSTIVE_TOUR = 12  # tours up to this long: every cut (C(11, 2) = 55 per agen
 POLISH_MOVES = 64  # at most this many improving cut moves per agent order (a count, not a clock)
 
 
-def _best2(agents: tuple[int, ...], n: int, finish) -> tuple[float, float, tuple[int, ...]]:
-    """Two pieces 0..c-1, c..n-1: every cut (O(n))."""
-    p0, p1 = agents
-    best = None
+def _ends(fwd: list[float], back: list[float], prefix: list[float], work: float) -> tuple[list[float], list[float]]:
+    """One agent's finish for every first piece tour[:c] and last piece tour[c:] (c = 1..n-1;
+    index 0 unused): balanced_split's finish(agent, 0, c - 1) and finish(agent, c, n - 1),
+    written out because the pair and trio searches need all of them."""
+    n = len(prefix)
+    head, tail = [0.0] * n, [0.0] * n
+    f0, p0, b_last, p_last = fwd[0], prefix[0], back[n - 1], prefix[n - 1]
     for c in range(1, n):
-        f0, f1 = finish(p0, 0, c - 1), finish(p1, c, n - 1)
-        cand = (f0 if f0 > f1 else f1, f0 + f1, (0, c, n))
-        if best is None or cand[:2] < best[:2]:
-            best = cand
+        f, b = f0 + prefix[c - 1], back[c - 1] - p0
+        head[c] = (b if b < f else f) + work
+        f, b = fwd[c] + p_last, b_last - prefix[c]
+        tail[c] = (b if b < f else f) + work
+    return head, tail
+
+
+def _best2(head: list[float], tail: list[float], n: int) -> tuple[float, float, tuple[int, ...]]:
+    """Two pieces 0..c-1, c..n-1 (finishes head[c], tail[c]): every cut, O(n); the least
+    (latest, total) finish, the first cut on ties."""
+    best_w = best_t = math.inf
+    cut = 0
+    for c in range(1, n):
+        f0, f1 = head[c], tail[c]
+        w, t = (f0 if f0 > f1 else f1), f0 + f1
+        if w < best_w or (w == best_w and t < best_t):
+            best_w, best_t, cut = w, t, c
+    assert cut
+    return best_w, best_t, (0, cut, n)
+
+
+def _every3(first: list[float], middle: tuple[list[float], list[float], list[float], float], last: list[float],
+            n: int, bound: tuple[float, float] | None) -> tuple[float, float, tuple[int, ...]] | None:
+    """Three pieces 0..a-1, a..b-1, b..n-1 of a short tour, every cut: the least (latest,
+    total) finish below `bound` (the best of the agent orders tried before; None if none
+    is), the first cut on ties. A cut whose first or last piece alone finishes after the
+    best latest so far cannot beat it, so its middle piece is not computed (this runs for every
+    3-inspector option the searches try). `middle`: the middle agent's (fwd, back, prefix,
+    work) of balanced_split, whose finish(mid, a, b - 1) is written out below."""
+    fwd, back, prefix, work = middle
+    latest = bound[0] if bound is not None else math.inf
+    best = bound
+    cuts = None
+    for a in range(1, n - 1):
+        f0 = first[a]
+        if f0 > latest:
+            continue
+        fa, pa = fwd[a], prefix[a]
+        for b in range(a + 1, n):
+            f2 = last[b]
+            if f2 > latest:
+                continue
+            f, bk = fa + prefix[b - 1], back[b - 1] - pa
+            f1 = (bk if bk < f else f) + work
+            cand = (max(0.0, f0, f1, f2), f0 + f1 + f2)
+            if best is None or cand < best:
+                best, cuts, latest = cand, (0, a, b, n), cand[0]
+    if cuts is None:
+        return None
     assert best is not None
-    return best
+    return best[0], best[1], cuts
 
 
 def _sweep3(agents: tuple[int, ...], n: int, finish) -> tuple[float, float, tuple[int, ...]]:

@@ -10,19 +10,26 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass, field
-from typing import Mapping, Sequence
+from typing import Mapping, NamedTuple, Sequence
 
 from acw.config import World
-from acw.energy import EnergyModel, estimate
+from acw.energy import EnergyModel, Estimate, estimate
 from acw.geometry import Vec3
 from acw.tasks import Assignment, Task, TaskType
 
 from gcs.planner.model import AgentState, Snapshot, Step
 
 
-@dataclass(frozen=True, slots=True)
-class Cursor:
-    """An agent's state after the entries planned so far (immutable: trials are cheap)."""
+# One entry's timeline numbers, kept as a plain tuple while the searches try entries:
+# (start, served, finish, battery after, energy drained, end position). `timeline` turns
+# them into Step records for the plan returned only (a Step costs ~2 us, a tuple ~0.05 us,
+# and a 5 x 10 replan tries ~130 entries to keep ~20).
+Trace = tuple[float, float, float, float, float, Vec3]
+
+
+class Cursor(NamedTuple):
+    """An agent's state after the entries planned so far (immutable: trials are cheap;
+    a named tuple because the searches build one per trial, ~4x faster than a dataclass)."""
 
     agent: str
     pos: Vec3
@@ -31,8 +38,20 @@ class Cursor:
     holding: str
     energy: float  # drained so far
     entries: tuple[Assignment, ...] = ()
-    steps: tuple[Step, ...] = ()
+    trace: tuple[Trace, ...] = ()  # one per entry, see Trace
     monitoring: bool = False  # a Monitor entry is queued: it never ends, nothing can follow
+
+
+def timeline(cur: Cursor) -> list[Step]:
+    """The Step records of `cur`'s entries, in queue order."""
+    return [as_step(cur.agent, e, t) for e, t in zip(cur.entries, cur.trace)]
+
+
+def as_step(agent: str, entry: Assignment, trace: Trace) -> Step:
+    start, served, finish, level, drained, end = trace
+    task = entry.task
+    return Step(agent, task.id, task.type, start, served, finish, level, drained,
+                pad=task.pad if task.type is TaskType.RECHARGE else "", end=end)
 
 
 @dataclass(frozen=True)
@@ -46,10 +65,11 @@ class Context:
     recharge_target: float
     pad_at: dict[str, Vec3]  # home pad positions
     # Energy estimates memoised within one plan() call: (id(entry), agent, start, holding,
-    # battery for recharges) -> (entry, estimate), that key + the pad check -> the trip to the
-    # pad, and the recharge entries step_with_recharge adds. Searches retry the same entry
-    # from the same point many times (a long inspection costs one flight per waypoint); the
-    # memo holds the entry, so its id cannot be reused by another object while the key exists.
+    # battery for recharges) -> the estimate, that key with the pad check added -> (entry,
+    # estimate, trip to the pad), and the recharge entries step_with_recharge adds. Searches
+    # retry the same entry from the same point many times (a long inspection costs one flight
+    # per waypoint); the memo holds the entry, so its id cannot be reused by another object
+    # while the key exists.
     memo: dict = field(default_factory=dict, compare=False, repr=False)
 
 
@@ -100,26 +120,22 @@ def payload(ctx: Context, holding: str) -> float:
     return tool.mass if tool else 0.0
 
 
-def step(ctx: Context, cur: Cursor, entry: Assignment, *, pad_check: str | None = "home") -> tuple[Cursor, Step] | None:
+def step(ctx: Context, cur: Cursor, entry: Assignment, *, pad_check: str | None = "home") -> Cursor | None:
     """Advance `cur` by one entry. None when the battery cannot do it safely.
 
     Safe (DESIGN §4) = after the entry the agent still reaches a pad with the reserve left;
     a recharge only needs to reach its pad. `pad_check`: "home" (planning: the agent's own
     pad), "nearest" (judging any queue: the nearest pad, like the companion), None (no check).
     """
-    model = ctx.models[cur.agent]
     task = entry.task
-    key = (id(entry), cur.agent, cur.pos, cur.holding, cur.battery if task.type is TaskType.RECHARGE else None)
+    charging = task.type is TaskType.RECHARGE
+    key = (id(entry), cur.agent, cur.pos, cur.holding, cur.battery if charging else None, pad_check)
     hit = ctx.memo.get(key)
-    if hit is not None:
-        est = hit[1]
-    else:
-        est = estimate(model, entry, cur.pos, ctx.world, holding=cur.holding, battery=cur.battery, humans=ctx.humans)
-        ctx.memo[key] = (entry, est)
-    aux = ctx.memo.get((key, pad_check))
-    if aux is None:
-        aux = ctx.memo[(key, pad_check)] = _aux(ctx, cur, est, task, model, pad_check)
-    if task.type is TaskType.RECHARGE:
+    if hit is None:
+        hit = ctx.memo[key] = _cost(ctx, cur, entry, pad_check)
+    est, aux = hit[1], hit[2]
+    model = ctx.models[cur.agent]
+    if charging:
         fly_e = aux
         drained = fly_e
         level = max(cur.battery - fly_e, cur.battery - est.energy)
@@ -135,16 +151,27 @@ def step(ctx: Context, cur: Cursor, entry: Assignment, *, pad_check: str | None 
             served = cur.time + est.duration
     if pad_check is not None and not ok:
         return None
-    s = Step(cur.agent, task.id, task.type, cur.time, served, cur.time + est.duration, level, drained,
-             pad=task.pad if task.type is TaskType.RECHARGE else "", end=est.end)
-    new = Cursor(
-        cur.agent, est.end, cur.time + est.duration, level, est.holding, cur.energy + drained,
-        cur.entries + (entry,), cur.steps + (s,), cur.monitoring or task.type is TaskType.MONITOR,
-    )
-    return new, s
+    finish = cur.time + est.duration
+    return Cursor._make((  # _make: a third of the keyword-capable constructor's cost
+        cur.agent, est.end, finish, level, est.holding, cur.energy + drained, cur.entries + (entry,),
+        cur.trace + ((cur.time, served, finish, level, drained, est.end),),
+        cur.monitoring or task.type is TaskType.MONITOR,
+    ))
 
 
-def _aux(ctx: Context, cur: Cursor, est, task: Task, model: EnergyModel, pad_check: str | None) -> float:
+def _cost(ctx: Context, cur: Cursor, entry: Assignment, pad_check: str | None) -> tuple[Assignment, Estimate, float]:
+    """(entry, its estimate from `cur`, the _aux number), memoised by step(). The estimate
+    has its own memo entry without `pad_check`, so a replay ("nearest") reuses the ones the
+    search ("home") made. The entry is kept so its id cannot be reused while the key exists."""
+    key = (id(entry), cur.agent, cur.pos, cur.holding, cur.battery if entry.task.type is TaskType.RECHARGE else None)
+    est = ctx.memo.get(key)
+    if est is None:
+        est = ctx.memo[key] = estimate(ctx.models[cur.agent], entry, cur.pos, ctx.world, holding=cur.holding,
+                                       battery=cur.battery, humans=ctx.humans)
+    return entry, est, _aux(ctx, cur, est, entry.task, ctx.models[cur.agent], pad_check)
+
+
+def _aux(ctx: Context, cur: Cursor, est: Estimate, task: Task, model: EnergyModel, pad_check: str | None) -> float:
     """What step() needs besides the estimate, memoised with it: a recharge's flight to its
     pad, or the trip from the entry's end to the pad the check uses (0 without a check)."""
     if task.type is TaskType.RECHARGE:
@@ -163,7 +190,7 @@ def step_with_recharge(ctx: Context, cur: Cursor, entry: Assignment) -> Cursor |
     (the thesis's future work, §3.2). None when even a recharged battery is not enough."""
     got = step(ctx, cur, entry)
     if got is not None:
-        return got[0]
+        return got
     if cur.agent not in ctx.home_pads or cur.battery >= ctx.recharge_target or (
         cur.entries and cur.entries[-1].type is TaskType.RECHARGE
     ):
@@ -177,10 +204,7 @@ def step_with_recharge(ctx: Context, cur: Cursor, entry: Assignment) -> Cursor |
         rc = Assignment(recharge_task(n, ctx.home_pads[cur.agent], ctx.recharge_target), agents=(cur.agent,))
         ctx.memo[("recharge", cur.agent, n)] = rc
     got = step(ctx, cur, rc)
-    if got is None:
-        return None
-    got2 = step(ctx, got[0], entry)
-    return got2[0] if got2 else None
+    return None if got is None else step(ctx, got, entry)
 
 
 def replay(ctx: Context, snap: Snapshot, queues: Mapping[str, Sequence[Assignment]]) -> list[Step]:
@@ -204,6 +228,6 @@ def replay(ctx: Context, snap: Snapshot, queues: Mapping[str, Sequence[Assignmen
                 dropped = "battery not enough for this entry and the trip to a pad (emergency recharge)"
                 steps.append(Step(a.id, entry.id, entry.type, cur.time, cur.time, cur.time, cur.battery, 0.0, dropped=dropped, end=cur.pos))
                 continue
-            cur, s = got
-            steps.append(s)
+            cur = got
+            steps.append(as_step(a.id, entry, cur.trace[-1]))
     return steps

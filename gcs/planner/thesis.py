@@ -82,7 +82,7 @@ def plan_thesis(snap: Snapshot, ctx: Context) -> tuple[dict[str, Cursor], list[t
     def push(aid: str, entry: Assignment) -> None:
         got = step(ctx, cursors[aid], entry, pad_check=None)  # the thesis checks only the flag
         assert got is not None
-        cursors[aid] = got[0]
+        cursors[aid] = got
 
     for task in tasks:
         able = [a for a in agents if a.battery_enough and can_execute(a.type, task.type)]

@@ -1,4 +1,5 @@
-"""The replan-time memos change no number: legs memoised by EnergyModel, GC state restored."""
+"""The replan-time shortcuts change no number: legs memoised by EnergyModel, trials skipped by
+lower bound; the GCS adapter pauses the garbage collector (the pure planner does not)."""
 
 import gc
 import math
@@ -9,7 +10,12 @@ from acw.config import load_planner, load_world
 from acw.energy import EnergyModel
 
 from benchmarks.planner_instances import random_snapshot
+import gcs.planner as P
 from gcs.planner import plan
+from gcs.planner.default import Builder
+from gcs.planner.sim import make_context
+from gcs.planner.routes import route_time
+from gcs.planning import plan_snapshot
 
 
 def _direct(m: EnergyModel, a, b):
@@ -37,15 +43,111 @@ def test_memoised_legs_equal_the_formulas():
         assert m == replace(m) and hash(m) == hash(replace(m)) and "_legs" not in repr(m)
 
 
-def test_plan_restores_gc_state():
+def test_plan_snapshot_pauses_and_restores_gc_state():
     world, config = load_world(), load_planner()
     snap = random_snapshot(random.Random(1), world, 5, 10, config)
-    assert gc.isenabled()
-    plan(snap)
-    assert gc.isenabled()
-    gc.disable()
+    seen = []
+    real = P.plan
+
+    def spy(s, policy):
+        seen.append(gc.isenabled())
+        return real(s, policy)
+
+    P.plan = spy
     try:
-        plan(snap)
-        assert not gc.isenabled()
+        assert gc.isenabled()
+        assert plan_snapshot(snap, "default") == real(snap, "default")
+        assert gc.isenabled() and seen == [False]
+        gc.disable()
+        try:
+            plan_snapshot(snap, "default")
+            assert not gc.isenabled()
+        finally:
+            gc.enable()
     finally:
-        gc.enable()
+        P.plan = real
+
+
+def test_the_pure_planner_leaves_the_collector_alone(monkeypatch):
+    def refuse() -> None:
+        raise AssertionError("gcs.planner switched the garbage collector")
+
+    monkeypatch.setattr(gc, "disable", refuse)
+    monkeypatch.setattr(gc, "enable", refuse)
+    world, config = load_world(), load_planner()
+    snap = random_snapshot(random.Random(1), world, 5, 10, config)
+    for policy in ("default", "thesis"):
+        plan(snap, policy)
+    assert gc.isenabled()
+
+
+def _plans(snaps, policy="default"):
+    out = []
+    for s in snaps:
+        p = plan(s, policy)
+        held = replace(s, agents=tuple(replace(a, queue=p.queues[a.id]) for a in s.agents))
+        out += [p, plan(held, policy)]
+    return [(p.queues, p.objective, p.breakdown, p.timeline, p.pending, p.warnings) for p in out]
+
+
+def test_pruning_by_lower_bound_changes_no_plan(monkeypatch):
+    """pick() skips trials whose lower bound cannot beat the best so far: the plans (first and
+    held, small and 5 x 10 with long inspections and low batteries) are those without it."""
+    world, config = load_world(), load_planner()
+    rng = random.Random(5010)
+    snaps = [random_snapshot(rng, world, 5, 10, config, max_wps=8, spread=50.0) for _ in range(25)]
+    snaps += [random_snapshot(rng, world, 3, 5, config) for _ in range(25)]
+    pruned = _plans(snaps)
+    monkeypatch.setattr(Builder, "lower_bound", lambda self, task, choice, cursors: -math.inf)
+    assert _plans(snaps) == pruned
+
+
+def test_lower_bound_is_below_every_trial(world, planner_config):
+    rng = random.Random(77)
+    checked = 0
+    for _ in range(30):
+        snap = random_snapshot(rng, world, 5, 10, planner_config, max_wps=8, spread=50.0)
+        b = Builder(snap, make_context(snap))
+        cursors = b.start()
+        for task in b.tasks:
+            for choice in b.all_options(task, cursors):
+                got = b.apply(task, choice, cursors)
+                bound = b.lower_bound(task, choice, cursors)
+                if got is not None and bound > -math.inf:
+                    assert bound <= got[1], (task, choice, bound, got[1])
+                    checked += 1
+            best = b.pick(task, cursors, b.greedy_options(task, cursors)[0])
+            if best is not None:
+                cursors = best[1][0]
+    assert checked > 100
+
+
+def test_short_tour_splits_are_the_exhaustive_optimum():
+    """balanced_split on short tours (pairs, and trios with the bounded search) finds the
+    least (latest, total) finish over every agent order and every cut of the tour."""
+    import itertools
+
+    from gcs.planner.routes import EXHAUSTIVE_TOUR, balanced_split, chain
+
+    model = load_planner().energy
+    rng = random.Random(11)
+    for _ in range(60):
+        n = rng.randint(2, EXHAUSTIVE_TOUR)
+        wps = [(rng.uniform(-40, 40), rng.uniform(-40, 40), rng.uniform(1, 10)) for _ in range(n)]
+        starts = [((rng.uniform(-40, 40), rng.uniform(-40, 40), 0.0), rng.uniform(0, 60)) for _ in range(rng.choice((2, 3)))]
+        tour = chain(wps)
+
+        def finish(a: int, piece) -> float:
+            pos, t0 = starts[a]
+            return t0 + min(route_time(model, pos, piece), route_time(model, pos, piece[::-1]))
+
+        k = min(len(starts), n)
+        best = min(
+            (max(fs), sum(fs))
+            for agents in itertools.permutations(range(len(starts)), k)
+            for cuts in itertools.combinations(range(1, n), k - 1)
+            for fs in [[finish(a, tour[i:j]) for a, i, j in zip(agents, (0, *cuts), (*cuts, n))]]
+        )
+        shares = balanced_split(wps, starts, model, tour)
+        fs = [starts[a][1] + route_time(model, starts[a][0], s) for a, s in enumerate(shares) if s]
+        assert abs(max(fs) - best[0]) < 1e-6 and abs(sum(fs) - best[1]) < 1e-6
