@@ -96,29 +96,65 @@ async def command(ctx: "AgentContext", point: Vec3) -> None:
     ctx.uplink.intent(point, ctx.holding)
 
 
-def blocker(ctx: "AgentContext", goal: Vec3) -> Traffic | None:
-    """The other vehicle whose path comes too close to this vehicle's move to `goal`, if any."""
+# Vertical moves within this many metres (horizontally) of a pad or parking station are not
+# held: vehicles take off and land there on spots of their own (one pad per vehicle, DESIGN
+# §4), and a hold over a shared spot could only deadlock two vehicles stacked above it.
+PAD_ZONE = 2.0
+
+
+def _at_pad(ctx: "AgentContext", a: Vec3, b: Vec3) -> bool:
+    spots = list(ctx.world.charging_pads.values()) + list(ctx.world.parking_stations.values())
+    return any(horizontal_distance(a, s) <= PAD_ZONE and horizontal_distance(b, s) <= PAD_ZONE for s in spots)
+
+
+def parts_to_check(pos: Vec3, legs: list[Vec3]) -> list[tuple[Vec3, Vec3]]:
+    """The parts of the rest of a leg that must be clear before flying its first part.
+
+    A climb or descent is judged alone. A cruise is judged with what follows it — the
+    descent at its end — so a vehicle never arrives over a spot it cannot go down to: it
+    waits at its layer where it is, out of the way of whoever must leave that spot."""
+    parts: list[tuple[Vec3, Vec3]] = []
+    prev = pos
+    for k, point in enumerate(legs):
+        if k == 0 and _level(pos, point):
+            prev = (pos[0], pos[1], point[2])  # a cruise is level: judge it at its height
+        parts.append((prev, point))
+        if k == 0 and not _level(pos, point):
+            break
+        prev = point
+    return parts
+
+
+def blocker(ctx: "AgentContext", legs: list[Vec3]) -> Traffic | None:
+    """The other vehicle whose path comes too close to the rest of this leg, if any."""
     pos, f = ctx.autopilot.position, ctx.planner.flight
-    if pos is None or f.max_hold <= 0:
+    if pos is None or f.max_hold <= 0 or not legs:
         return None
-    if _level(pos, goal):
-        pos = (pos[0], pos[1], goal[2])  # a cruise is level: judge it at its height, not the last of a climb
-    return first_blocker(pos, goal, ctx.others(), f.clearance)
+    others = ctx.others()
+    if not others:
+        return None
+    for a, b in parts_to_check(pos, legs):
+        if _at_pad(ctx, a, b):
+            continue
+        other = first_blocker(a, b, others, f.clearance)
+        if other is not None:
+            return other
+    return None
 
 
-async def hold_until_clear(ctx: "AgentContext", tag: str, goal: Vec3) -> tuple[float, bool]:
-    """Hold where the vehicle is while another vehicle's path crosses the move to `goal`.
+async def hold_until_clear(ctx: "AgentContext", tag: str, legs: list[Vec3]) -> tuple[float, bool]:
+    """Hold where the vehicle is while another vehicle's path crosses the rest of the leg.
 
     Returns (sim seconds held, whether it gave up after `max_hold` — two vehicles each in
     the other's way, which a hold cannot solve, must not wait for ever)."""
-    other = blocker(ctx, goal)
+    other = blocker(ctx, legs)
     if other is None:
         return 0.0, False
     ap, f = ctx.autopilot, ctx.planner.flight
     start = ctx.clock.now()
     ctx.holding = True
-    ctx.log.info(tag, f"Holding for separation: {other.name} in the way to {_fmt(goal)}")
-    ctx.log.event("separation_hold", blocker=other.name, goal=list(goal))
+    ctx.log.info(tag, f"Holding for separation: {other.name} in the way to {_fmt(legs[-1])}")
+    ctx.log.event("separation_hold", blocker=other.name, goal=list(legs[-1]))
     gave_up = False
     try:
         if ap.position is not None:
@@ -133,7 +169,7 @@ async def hold_until_clear(ctx: "AgentContext", tag: str, goal: Vec3) -> tuple[f
                 ctx.log.warn(tag, f"Separation: {other.name} still in the way after {f.max_hold:.0f} s; going on")
                 gave_up = True
                 break
-            other = blocker(ctx, goal)
+            other = blocker(ctx, legs)
     finally:
         ctx.holding = False
     held = ctx.clock.now() - start
@@ -198,15 +234,16 @@ async def fly_to(
     measure = horizontal_distance if horizontal else distance
     forced = False  # this part of the leg was started after giving up a hold: no more holds
 
-    async def start_part(point: Vec3) -> None:
-        """Hold until the part to `point` is clear, then fly it (the deadline moves with holds)."""
+    async def start_part(legs: list[Vec3]) -> None:
+        """Hold until the rest of the leg is clear, then fly its first part (the deadline
+        moves with holds)."""
         nonlocal deadline, forced
-        held, forced = await hold_until_clear(ctx, tag, point)
+        held, forced = await hold_until_clear(ctx, tag, legs)
         deadline += held
-        await command(ctx, point)
+        await command(ctx, legs[0])
 
     legs = transit_path(layer, direct, ap.position, goal)
-    await start_part(legs[0])
+    await start_part(legs)
     while True:
         pos = ap.position
         if pos is not None and measure(pos, goal) <= tolerance:
@@ -223,19 +260,19 @@ async def fly_to(
             await ensure_airborne(ctx, tag)
             legs = transit_path(layer, direct, ap.position, goal)
             deadline = ctx.clock.now() + travel_timeout(ctx, ap.position, goal)
-            await start_part(legs[0])
+            await start_part(legs)
             continue
         if len(legs) > 1 and pos is not None and distance(pos, legs[0]) <= LEG_TOLERANCE:
             legs.pop(0)
-            await start_part(legs[0])
-        elif not forced and _level(pos, legs[0]) and blocker(ctx, legs[0]) is not None:
-            await start_part(legs[0])  # stop mid-cruise until the crossing path has passed
+            await start_part(legs)
+        elif not forced and _level(pos, legs[0]) and blocker(ctx, legs) is not None:
+            await start_part(legs)  # stop mid-cruise until the crossing path has passed
         new = get()
         if distance(new, goal) > retarget:
             goal = new
             legs = transit_path(layer, direct, ap.position, goal)
             deadline = ctx.clock.now() + travel_timeout(ctx, ap.position, goal)
-            await start_part(legs[0])
+            await start_part(legs)
         await asyncio.sleep(max(0.01, ctx.clock.wall(0.2)))
 
 

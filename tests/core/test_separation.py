@@ -83,3 +83,13 @@ def test_separation_config_keys() -> None:
         parse_planner({"flight": {"count": 4, "spacing": 0.6, "clear_vertical": 0.7}})
     with pytest.raises(ConfigError, match="max_hold"):
         parse_planner({"flight": {"max_hold": -1}})
+
+
+def test_a_cruise_is_judged_with_the_descent_at_its_end_a_climb_alone() -> None:
+    from onboard.flight import parts_to_check
+
+    # At the top of a climb: the cruise (at its layer's height) and the descent after it.
+    assert parts_to_check((0, 0, 4.9), [(10, 0, 5.0), (10, 0, 3.0)]) == [((0, 0, 5.0), (10, 0, 5.0)),
+                                                                        ((10, 0, 5.0), (10, 0, 3.0))]
+    # At a waypoint: the climb alone, so a vehicle may always leave the spot it is on.
+    assert parts_to_check((0, 0, 3.0), [(0, 0, 5.0), (10, 0, 5.0), (10, 0, 3.0)]) == [((0, 0, 3.0), (0, 0, 5.0))]

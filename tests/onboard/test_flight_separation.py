@@ -1,7 +1,8 @@
-"""Separation (docs/companion.md, "Separation"): a real companion flying the stub holds its
-layer while the GCS's relayed traffic (ACW_TRAFFIC from the stand-in) puts another vehicle
-in the column it must descend through, announces its set-points (ACW_INTENT), and goes on
-when the way is clear — or after `max_hold` when it never clears."""
+"""Separation (docs/companion.md, "Separation"): a real companion flying the stub holds at
+its layer while the GCS's relayed traffic (ACW_TRAFFIC from the stand-in) puts another
+vehicle in the column it must descend through at the end of its leg — before it cruises
+there, so it never waits over a spot another vehicle must leave — announces its set-points
+(ACW_INTENT), and goes on when the way is clear, or after `max_hold` when it never clears."""
 
 from __future__ import annotations
 
@@ -12,11 +13,11 @@ from acw.tasks import Assignment, Task, TaskType
 
 pytestmark = pytest.mark.timeout(120)
 
-WAYPOINT = (10.0, 10.0, 2.0)
+WAYPOINT = (4.0, 0.0, 2.0)  # away from pads and stations, where vertical moves are never held
 # Another vehicle hovering in the column over the waypoint, between this vehicle's layer
 # (3.5 m, instance 0) and the waypoint: the cruise at 3.5 m is clear (0.5 m above it), the
 # descent is not.
-IN_THE_WAY = (99, (10.2, 10.0, 2.9), None)
+IN_THE_WAY = (99, (4.2, 0.0, 2.9), None)
 ELSEWHERE = (99, (30.0, 30.0, 3.0), None)
 
 
@@ -33,9 +34,10 @@ async def test_holds_its_layer_until_the_column_is_clear(rig) -> None:
     assert hold["blocker"] == "vehicle 99"
     assert hold["goal"] == list(WAYPOINT)
     await rig.gcs.wait_for("ACW_INTENT", lambda f: f["holding"] == 1)
-    # Held at its layer over the waypoint: no descent, no image, for as long as the other stays.
+    # Held at its layer where the leg starts, not over the occupied column: no cruise, no
+    # descent, no image, for as long as the other stays.
     await rig.stub.run_for(10)
-    assert rig.distance_to(WAYPOINT) < 0.5
+    assert rig.distance_to(WAYPOINT) > 10
     assert abs(rig.sim.pos[2] - 3.5) < 0.3, rig.sim.pos
     assert not rig.events("image")
     rig.gcs.traffic = [ELSEWHERE]
