@@ -30,6 +30,7 @@ class AgentView:
     holding: str = ""
     drain_ratio: float = 1.0
     running: str | None = None  # task the companion runs; None = the queue's first entry
+    home_pad: str = ""  # the pad it holds now (recharging or standing on it); "": the planner picks
 
 
 @dataclass(frozen=True)
@@ -53,7 +54,7 @@ def core_planner(agents: Sequence[AgentView], tasks: Sequence[Task], world: Worl
         kwargs: dict[str, Any] = dict(
             id=a.id, type=a.type, position=a.position, battery=a.battery,
             battery_enough=a.battery_enough, queue=a.queue, holding=a.holding,
-            drain_ratio=a.drain_ratio, running=a.running,
+            drain_ratio=a.drain_ratio, running=a.running, home_pad=a.home_pad,
         )
         fields = getattr(P.AgentState, "__dataclass_fields__", {})
         kwargs = {k: v for k, v in kwargs.items() if not fields or k in fields}

@@ -19,7 +19,7 @@ from typing import Any, Callable, Mapping, Protocol, Sequence
 
 from acw.config import Fleet, PlannerConfig, World
 from acw.energy import battery_enough as energy_battery_enough, queue_levels
-from acw.geometry import Vec3
+from acw.geometry import Vec3, horizontal_distance
 from acw.tasks import (
     AcwType, Assignment, IntakeResult, Task, TaskError, TaskOutcome, TaskState, TaskType, check_id, task_from_dict,
 )
@@ -65,6 +65,9 @@ CAUSE_BATTERY = "battery"
 CAUSE_REPLAN = "replan"
 # A learned drain ratio below this is noise (whole-percent telemetry), not a faster battery.
 DRIFT_RATIO = 1.2
+# A landed vehicle this close (metres, horizontally) to a pad stands on it (the companion lands
+# within thresholds.near_pad of the pad; the stub charges within 0.5 m).
+ON_PAD = 0.75
 # Causes after which the companion holds an empty queue (onboard/emergency.py).
 EMPTYING_CAUSES = frozenset({"battery", "planner_lost", "failsafe"})
 
@@ -384,6 +387,22 @@ class GcsService:
             self.request_replan("task_failed")
         return True
 
+    def _held_pad(self, a: Agent) -> str:
+        """The pad an agent holds now: the one of the Recharge at the front of its queue, else
+        the one it stands on. The planner keeps it that agent's pad, so a replan never sends a
+        vehicle flying to or charging on a pad to another one because a vehicle earlier in the
+        list came near it (one pad per vehicle; seen in `stress`: a vehicle at 11 % moved from
+        pad to pad until its battery ran out)."""
+        q = a.queue or ()
+        if q and q[0].type is TaskType.RECHARGE and q[0].task.pad in self.world.charging_pads:
+            return q[0].task.pad
+        t = self.registry.telemetry.get(a.sysid)
+        if t is not None and t.position is not None and t.landed == 1:
+            for name, p in self.world.charging_pads.items():
+                if horizontal_distance(t.position, p) <= ON_PAD:
+                    return name
+        return ""
+
     @staticmethod
     def _running(a: Agent) -> str | None:
         """What the companion runs (its beacon), if it is in the queue we gave it; else the
@@ -581,7 +600,8 @@ class GcsService:
         t0 = time.perf_counter()
         views = [AgentView(a.id, a.type, self.registry.position(a), self.registry.battery(a), a.battery_enough,
                            a.queue or (), a.holding, self.registry.telemetry[a.sysid].drain_ratio
-                           if a.sysid in self.registry.telemetry else 1.0, self._running(a)) for a in agents]
+                           if a.sysid in self.registry.telemetry else 1.0, self._running(a), self._held_pad(a))
+                 for a in agents]
         plan = self.planner(views, [t.remaining() for t in live], self.world, self.registry.humans,
                             self.config, self.policy)
         self.replans += 1

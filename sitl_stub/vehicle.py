@@ -125,7 +125,10 @@ class SimVehicle:
         if self.dead:
             self._say(mavlink.MAV_SEVERITY_CRITICAL, "Arming denied: battery dead")
             return DENIED
-        if not force and self.level < self.params["BAT_CRIT_THR"]:
+        # PX4 refuses to arm while the battery warning is critical; the warning clears only 1 %
+        # above the threshold (the latch's hysteresis), so a vehicle landed by the critical
+        # failsafe cannot take off again at the threshold and fly on with the failsafe spent.
+        if not force and (self.level < self.params["BAT_CRIT_THR"] or self._crit_latched):
             self._say(mavlink.MAV_SEVERITY_CRITICAL, "Arming denied: battery critically low")
             return DENIED
         if self.in_air:

@@ -8,7 +8,7 @@ from typing import Sequence
 
 import pytest
 
-from acw.tasks import AcwType, Assignment, IntakeResult, TaskOutcome, TaskState, TaskType
+from acw.tasks import AcwType, Assignment, IntakeResult, Task, TaskOutcome, TaskState, TaskType
 from gcs.planning import AgentView, PlanView
 from gcs.service import GcsService
 from gcs.store import Store
@@ -279,3 +279,29 @@ def test_result_from_an_agent_not_registered_yet(svc):
     assert svc.store.get("task_1").state is TaskState.SUCCEEDED
     svc.on_task_result("uav_2", "task_3", TaskOutcome.FAILURE, "lost")
     assert svc.store.get("task_3").state is TaskState.PENDING
+
+
+def test_an_agent_keeps_the_pad_it_recharges_on_or_stands_on(world, planner_config, tmp_path):
+    """One pad per vehicle without churn: the planner is told the pad each agent holds (the
+    pad of the Recharge at the front of its queue, else the pad it is landed on), so a replan
+    never moves a charging vehicle to another pad because another came near (`stress`)."""
+    seen: list[dict[str, str]] = []
+
+    def recording(agents, *rest):
+        seen.append({a.id: a.home_pad for a in agents})
+        return fake_planner(agents, *rest)
+
+    clock = Clock()
+    s = GcsService(world, planner_config, Store(tmp_path / "gcs.db"), planner=recording, outbox=Rec(),
+                   now=clock, quiet=True)
+    connect(s, 3)
+    pad3, pad5 = world.charging_pads["charging_station_3"], world.charging_pads["charging_station_5"]
+    s.on_telemetry(2, position=(pad3[0] + 0.3, pad3[1], 0.0), landed=1)  # landed on pad 3
+    s.on_telemetry(3, position=(pad3[0], pad3[1], 4.0), landed=2)  # flying over it: holds nothing
+    recharge = Assignment(Task("recharge_1", TaskType.RECHARGE, pad="charging_station_5", target_level=0.95),
+                          agents=("uav_1",))
+    s.registry.agents["uav_1"].queue = (recharge,)
+    s.on_telemetry(1, position=(pad5[0] + 5, pad5[1], 4.0), landed=2)
+    s.intake(INSPECT)
+    s.flush()
+    assert seen[-1] == {"uav_1": "charging_station_5", "uav_2": "charging_station_3", "uav_3": ""}

@@ -257,6 +257,25 @@ def test_critical_battery_lands_where_it_is_then_dead_at_zero(world):
     assert not w.dead and w.arm(t) == 0
 
 
+def test_landed_by_the_critical_failsafe_it_arms_again_only_above_the_hysteresis(world):
+    """PX4 keeps the critical warning (and refuses to arm) until the level is back 1 % above
+    the threshold: a vehicle charging on its pad after the failsafe landing cannot take off
+    at the threshold and fly on with the failsafe already spent (seen in `stress`)."""
+    v, t = flying(world, 3.0)  # over charging_station_1: it lands on the pad and charges
+    v.set_param("SIM_BAT_LEVEL", 0.0705)
+    t = run(v, 2, t)
+    assert v.mode is Mode.LAND
+    while v.armed:  # lands, then PX4's auto-disarm
+        t = run(v, 0.1, t)
+    assert v.landed_state == ON_GROUND and v.level < v.params["BAT_CRIT_THR"]
+    while v.level < v.params["BAT_CRIT_THR"] + 0.005:
+        t = run(v, 0.1, t)
+    assert v.level < v.params["BAT_CRIT_THR"] + 0.01 and v.arm(t) == 2  # still critical
+    while v.level < v.params["BAT_CRIT_THR"] + 0.011:
+        t = run(v, 0.1, t)
+    assert v.arm(t) == 0
+
+
 # ---------------------------------------------------------------- params
 
 
