@@ -28,7 +28,7 @@ async def perform(r: "Runner", action: str, args: Any) -> str:
             answers.append(f"{task['id']} {reply.result.name.lower()}")
             if not reply.ok:
                 return f"!GCS rejected {task['id']}: {reply.reason}"
-            obs.acked[task["id"]] = t
+            obs.acked[task["id"]] = r.now()  # when the acknowledgement arrived, not when asked
             obs.note(t, "operator", f"task {task['id']}")
         return ", ".join(answers)
     if action == "cancel_task":

@@ -105,7 +105,8 @@ class Observation:
         self.gcs_restarted_at: float | None = None
 
     # ------------------------------------------------------------------ updates
-    def on_status(self, t: float, st: dict[str, Any]) -> None:
+    def on_status(self, t: float, st: dict[str, Any], asked: float | None = None) -> None:
+        """A status document received at `t`, asked for at `asked` (default `t`)."""
         self.gcs_up = True
         self.gcs_status = st
         for a in st.get("agents", []):
@@ -129,7 +130,7 @@ class Observation:
             if tid not in seen:
                 self.tasks[tid].state = "absent"
         self._gantt(t)
-        self._check_lost(t, seen)
+        self._check_lost(t, seen, t if asked is None else asked)
 
     def on_gcs_down(self) -> None:
         self.gcs_up = False
@@ -270,14 +271,16 @@ class Observation:
         self._open.clear()
 
     # ------------------------------------------------------------------ invariants
-    def _check_lost(self, t: float, seen: set[str]) -> None:
+    def _check_lost(self, t: float, seen: set[str], asked: float) -> None:
         if not self.scenario.invariants.no_task_lost:
             return
         for tid, at in self.acked.items():
             if tid in seen or tid in self.cancelled or tid in self.final_seen:
                 continue
-            # The GCS may answer a status between storing and listing; give it a moment.
-            if t - at < 2.0:
+            # Only a document asked for after the acknowledgement must list the task: a big
+            # status (100 tasks, many parts) asked for before it can arrive after it (`stress`
+            # on a loaded machine). Plus a moment for the GCS between storing and listing.
+            if asked - at < 2.0:
                 continue
             self.violate(t, "no_task_lost", f"{tid} was acknowledged at {at:.1f} s but the GCS no longer lists it")
             self.final_seen.add(tid)  # report once

@@ -219,8 +219,9 @@ class Runner:
         while True:
             self._fail_if_dead("gcs")
             try:
+                asked = self.now()
                 st = await self.poller.call("status")
-                self.obs.on_status(self.now(), st)
+                self.obs.on_status(self.now(), st, asked=asked)
                 return
             except Exception:
                 await self.poller.reset()
@@ -243,8 +244,9 @@ class Runner:
         fails = 0
         while True:
             try:
+                asked = self.now()
                 st = await self.poller.call("status")
-                self.obs.on_status(self.now(), st)
+                self.obs.on_status(self.now(), st, asked=asked)
                 fails = 0
             except asyncio.CancelledError:
                 raise

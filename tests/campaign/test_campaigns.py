@@ -2,7 +2,7 @@
 
 The thesis's Phase I and Phase II and three fault campaigns are in the default suite; the
 longer ones are marked slow (`pytest -m slow`). The speedup is `$ACW_CAMPAIGN_SPEEDUP`
-(default 8, reliable on two shared cores).
+(default 8, reliable on two shared cores), except for `stress`, which runs at its own 4x.
 """
 
 from __future__ import annotations
@@ -18,6 +18,9 @@ import pytest
 from acw import paths
 
 SPEEDUP = os.environ.get("ACW_CAMPAIGN_SPEEDUP", "8")
+# Run at their file's own speedup, whatever $ACW_CAMPAIGN_SPEEDUP says: 20 drones (stress)
+# are sized for 4x on two cores, twice that starves the companions.
+OWN_SPEEDUP = {"stress"}
 M = paths.MISSIONS_DIR
 
 DEFAULT = [
@@ -53,8 +56,9 @@ def run_campaign(name: str, tmp_path: Path, *, allow: frozenset[str] = frozenset
 
 def _run(name: str, tmp_path: Path):
     report = tmp_path / "report"
-    cmd = [sys.executable, "-m", "acw.cli", "campaign", str(M / f"{name}.yaml"), "--report", str(report),
-           "--speedup", SPEEDUP]
+    cmd = [sys.executable, "-m", "acw.cli", "campaign", str(M / f"{name}.yaml"), "--report", str(report)]
+    if name not in OWN_SPEEDUP:
+        cmd += ["--speedup", SPEEDUP]
     p = subprocess.run(cmd, capture_output=True, text=True, timeout=WALL_LIMIT.get(name, 420))
     rj = report / name / "report.json"
     data = json.loads(rj.read_text()) if rj.exists() else {}

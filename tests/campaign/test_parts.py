@@ -188,6 +188,11 @@ def test_observation_checks_and_invariants(tmp_path: Path) -> None:
     obs.check_vehicles(3.0)
     obs.check_vehicles(3.1)
     assert [v.invariant for v in obs.violations] == ["min_separation"]
+    # A status asked for before a task was acknowledged may arrive after it without it.
+    obs.acked["task_2"] = 5.0
+    obs.on_status(9.0, {"agents": [], "tasks": [{"id": "task_1", "type": "inspect", "state": "running"}]},
+                  asked=4.0)
+    assert not any(v.invariant == "no_task_lost" for v in obs.violations)
     # An acknowledged task the GCS stops listing is lost.
     obs.acked["task_1"] = 1.0
     obs.on_status(9.0, {"agents": [], "tasks": []})
