@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING, Iterable, Sequence
 
 from acw.formations import slot_position
 from acw.geometry import Vec3, distance
+from acw.tasks import TaskType  # acw.tasks imports only acw.geometry: no cycle
 
 if TYPE_CHECKING:
     from acw.config import World
@@ -100,7 +101,26 @@ class EnergyModel:
         return self._leg(a, b)[0]
 
     def flight_time(self, a: Vec3, b: Vec3) -> float:
-        return self._leg(a, b)[1]
+        # The memo looked up here rather than through _leg: the planner asks this some 500
+        # times per replan, nearly always a hit, and a call less is a tenth of its cost.
+        try:
+            hit = self._legs.get((a, b))  # type: ignore[attr-defined]
+        except TypeError:
+            return self._leg_uncached(a, b)[1]
+        return (hit if hit is not None else self._leg(a, b))[1]
+
+    def flight_times(self, a: Vec3, points: Sequence[Vec3]) -> list[float]:
+        """[flight_time(a, p) for p in points], in one call: the planner asks for whole rows
+        (from an agent to every waypoint of an inspection), ~300 legs per replan."""
+        legs = self._legs  # type: ignore[attr-defined]
+        out = []
+        try:
+            for p in points:
+                hit = legs.get((a, p))
+                out.append((hit if hit is not None else self._leg(a, p))[1])
+        except TypeError:  # unhashable points: computed
+            return [self._leg_uncached(a, p)[1] for p in points]
+        return out
 
     def hover(self, seconds: float, payload_kg: float = 0.0) -> float:
         return seconds * (self.hover_per_s + self.per_kg_s * payload_kg)
@@ -159,8 +179,6 @@ def estimate(
     to the human and hand it over; monitoring flies to the slot and holds it for the
     horizon; recharges fly to the pad, land and charge to the target.
     """
-    from acw.tasks import TaskType  # local: tasks imports nothing from here
-
     humans = humans if humans is not None else world.humans
     task = entry.task
     payload = world.tools[holding].mass if holding in world.tools else 0.0
@@ -168,10 +186,14 @@ def estimate(
         wps = entry.waypoints or task.waypoints
         e = t = 0.0
         here = start
-        work_e, work_t = model.hover(model.work_time, payload), model.work_time
+        # model.flight and model.hover written out (the same arithmetic): a long inspection's
+        # estimate is one leg per waypoint, and the planner makes ~35 estimates per replan.
+        rate, per_metre, leg = model.hover_per_s + model.per_kg_s * payload, model.per_metre, model._leg
+        work_t = model.work_time
+        work_e = work_t * rate
         for w in wps:
-            de, dt = model.flight(here, w, payload)
-            e += de + work_e
+            length, dt = leg(here, w)
+            e += per_metre * length + dt * rate + work_e
             t += dt + work_t
             here = w
         return Estimate(e, t, here, holding)
@@ -253,8 +275,6 @@ def battery_enough(
     here, held = start, holding
     need = 0.0
     if entry is not None:
-        from acw.tasks import TaskType
-
         if entry.type is TaskType.RECHARGE:
             pad = world.charging_pads[entry.task.pad]
             payload = world.tools[held].mass if held in world.tools else 0.0

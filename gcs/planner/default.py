@@ -17,7 +17,9 @@ objective (greedy insertion at the end of queues, which is exact for the time te
 because queues are in priority order); then, on small instances, coordinate descent over
 every task's choice with a budget of rebuilds that shrinks with the instance's size
 (deterministic counts, no clocks). Splits, slots and energy estimates are memoised within
-one call: the searches retry the same entries from the same cursors many times.
+one call: the searches retry the same entries from the same cursors many times. A trial whose
+lower bound (gcs.planner.bounds) cannot change the choice is skipped; the previous choice is
+tried first, so in a replan most trials are (see Builder.pick).
 """
 
 from __future__ import annotations
@@ -29,10 +31,11 @@ from typing import Iterable
 
 from acw.tasks import Assignment, Task, TaskType, can_execute
 
+from gcs.planner.bounds import Bounds, bound_key
 from gcs.planner.model import AgentState, Snapshot
 from gcs.planner.objective import INTERRUPT_S, PENDING_S, WEIGHTS, ENERGY_WEIGHT, objective
 from gcs.planner.routes import Tour, balanced_split, chain, dist
-from gcs.planner.sim import Context, Cursor, payload, recharge_task, replay, start_cursor, step, step_with_recharge
+from gcs.planner.sim import Context, Cursor, recharge_task, replay, start_cursor, step, step_with_recharge
 from gcs.planner.slots import best_slots, slot_points
 from gcs.planner.thesis import inspector_count
 
@@ -49,6 +52,20 @@ SEARCH_REBUILDS = 200  # ... and at most this many rebuilds (a count, not a cloc
 SEARCH_WORK = 2000
 POOL = 4  # greedy: exact trials of the best few agents by a cheap estimate
 PROBES = 8  # ... of an inspection: the flight to the nearest of its first, last and 6 more waypoints
+PAIR_BOUND_TOUR = 12  # tours up to this long: pairs bounded cut by cut (O(n) per agent), longer ones O(1)
+KEEP_SLACK = 1e-6  # pick(): how clearly the kept choice must win when trials were skipped against it
+UNSURE = object()  # pick()'s scan by the kept choice could not decide: scan again without it
+
+
+def keeps(kept: float, best: float, slack: float = 0.0) -> bool:
+    """Whether the previous choice (objective increase `kept`) is kept against the best option
+    (`best`): at most KEEP_MARGIN_ABS + KEEP_MARGIN_REL * |best| worse, less `slack`. Increasing
+    in `best`, so a trial whose lower bound already keeps it cannot displace it (a bound of
+    -inf, none, keeps nothing)."""
+    if best == -math.inf:
+        return False
+    margin = KEEP_MARGIN_ABS + KEEP_MARGIN_REL * abs(best)
+    return kept <= best + margin - slack
 
 
 @dataclass
@@ -81,6 +98,11 @@ class Builder:
             for e in a.queue:
                 if e.id in live and e.type is live[e.id].type:
                     self.prev.setdefault(e.id, {})[a.id] = e
+        # Task id -> the agents that served it, in connection order (asked for every trial).
+        self.prev_choices_: dict[str, Choice] = {
+            tid: tuple(sorted(had, key=self.index.__getitem__)) for tid, had in self.prev.items()}
+        # Task id -> whether the previous inspectors' shares are exactly its waypoints (see _entries).
+        self.prev_covers: dict[str, bool] = {}
         self.stranded: set[str] = set()  # agents that cannot even reach a pad
         # Task type -> the agents whose type can execute it (checked for every trial).
         self.capable: dict[TaskType, frozenset[str]] = {
@@ -92,6 +114,8 @@ class Builder:
         # (task id, choice, waypoints, formation, slot) -> the entry: an Assignment costs ~2.5 us
         # to build and the searches make the same ones from many cursors (see entry()).
         self.made: dict[tuple, Assignment] = {}
+        self.bounds = Bounds(ctx, snap.config.energy.work_time)  # pick()'s lower bounds
+        self.rebuild_bounds: dict[tuple, float] | None = None  # see improve()
         self.running: dict[str, Assignment] = {}
         for a in self.agents:
             run = a.running_entry()
@@ -125,8 +149,8 @@ class Builder:
     # -- options ----------------------------------------------------------------------
 
     def able(self, task: Task, cursors: dict[str, Cursor]) -> list[str]:
-        return [a.id for a in self.agents if can_execute(a.type, task.type) and not cursors[a.id].monitoring
-                and a.id not in self.stranded]
+        capable = self.capable[task.type]
+        return [a.id for a in self.agents if a.id in capable and not cursors[a.id].monitoring and a.id not in self.stranded]
 
     def max_inspectors(self, task: Task, n_able: int) -> int:
         by_count = inspector_count(len(task.waypoints), n_able, self.snap.config.max_inspectors)
@@ -190,14 +214,18 @@ class Builder:
         prev = self.prev_choice(task)
         if prev is not None and all(a in able for a in prev) and prev not in opts:
             opts.append(prev)
-        norm = lambda os: [tuple(sorted(o, key=self.index.__getitem__)) for o in os]  # noqa: E731
-        return norm(opts), norm(spare)
+        # Once each (the previous choice is often one of the teams, in another order): trying a
+        # choice twice changes nothing.
+        return list(dict.fromkeys(map(self.in_order, opts))), list(map(self.in_order, spare))
+
+    def in_order(self, choice: Choice) -> Choice:
+        """`choice` in connection order (a single agent, the most common, as it is)."""
+        if len(choice) == 1:
+            return choice
+        return tuple(sorted(choice, key=self.index.__getitem__))
 
     def prev_choice(self, task: Task) -> Choice | None:
-        had = self.prev.get(task.id)
-        if not had:
-            return None
-        return tuple(sorted(had, key=self.index.__getitem__))
+        return self.prev_choices_.get(task.id)
 
     # -- applying a choice ---------------------------------------------------------------
 
@@ -212,12 +240,12 @@ class Builder:
 
     def _entries(self, task: Task, choice: Choice, cursors: dict[str, Cursor]) -> list[Assignment]:
         prev = self.prev.get(task.id, {})
-        same = prev and set(prev) == set(choice)
+        same = choice == self.prev_choice(task)  # the same agents (choices are in connection order)
         if task.type is TaskType.DELIVER:
             return [self.entry(task, choice)]
         model = self.snap.config.energy
         if task.type is TaskType.INSPECT:
-            if same and sorted(w for a in choice for w in prev[a].waypoints) == sorted(task.waypoints):
+            if same and self.covers(task):
                 shares = [prev[a].waypoints for a in choice]
             else:
                 tour = self.tour(task)[0]
@@ -238,6 +266,15 @@ class Builder:
         else:
             picks = best_slots([cursors[a].pos for a in choice], slots, model)
         return [self.entry(task, choice, formation=formation, slot=s) for s in picks]
+
+    def covers(self, task: Task) -> bool:
+        """Whether the previous inspectors' shares are exactly the task's waypoints (once per task:
+        the waypoints may have been updated since)."""
+        got = self.prev_covers.get(task.id)
+        if got is None:
+            prev = self.prev[task.id]
+            got = self.prev_covers[task.id] = sorted(w for e in prev.values() for w in e.waypoints) == sorted(task.waypoints)
+        return got
 
     def tour(self, task: Task) -> tuple[Tour, list[int] | None]:
         """The inspection's tour (its waypoints chained, once per plan() call) and the indices
@@ -262,8 +299,8 @@ class Builder:
             got = self.made.get(key)
         except TypeError:  # waypoints given as lists (a hand-made previous queue): no memo
             return Assignment(task, agents=choice, waypoints=waypoints, formation=formation, slot=slot)
-        if got is None:
-            got = self.made[key] = Assignment(task, agents=choice, waypoints=waypoints, formation=formation, slot=slot)
+        if got is None:  # (fields in order, positional: a fifth cheaper than by keyword)
+            got = self.made[key] = Assignment(task, choice, waypoints, formation, slot)
         return got
 
     def apply(self, task: Task, choice: Choice, cursors: dict[str, Cursor]) -> tuple[dict[str, Cursor], float] | None:
@@ -327,12 +364,44 @@ class Builder:
         return Outcome(self.finish(cursors), pending, notes, choices)
 
     def pick(self, task: Task, cursors: dict[str, Cursor], options: Iterable[Choice]):
+        """The best option by the objective's increase, or the previous choice if it is at most
+        a margin worse (no churn); None if no option is feasible.
+
+        Why the previous choice is tried first: in a replan it is usually kept, and a trial whose
+        lower bound is already too high to displace it (see keeps()) needs no apply(). That
+        shortcut is exact: when a trial was skipped so and the kept choice does not win clearly,
+        the plain scan decides (see _scan)."""
+        options = list(options)
         prev = self.prev_choice(task)
+        known: dict[Choice, tuple[dict[str, Cursor], float] | None] = {}
+        if prev is not None and prev in options:
+            known[prev] = self.apply(task, prev, cursors)
+            if known[prev] is not None:
+                got = self._scan(task, cursors, options, prev, known, by_kept=True)
+                if got is not UNSURE:
+                    return got
+        return self._scan(task, cursors, options, prev, known, by_kept=False)
+
+    def _scan(self, task: Task, cursors: dict[str, Cursor], options: list[Choice], prev: Choice | None,
+              known: dict, by_kept: bool):
+        """pick()'s scan of `options` in order (`known`: trials already made). A trial whose lower
+        bound cannot beat the best so far changes nothing and is skipped. `by_kept`: also skip the
+        trials that cannot displace the kept (previous) choice; if one was skipped and the kept
+        choice wins by less than KEEP_SLACK, return UNSURE (the caller scans again without)."""
         best = kept = None
+        cut = False
         for choice in options:
-            if best is not None and choice != prev and self.lower_bound(task, choice, cursors) >= best[1][1]:
-                continue  # it cannot replace the best so far: trying it would change nothing
-            got = self.apply(task, choice, cursors)
+            if choice in known:
+                got = known[choice]
+            else:
+                if best is not None or by_kept:
+                    bound = self.lower_bound(task, choice, cursors)
+                    if best is not None and bound >= best[1][1]:
+                        continue  # it cannot replace the best so far: trying it would change nothing
+                    if by_kept and keeps(known[prev][1], bound):
+                        cut = True
+                        continue
+                got = self.apply(task, choice, cursors)
             if got is None:
                 continue
             if best is None or got[1] < best[1][1] - 1e-9:
@@ -340,43 +409,62 @@ class Builder:
             if choice == prev:
                 kept = (choice, got)
         if best is not None and kept is not None:
-            margin = KEEP_MARGIN_ABS + KEEP_MARGIN_REL * abs(best[1][1])
-            if kept[1][1] <= best[1][1] + margin:
+            if cut:  # the skipped trials could only lower best[1][1] to where kept still wins
+                return kept if keeps(kept[1][1], best[1][1], KEEP_SLACK) else UNSURE
+            if keeps(kept[1][1], best[1][1]):
                 return kept
         return best
 
     def lower_bound(self, task: Task, choice: Choice, cursors: dict[str, Cursor]) -> float:
-        """No more than what apply() would return for `choice` (-inf when there is no cheap
-        bound), so pick() skips the trials that cannot win: one inspector flying the whole
-        tour (a third of the trials of a 5 x 10 replan, and most lose). Its entry lasts at
-        least the flight to the tour's first point (from where it is, or from its pad after a
-        recharge; no triangle inequality assumed), the tour and every image; it is served that
-        long after the cursor's time at the earliest (after a recharge, also the flight to the
-        pad and the charge from no more than the battery now), and drains at least the hover
-        rate all along; a kept running task takes at most INTERRUPT_S off. Lowered by far more
-        than rounding could add."""
-        if task.type is not TaskType.INSPECT or len(choice) != 1 or choice == self.prev_choice(task):
-            return -math.inf  # (the previous choice's agents reuse its waypoints, not the tour)
-        aid = choice[0]
-        cur = cursors[aid]
-        tour = self.tour(task)[0]
-        pts, flights = tour.points, tour.flights(cur.pos)
-        i = 0 if dist(cur.pos, pts[0]) <= dist(cur.pos, pts[-1]) else -1  # as _entries enters it
-        rest = tour.prefix()[-1] + self.snap.config.energy.work_time
-        fly = via = flights[i]
-        pad = self.ctx.pad_at.get(aid)
-        agent_model = self.ctx.models[aid]
-        if pad is not None:  # a recharge first: to the pad, charge (from no more than now), then from there
-            model = self.snap.config.energy
-            via = model.flight_time(pad, pts[i])
-            charge = agent_model.charge_time(cur.battery, self.ctx.recharge_target)
-            fly = min(fly, model.flight_time(cur.pos, pad) + charge + via)
-        rate = agent_model.hover(1.0, payload(self.ctx, cur.holding))
-        bound = WEIGHTS[TaskType.INSPECT] * (cur.time + fly + rest) + ENERGY_WEIGHT * 100.0 * rate * (min(flights[i], via) + rest)
-        run = self.running.get(aid)
-        if run is not None and run.id == task.id:
-            bound -= WEIGHTS[run.type] * INTERRUPT_S
+        """No more than what apply() would return for `choice` (gcs.planner.bounds), lowered by
+        far more than rounding could add; -inf for the previous choice (its agents reuse its
+        entries, not the tour or the best slots), inf when it cannot be feasible."""
+        if choice == self.prev_choice(task):
+            return -math.inf
+        memo = self.rebuild_bounds
+        if memo is None:
+            return self._lower_bound(task, choice, cursors)
+        key = (task.id, choice, *[bound_key(cursors[a]) for a in choice])
+        got = memo.get(key)
+        if got is None:
+            got = memo[key] = self._lower_bound(task, choice, cursors)
+        return got
+
+    def _lower_bound(self, task: Task, choice: Choice, cursors: dict[str, Cursor]) -> float:
+        curs = [cursors[a] for a in choice]
+        if task.type is TaskType.INSPECT:
+            tour = self.tour(task)[0]
+            if len(choice) == 1:
+                pos, pts = curs[0].pos, tour.points
+                first = 0 if dist(pos, pts[0]) <= dist(pos, pts[-1]) else len(pts) - 1  # as _entries enters it
+                bound = self.bounds.whole_tour(tour, curs[0], first)
+            elif len(choice) == 2 and len(tour.points) <= PAIR_BOUND_TOUR:
+                bound = self.bounds.pair(task, tour, *curs)
+            else:
+                bound = self.bounds.team(tour, curs)
+        elif task.type is TaskType.DELIVER and len(choice) == 1:
+            bound = self.bounds.deliver(self.delivery_stops(task, curs[0].holding), curs[0])
+        elif task.type is TaskType.MONITOR:
+            bound = self.bounds.monitor(task, curs)
+        else:
+            return -math.inf
+        if bound == math.inf:
+            return bound
+        for aid in choice:  # a kept running task takes at most INTERRUPT_S off, per agent
+            run = self.running.get(aid)
+            if run is not None and run.id == task.id:
+                bound -= WEIGHTS[run.type] * INTERRUPT_S
         return bound - 1e-9 * abs(bound) - 1e-6
+
+    def delivery_stops(self, task: Task, holding: str) -> list:
+        """Where acw.energy.estimate's delivery stops, holding `holding`: the foreign tool's
+        station, the tool's station (unless held), the human."""
+        stops = []
+        if holding and holding != task.tool:
+            stops.append(self.ctx.world.tool_position(holding))
+        if holding != task.tool:
+            stops.append(self.ctx.world.tool_position(task.tool))
+        return stops + [self.ctx.humans[task.human]]
 
     def pick_spare(self, task: Task, cursors: dict[str, Cursor], main: list[Choice], spare: list[Choice]):
         """The best options had no battery: try the others, one agent at a time."""
@@ -436,6 +524,9 @@ class Builder:
         if rebuilds <= 0:
             return outcome
         best, best_val = outcome, self.total(outcome)
+        # Rebuilds retry the same trials from cursors equal to earlier ones (other objects), and
+        # a bound costs more than a memoised apply: memoise the bounds by cursor content.
+        self.rebuild_bounds = {}
         tried: set[tuple] = set()
         improved = True
         while improved and rebuilds > 0:

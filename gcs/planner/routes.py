@@ -102,6 +102,9 @@ class Tour:
         self.model = model
         self._prefix: list[float] | None = None
         self._flights: dict[Vec3, list[float]] = {}
+        self._flying: list[float] | None = None
+        self._nearest: dict[Vec3, float] = {}
+        self._legs: list[float] | None = None  # leg flight times, shortest first
 
     def prefix(self) -> list[float]:
         """prefix[j] - prefix[i]: flying points[i..j] and imaging all but the first."""
@@ -119,9 +122,34 @@ class Tour:
         except TypeError:  # an unhashable position (a list): not memoised
             return [self.model.flight_time(pos, p) for p in self.points]
         if row is None:
-            flight_time = self.model.flight_time
-            row = self._flights[pos] = [flight_time(pos, p) for p in self.points]
+            row = self._flights[pos] = self.model.flight_times(pos, self.points)
         return row
+
+    def nearest(self, pos: Vec3) -> float:
+        """The least flight time from `pos` to a point of the tour."""
+        got = self._nearest.get(pos)
+        if got is None:
+            got = self._nearest[pos] = min(self.flights(pos))
+        return got
+
+    def inner_flight(self, pieces: int) -> float:
+        """The flight seconds of every leg but the pieces - 1 longest: at least what any cut of
+        the tour into that many pieces flies inside them."""
+        if self._legs is None:
+            flying = self.flying()
+            self._legs = sorted(b - a for a, b in zip(flying, flying[1:]))
+        legs = self._legs
+        return sum(legs[: max(0, len(legs) - (pieces - 1))])
+
+    def flying(self) -> list[float]:
+        """flying[j] - flying[i]: the flight seconds of points[i..j] (prefix() without the images;
+        the searches' lower bounds count those apart)."""
+        if self._flying is None:
+            pts, flight_time = self.points, self.model.flight_time
+            self._flying = flying = [0.0] * len(pts)
+            for i in range(1, len(pts)):
+                flying[i] = flying[i - 1] + flight_time(pts[i - 1], pts[i])
+        return self._flying
 
 
 def balanced_split(

@@ -50,8 +50,8 @@ def timeline(cur: Cursor) -> list[Step]:
 def as_step(agent: str, entry: Assignment, trace: Trace) -> Step:
     start, served, finish, level, drained, end = trace
     task = entry.task
-    return Step(agent, task.id, task.type, start, served, finish, level, drained,
-                pad=task.pad if task.type is TaskType.RECHARGE else "", end=end)
+    return Step(agent, task.id, task.type, start, served, finish, level, drained,  # positional: faster
+                task.pad if task.type is TaskType.RECHARGE else "", "", end)
 
 
 @dataclass(frozen=True)
@@ -65,11 +65,10 @@ class Context:
     recharge_target: float
     pad_at: dict[str, Vec3]  # home pad positions
     # Energy estimates memoised within one plan() call: (id(entry), agent, start, holding,
-    # battery for recharges) -> the estimate, that key with the pad check added -> (entry,
-    # estimate, trip to the pad), and the recharge entries step_with_recharge adds. Searches
-    # retry the same entry from the same point many times (a long inspection costs one flight
-    # per waypoint); the memo holds the entry, so its id cannot be reused by another object
-    # while the key exists.
+    # battery for recharges) -> (entry, estimate, the trip to the pad by pad check), and the
+    # recharge entries step_with_recharge adds. Searches retry the same entry from the same
+    # point many times (a long inspection costs one flight per waypoint); the memo holds the
+    # entry, so its id cannot be reused by another object while the key exists.
     memo: dict = field(default_factory=dict, compare=False, repr=False)
 
 
@@ -129,12 +128,15 @@ def step(ctx: Context, cur: Cursor, entry: Assignment, *, pad_check: str | None 
     """
     task = entry.task
     charging = task.type is TaskType.RECHARGE
-    key = (id(entry), cur.agent, cur.pos, cur.holding, cur.battery if charging else None, pad_check)
+    key = (id(entry), cur.agent, cur.pos, cur.holding, cur.battery if charging else None)
     hit = ctx.memo.get(key)
     if hit is None:
-        hit = ctx.memo[key] = _cost(ctx, cur, entry, pad_check)
-    est, aux = hit[1], hit[2]
+        hit = ctx.memo[key] = _cost(ctx, cur, entry)
+    est, auxes = hit[1], hit[2]
     model = ctx.models[cur.agent]
+    aux = auxes.get(pad_check)
+    if aux is None:
+        aux = auxes[pad_check] = _aux(ctx, cur, est, task, model, pad_check)
     if charging:
         fly_e = aux
         drained = fly_e
@@ -159,16 +161,13 @@ def step(ctx: Context, cur: Cursor, entry: Assignment, *, pad_check: str | None 
     ))
 
 
-def _cost(ctx: Context, cur: Cursor, entry: Assignment, pad_check: str | None) -> tuple[Assignment, Estimate, float]:
-    """(entry, its estimate from `cur`, the _aux number), memoised by step(). The estimate
-    has its own memo entry without `pad_check`, so a replay ("nearest") reuses the ones the
+def _cost(ctx: Context, cur: Cursor, entry: Assignment) -> tuple[Assignment, Estimate, dict[str | None, float]]:
+    """(entry, its estimate from `cur`, the _aux numbers by pad check so far), memoised by step():
+    one memo entry serves every pad check, so a replay ("nearest") reuses the estimates the
     search ("home") made. The entry is kept so its id cannot be reused while the key exists."""
-    key = (id(entry), cur.agent, cur.pos, cur.holding, cur.battery if entry.task.type is TaskType.RECHARGE else None)
-    est = ctx.memo.get(key)
-    if est is None:
-        est = ctx.memo[key] = estimate(ctx.models[cur.agent], entry, cur.pos, ctx.world, holding=cur.holding,
-                                       battery=cur.battery, humans=ctx.humans)
-    return entry, est, _aux(ctx, cur, est, entry.task, ctx.models[cur.agent], pad_check)
+    est = estimate(ctx.models[cur.agent], entry, cur.pos, ctx.world, holding=cur.holding,
+                   battery=cur.battery, humans=ctx.humans)
+    return entry, est, {}
 
 
 def _aux(ctx: Context, cur: Cursor, est: Estimate, task: Task, model: EnergyModel, pad_check: str | None) -> float:

@@ -102,24 +102,118 @@ def test_pruning_by_lower_bound_changes_no_plan(monkeypatch):
     assert _plans(snaps) == pruned
 
 
-def test_lower_bound_is_below_every_trial(world, planner_config):
-    rng = random.Random(77)
-    checked = 0
-    for _ in range(30):
-        snap = random_snapshot(rng, world, 5, 10, planner_config, max_wps=8, spread=50.0)
+def _varied(rng: random.Random, snap):
+    """`snap` with the agents' drain ratios, tools held and batteries shaken up (the bounds'
+    payload, drain and recharge cases)."""
+    tools = sorted(snap.world.tools)
+    agents = tuple(replace(a, drain_ratio=rng.choice((1.0, 0.6, 1.7)), battery=rng.choice((a.battery, 0.2, 0.97)),
+                           holding=rng.choice(("", "", *tools))) for a in snap.agents)
+    return replace(snap, agents=agents)
+
+
+def _check_bounds(snaps) -> tuple[int, int]:
+    """Every option of every task, along the greedy build: the bound is at most what apply()
+    adds, and inf only for options apply() refuses. (checked, refused-by-bound)."""
+    checked = infinite = 0
+    for snap in snaps:
         b = Builder(snap, make_context(snap))
         cursors = b.start()
         for task in b.tasks:
             for choice in b.all_options(task, cursors):
                 got = b.apply(task, choice, cursors)
                 bound = b.lower_bound(task, choice, cursors)
-                if got is not None and bound > -math.inf:
+                if bound == math.inf:
+                    assert got is None, (task, choice, got)
+                    infinite += 1
+                elif got is not None and bound > -math.inf:
                     assert bound <= got[1], (task, choice, bound, got[1])
                     checked += 1
             best = b.pick(task, cursors, b.greedy_options(task, cursors)[0])
             if best is not None:
                 cursors = best[1][0]
+    return checked, infinite
+
+
+def test_lower_bound_is_below_every_trial(world, planner_config):
+    rng = random.Random(77)
+    snaps = [random_snapshot(rng, world, 5, 10, planner_config, max_wps=8, spread=50.0) for _ in range(30)]
+    checked, _ = _check_bounds(snaps)
     assert checked > 100
+
+
+def test_lower_bound_holds_for_held_plans_tools_drains_and_long_tours(world, planner_config):
+    """Replans (previous choices, running tasks), payloads, learned drains, low and full
+    batteries, and tours past PAIR_BOUND_TOUR (pairs bounded the O(1) way)."""
+    from gcs.planner.default import PAIR_BOUND_TOUR
+
+    rng = random.Random(78)
+    snaps = []
+    for i in range(40):
+        snap = _varied(rng, random_snapshot(rng, world, 5, 6, planner_config, max_wps=PAIR_BOUND_TOUR + 6, spread=50.0))
+        if i % 2:
+            p = plan(snap)
+            snap = replace(snap, agents=tuple(replace(a, queue=p.queues[a.id]) for a in snap.agents))
+        snaps.append(snap)
+    checked, infinite = _check_bounds(snaps)
+    assert checked > 300 and infinite > 0
+
+
+def _plain_pick(self, task, cursors, options):
+    """Builder.pick before the kept-first scan and the lower bounds: every option in order."""
+    from gcs.planner.default import KEEP_MARGIN_ABS, KEEP_MARGIN_REL
+
+    prev = self.prev_choice(task)
+    best = kept = None
+    for choice in options:
+        got = self.apply(task, choice, cursors)
+        if got is None:
+            continue
+        if best is None or got[1] < best[1][1] - 1e-9:
+            best = (choice, got)
+        if choice == prev:
+            kept = (choice, got)
+    if best is not None and kept is not None:
+        margin = KEEP_MARGIN_ABS + KEEP_MARGIN_REL * abs(best[1][1])
+        if kept[1][1] <= best[1][1] + margin:
+            return kept
+    return best
+
+
+def test_kept_first_pick_changes_no_plan(monkeypatch, world, planner_config):
+    """pick() tries the previous choice first and skips the trials whose bound cannot displace
+    it (falling back to the plain scan when the kept choice wins by too little): the plans,
+    first and held, are those of trying every option in order."""
+    rng = random.Random(5011)
+    snaps = [random_snapshot(rng, world, 5, 10, planner_config, max_wps=8, spread=50.0) for _ in range(20)]
+    snaps += [_varied(rng, random_snapshot(rng, world, 5, 8, planner_config, max_wps=14, spread=50.0)) for _ in range(15)]
+    snaps += [random_snapshot(rng, world, 3, 5, planner_config) for _ in range(15)]
+    fast = _plans(snaps)
+    monkeypatch.setattr(Builder, "pick", _plain_pick)
+    assert _plans(snaps) == fast
+
+
+def test_row_and_inspection_shortcuts_keep_the_numbers():
+    """EnergyModel.flight_times is flight_time per point, and an inspection's estimate (whose
+    loop writes model.flight and model.hover out) is the sum of those calls."""
+    from acw.energy import estimate
+    from acw.tasks import Assignment, Task, TaskType
+
+    world = load_world()
+    rng = random.Random(12)
+    for m in (EnergyModel(), EnergyModel(transit_low=4.0, transit_high=9.4).scaled(1.3), load_planner().energy):
+        pts = [(rng.uniform(-30, 30), rng.uniform(-30, 30), rng.uniform(0, 10)) for _ in range(9)]
+        start = (1.0, -2.0, 0.5)
+        assert m.flight_times(start, pts) == [m.flight_time(start, p) for p in pts]
+        assert m.flight_times(list(start), pts) == [m.flight_time(start, p) for p in pts]  # unhashable
+        for holding in ("", *sorted(world.tools)):
+            load = world.tools[holding].mass if holding else 0.0
+            e = t = 0.0
+            here = start
+            for p in pts:
+                de, dt = m.flight(here, p, load)
+                e, t, here = e + (de + m.hover(m.work_time, load)), t + (dt + m.work_time), p
+            got = estimate(m, Assignment(Task("t", TaskType.INSPECT, waypoints=tuple(pts))), start, world, holding=holding)
+            assert (got.energy, got.duration, got.end) == (e, t, pts[-1])
 
 
 def test_short_tour_splits_are_the_exhaustive_optimum():
