@@ -30,7 +30,9 @@ class AgentState:
     # The task it is executing. None: the first entry of `queue` (the thesis's assumption,
     # Code 4.7's "task that was being executed according to the previous plan"); "": idle.
     running: str | None = None
-    home_pad: str = ""  # its own charging pad (fleet file's start pad); "": the planner picks
+    # The pad it holds: claimed first (connection order) when free. The GCS passes the pad of
+    # the Recharge it flies or charges on, else the pad it is landed on; "": the planner picks.
+    home_pad: str = ""
 
     @property
     def running_id(self) -> str:
