@@ -176,7 +176,10 @@ async def test_beacons_every_period(make_endpoints):
     while len(times) < 4:
         await agent.wait_for("ACW_PLANNER_BEACON", timeout=5)
     gaps = [b - a for a, b in zip(times, times[1:])]
-    assert all(0.7 < g < 1.6 for g in gaps), gaps
+    # On the period's grid: one late beacon (a busy machine) makes the next gap short, so
+    # judge the mean period and that none was skipped, not each gap.
+    assert 0.8 < (times[-1] - times[0]) / len(gaps) < 1.25, gaps
+    assert max(gaps) < 1.9, gaps
     assert GCS in agent.peers
 
 
