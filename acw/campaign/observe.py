@@ -130,7 +130,8 @@ class Observation:
             if tid not in seen:
                 self.tasks[tid].state = "absent"
         self._gantt(t)
-        self._check_lost(t, seen, t if asked is None else asked)
+        # min: a request sent before the timeline's zero was set reads as a later time.
+        self._check_lost(t, seen, t if asked is None else min(asked, t))
 
     def on_gcs_down(self) -> None:
         self.gcs_up = False

@@ -193,6 +193,10 @@ def test_observation_checks_and_invariants(tmp_path: Path) -> None:
     obs.on_status(9.0, {"agents": [], "tasks": [{"id": "task_1", "type": "inspect", "state": "running"}]},
                   asked=4.0)
     assert not any(v.invariant == "no_task_lost" for v in obs.violations)
+    # Asked during start-up (before the timeline's zero, so a larger number than now).
+    obs.on_status(6.0, {"agents": [], "tasks": [{"id": "task_1", "type": "inspect", "state": "running"}]},
+                  asked=12.0)
+    assert not any(v.invariant == "no_task_lost" for v in obs.violations)
     # An acknowledged task the GCS stops listing is lost.
     obs.acked["task_1"] = 1.0
     obs.on_status(9.0, {"agents": [], "tasks": []})
