@@ -89,11 +89,16 @@ def transit_path(layer: float | None, direct_within: float, a: Vec3 | None, b: V
     return points
 
 
-async def command(ctx: "AgentContext", point: Vec3) -> None:
-    """Send a set-point and announce it to the GCS, so the others can keep clear of it."""
+def announce(ctx: "AgentContext", point: Vec3) -> None:
+    """Tell the GCS where this vehicle is going (ACW_INTENT), so the others can keep clear."""
     ctx.setpoint = point
-    await ctx.autopilot.goto(point)
     ctx.uplink.intent(point, ctx.holding)
+
+
+async def command(ctx: "AgentContext", point: Vec3) -> None:
+    """Send a set-point and announce it."""
+    await ctx.autopilot.goto(point)
+    announce(ctx, point)
 
 
 # Vertical moves within this many metres (horizontally) of a pad or parking station are not
@@ -200,8 +205,7 @@ async def ensure_airborne(ctx: "AgentContext", tag: str) -> None:
     alt = ctx.planner.thresholds.takeoff_altitude
     ground = ap.position[2] if ap.position else 0.0
     if ap.position is not None:
-        ctx.setpoint = (ap.position[0], ap.position[1], ground + alt)
-        ctx.uplink.intent(ctx.setpoint, False)
+        announce(ctx, (ap.position[0], ap.position[1], ground + alt))
     await ap.takeoff(alt)
     await wait_until(ctx, lambda: ap.in_air and ap.position is not None and ap.position[2] >= ground + alt - 0.5,
                      60.0, "take-off")
@@ -282,8 +286,7 @@ async def land_here(ctx: "AgentContext", tag: str) -> None:
     if ap.in_air:
         ctx.log.info(tag, "Calling land")
         if ap.position is not None:
-            ctx.setpoint = (ap.position[0], ap.position[1], 0.0)
-            ctx.uplink.intent(ctx.setpoint, False)
+            announce(ctx, (ap.position[0], ap.position[1], 0.0))
         await ap.land()
         await wait_until(ctx, lambda: not ap.in_air, 90.0, "landing")
     if ap.armed:
