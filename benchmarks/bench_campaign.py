@@ -40,7 +40,7 @@ IGNORED: set[str] = set()  # invariants not counted against a run (--ignore-inva
 def run(name: str, speedup: float, work: Path) -> dict:
     """One `acw campaign` run; its summary row plus the wall time measured here."""
     report = work / f"{name}-{speedup:g}-{time.monotonic_ns()}"
-    cmd = [sys.executable, "-m", "acw.cli", "campaign", str(M / f"{name}.yaml"), "--speedup", f"{speedup:g}",
+    cmd = [sys.executable, "-m", "acw_cli", "campaign", str(M / f"{name}.yaml"), "--speedup", f"{speedup:g}",
            "--report", str(report), "--quiet"]
     t0 = time.monotonic()
     p = subprocess.run(cmd, capture_output=True, text=True, timeout=4 * 3600)

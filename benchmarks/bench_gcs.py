@@ -34,7 +34,7 @@ import yaml
 from acw.config import fleet_to_dict, load_fleet, load_world, synthetic_fleet, with_port_offset
 from acw.link.keys import generate_key, load_key
 from benchmarks.common import command, cpu_model, load_average, machine, percentile, utc_date
-from gcs.client import GcsClient
+from console.client import GcsClient
 from gcs.testing import GcsProcess, ScriptedCompanion
 
 

@@ -195,7 +195,7 @@ class GcsProcess:
         self.tmp, self.port, self.key_file, self.speedup = tmp, port, key_file, speedup
         self.db = db or tmp / "gcs.db"
         self.journal = tmp / f"journal-{port}-{time.monotonic_ns()}.jsonl"
-        self.args = [PY, "-m", "acw.cli", "gcs", "--port", str(port), "--db", str(self.db), "--policy", policy,
+        self.args = [PY, "-m", "acw_cli", "gcs", "--port", str(port), "--db", str(self.db), "--policy", policy,
                      "--speedup", str(speedup), "--journal", str(self.journal), "--tlog", str(tmp / "gcs.tlog")]
         self.args += ["--key", str(key_file)] if key_file else ["--insecure"]
         if planner_config:
@@ -262,7 +262,7 @@ async def cli(*args: str, port: int, key_file: Path | None, timeout: float = 5.0
     """Run the real operator CLI (`acw ...`) without blocking the event loop."""
     conn = ["--gcs", f"127.0.0.1:{port}", "--timeout", str(timeout)]
     conn += ["--key", str(key_file)] if key_file else ["--insecure"]
-    p = await asyncio.create_subprocess_exec(PY, "-m", "acw.cli", *args, *conn, cwd=ROOT,
+    p = await asyncio.create_subprocess_exec(PY, "-m", "acw_cli", *args, *conn, cwd=ROOT,
                                              stdout=asyncio.subprocess.PIPE, stderr=asyncio.subprocess.PIPE)
     out, err = await p.communicate()
     return p.returncode or 0, out.decode(), err.decode()

@@ -2,6 +2,6 @@
 
 import sys
 
-from acw.cli import main
+from acw_cli import main
 
 sys.exit(main(["agent", *sys.argv[1:]]))

@@ -8,10 +8,10 @@ from typing import Iterator
 
 import pytest
 
-from acw.campaign.ports import PortLease, lease
+from campaign.ports import PortLease, lease
 from acw.config import Fleet, World, load_fleet, load_planner, load_world, with_port_offset
 
-# Offsets are leased through acw.campaign.ports, the scheme campaigns use: a lock file per
+# Offsets are leased through campaign.ports, the scheme campaigns use: a lock file per
 # offset keeps parallel test runs and campaigns from picking the same range.
 _session_leases: list[PortLease] = []
 

@@ -56,7 +56,7 @@ def run_campaign(name: str, tmp_path: Path, *, allow: frozenset[str] = frozenset
 
 def _run(name: str, tmp_path: Path):
     report = tmp_path / "report"
-    cmd = [sys.executable, "-m", "acw.cli", "campaign", str(M / f"{name}.yaml"), "--report", str(report)]
+    cmd = [sys.executable, "-m", "acw_cli", "campaign", str(M / f"{name}.yaml"), "--report", str(report)]
     if name not in OWN_SPEEDUP:
         cmd += ["--speedup", SPEEDUP]
     p = subprocess.run(cmd, capture_output=True, text=True, timeout=WALL_LIMIT.get(name, 420))
@@ -109,7 +109,7 @@ def test_interrupted_campaign_leaves_nothing_running(how: str, tmp_path: Path) -
     import time
 
     report = tmp_path / "r"
-    p = subprocess.Popen([sys.executable, "-m", "acw.cli", "campaign", str(M / "phase1_nominal.yaml"),
+    p = subprocess.Popen([sys.executable, "-m", "acw_cli", "campaign", str(M / "phase1_nominal.yaml"),
                           "--report", str(report), "--speedup", SPEEDUP],
                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     log = report / "phase1_nominal" / "logs" / "uav_1.log"
@@ -132,7 +132,7 @@ def test_interrupted_campaign_leaves_nothing_running(how: str, tmp_path: Path) -
 def test_demo_headless(tmp_path: Path) -> None:
     """`acw demo --headless` (the README's demo) plays Phase II to mission over by itself and
     prints the thesis-style log."""
-    p = subprocess.run([sys.executable, "-m", "acw.cli", "demo", "--headless", "--speedup", "10",
+    p = subprocess.run([sys.executable, "-m", "acw_cli", "demo", "--headless", "--speedup", "10",
                         "--report", str(tmp_path / "demo")], capture_output=True, text=True, timeout=280)
     assert p.returncode == 0, p.stdout[-3000:] + p.stderr[-2000:]
     out = p.stdout

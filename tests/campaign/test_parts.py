@@ -10,13 +10,13 @@ from pathlib import Path
 import pytest
 from pymavlink.dialects.v20 import common as mavlink2
 
-from acw.campaign.netem import Relay
-from acw.campaign.observe import Observation, check
-from acw.campaign.ports import lease, run_ports
-from acw.campaign.processes import Supervisor
-from acw.campaign.report import RunResult, StepResult, write_report
-from acw.campaign.scenario import parse_scenario
-from acw.campaign.telemetry import Telemetry
+from campaign.netem import Relay
+from campaign.observe import Observation, check
+from campaign.ports import lease, run_ports
+from campaign.processes import Supervisor
+from campaign.report import RunResult, StepResult, write_report
+from campaign.scenario import parse_scenario
+from campaign.telemetry import Telemetry
 
 PY = sys.executable
 

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from acw import paths
-from acw.campaign.scenario import ScenarioError, load_scenario, parse_scenario
+from campaign.scenario import ScenarioError, load_scenario, parse_scenario
 
 GOOD = """\
 name: t
@@ -268,7 +268,7 @@ def test_cli_refuses_before_starting(tmp_path: Path) -> None:
     bad = tmp_path / "bad.yaml"
     bad.write_text("timeline:\n  - at: 0\n    kill_agent: uav_99\n")
     good = paths.MISSIONS_DIR / "phase1_nominal.yaml"
-    p = subprocess.run([sys.executable, "-m", "acw.cli", "campaign", str(good), str(bad), "--report", str(tmp_path / "r")],
+    p = subprocess.run([sys.executable, "-m", "acw_cli", "campaign", str(good), str(bad), "--report", str(tmp_path / "r")],
                        capture_output=True, text=True, timeout=60)
     assert p.returncode == 2
     assert f"{bad}:3: unknown agent 'uav_99'" in p.stderr

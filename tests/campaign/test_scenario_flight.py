@@ -14,9 +14,9 @@ import pytest
 import yaml
 
 from acw import paths
-from acw.campaign.commands import RunFiles
-from acw.campaign.runner import write_planner
-from acw.campaign.scenario import ScenarioError, load_scenario, parse_scenario
+from campaign.commands import RunFiles
+from campaign.runner import write_planner
+from campaign.scenario import ScenarioError, load_scenario, parse_scenario
 from acw.config import load_planner
 
 TIMELINE = """\

@@ -11,7 +11,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 
 from fake_source import FakeSource  # noqa: E402
 
-from gcs.dashboard.app import DashboardApp  # noqa: E402
+from console.dashboard.app import DashboardApp  # noqa: E402
 
 
 @pytest.fixture

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from gcs.dashboard.model import Answer, Snapshot
-from gcs.dashboard.source import SourceError
+from console.dashboard.model import Answer, Snapshot
+from console.dashboard.source import SourceError
 
 
 def phase2_status() -> dict[str, Any]:

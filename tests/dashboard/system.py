@@ -16,7 +16,7 @@ import yaml
 from acw.config import Fleet, fleet_to_dict
 from acw.link.keys import generate_key
 
-PY = [sys.executable, "-m", "acw.cli"]
+PY = [sys.executable, "-m", "acw_cli"]
 
 
 class System:

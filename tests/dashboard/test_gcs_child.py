@@ -11,9 +11,9 @@ import yaml
 
 from acw import paths
 from acw.config import fleet_to_dict
-from gcs.dashboard.gcs_child import GcsChild
-from gcs.dashboard.gcs_source import GcsSource
-from gcs.dashboard.source import SourceError
+from console.dashboard.gcs_child import GcsChild
+from console.dashboard.gcs_source import GcsSource
+from console.dashboard.source import SourceError
 
 
 async def _status(source: GcsSource, timeout: float = 20.0):

@@ -9,14 +9,14 @@ import pytest
 
 from acw.config import load_fleet, load_world, with_port_offset
 from acw.link.keys import load_key
-from gcs.dashboard.app import DashboardApp
-from gcs.dashboard.gcs_source import GcsSource
-from gcs.dashboard.model import NodeState
-from gcs.dashboard.screens.confirm import Confirm
-from gcs.dashboard.screens.prompt import SetBattery
-from gcs.dashboard.screens.task_form import TaskForm
-from gcs.dashboard.sim import StubSimControls
-from gcs.dashboard.widgets import BTView
+from console.dashboard.app import DashboardApp
+from console.dashboard.gcs_source import GcsSource
+from console.dashboard.model import NodeState
+from console.dashboard.screens.confirm import Confirm
+from console.dashboard.screens.prompt import SetBattery
+from console.dashboard.screens.task_form import TaskForm
+from console.dashboard.sim import StubSimControls
+from console.dashboard.widgets import BTView
 from screen_text import screen_text
 from system import System
 
@@ -234,7 +234,7 @@ async def test_move_human_and_grant_a_delivery(system):
     async with app.run_test(size=(120, 40)) as pilot:
         await until(pilot, lambda: sum(a.connected for a in app.snapshot.agents) == 5, 30, "agents")
         # Move human_target_3 through its dialog.
-        from gcs.dashboard.screens.prompt import MoveHuman
+        from console.dashboard.screens.prompt import MoveHuman
 
         await pilot.press("h")
         await until(pilot, lambda: isinstance(app.screen, MoveHuman), 5, "move dialog")

@@ -6,11 +6,11 @@ from __future__ import annotations
 import pytest
 
 from acw.tasks import IntakeResult, TaskError
-from gcs.client import Reply
-from gcs.dashboard.derive import EventDeriver
-from gcs.dashboard.form_data import check, parse_waypoints
-from gcs.dashboard.journal_lines import journal_event
-from gcs.dashboard.model import Answer, NodeState, Severity, Snapshot
+from console.client import Reply
+from console.dashboard.derive import EventDeriver
+from console.dashboard.form_data import check, parse_waypoints
+from console.dashboard.journal_lines import journal_event
+from console.dashboard.model import Answer, NodeState, Severity, Snapshot
 from fake_source import phase2_status
 
 

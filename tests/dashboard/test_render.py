@@ -7,15 +7,15 @@ import asyncio
 from rich.text import Text
 
 from acw.config import load_world
-from gcs.dashboard.actions import ACTIONS
-from gcs.dashboard.bt_tree import parse_tree
-from gcs.dashboard.commands import DashboardCommands
-from gcs.dashboard.map_render import render_map
-from gcs.dashboard.model import NodeState, Snapshot
-from gcs.dashboard.screens.confirm import Confirm
-from gcs.dashboard.screens.help import HelpScreen
-from gcs.dashboard.screens.task_form import TaskForm
-from gcs.dashboard.widgets import BTView, FleetTable, GcsStatus, TasksTable
+from console.dashboard.actions import ACTIONS
+from console.dashboard.bt_tree import parse_tree
+from console.dashboard.commands import DashboardCommands
+from console.dashboard.map_render import render_map
+from console.dashboard.model import NodeState, Snapshot
+from console.dashboard.screens.confirm import Confirm
+from console.dashboard.screens.help import HelpScreen
+from console.dashboard.screens.task_form import TaskForm
+from console.dashboard.widgets import BTView, FleetTable, GcsStatus, TasksTable
 from fake_source import phase2_status
 from screen_text import screen_text
 
@@ -219,7 +219,7 @@ async def test_palette_runs_actions(fake, make_app):
 
 
 async def test_event_filters_and_timeline(fake, make_app):
-    from gcs.dashboard.model import EventView, Severity
+    from console.dashboard.model import EventView, Severity
 
     app = make_app(fake)
     async with app.run_test(size=(120, 40)) as pilot:

@@ -11,9 +11,9 @@ from typing import Any, Callable
 import pytest
 
 from acw.link.keys import load_key
-from gcs.client import GcsClient
-from gcs.dashboard import fmt
-from gcs.dashboard.model import Snapshot
+from console.client import GcsClient
+from console.dashboard import fmt
+from console.dashboard.model import Snapshot
 from sitl_stub.server import Stub, StubConfig
 from tests.gcs.scripted import GcsProcess
 

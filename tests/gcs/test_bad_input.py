@@ -15,7 +15,7 @@ from acw.link import codec
 from acw.link.endpoint import GCS_COMPID, GCS_SYSID
 from acw.link.keys import generate_key, load_key
 from acw.tasks import Assignment, IntakeResult, Task, TaskType
-from gcs.client import GcsClient, NoAnswer
+from console.client import GcsClient, NoAnswer
 from tests.gcs.scripted import GcsProcess, ScriptedCompanion, cli
 
 SPEEDUP = 10.0

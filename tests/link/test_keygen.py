@@ -7,7 +7,7 @@ import stat
 
 import pytest
 
-from acw.cli import main
+from acw_cli import main
 from acw.link.keys import add_signing_options, load_key, resolve_signing
 
 

@@ -10,7 +10,7 @@ from .conftest import scene_path
 
 
 def acw(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "acw.cli", "plan", *args], capture_output=True, text=True, timeout=60)
+    return subprocess.run([sys.executable, "-m", "acw_cli", "plan", *args], capture_output=True, text=True, timeout=60)
 
 
 def test_readable_output_in_the_thesis_style():

@@ -1,4 +1,4 @@
-"""The stub as a real process (`python -m acw.cli sitl`), `acw sitl-ctl` against it, and
+"""The stub as a real process (`python -m acw_cli sitl`), `acw sitl-ctl` against it, and
 MAVProxy connected headless to the GCS port."""
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from sitl_stub.params import Params
 from stubkit import GcsSocket, running_stub
 
 pytestmark = pytest.mark.timeout(90)
-ACW = [sys.executable, "-m", "acw.cli"]
+ACW = [sys.executable, "-m", "acw_cli"]
 
 
 async def _run(*args: str, timeout: float = 30.0) -> tuple[int, str, str]:

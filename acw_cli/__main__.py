@@ -1,0 +1,5 @@
+import sys
+
+from acw_cli import main
+
+sys.exit(main())

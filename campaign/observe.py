@@ -1,0 +1,451 @@
+"""What the runner knows about a run at any moment, and the checks made against it.
+
+Three sources, chosen so that every check still works while one process is down:
+- the GCS's own status document (`GcsClient.status()`, the same as `acw status --json`):
+  queues, task states, connections, battery-enough flags, BT status;
+- the processes' files: the GCS's JSON-lines journal (its named events) and every
+  process's console log (the thesis's readable lines, e.g. `[Recharge] Charging...`, from
+  which the active tree branch of each companion is read);
+- vehicle telemetry from a passive listener on an extra stub output (telemetry.py).
+"""
+
+from __future__ import annotations
+
+import fnmatch
+import math
+import re
+from dataclasses import dataclass, field
+from typing import Any
+
+from campaign.scenario import ALL, Condition, Invariants, Scenario
+from campaign.telemetry import Telemetry
+from acw.geometry import Vec3, horizontal_distance
+
+# Which branch of the tree (DESIGN §5) a node named in a console line belongs to.
+NODE_BRANCH = {
+    "Recharge": "Recharge", "GoNearChargingPad": "Recharge", "IsBatteryFull": "Recharge",
+    "BackToStation": "BackToStation",
+    "GoNearWP": "Inspect", "TakeImage": "Inspect",
+    "MonitorHumanTarget": "Monitor",
+    "GoNearStation": "DeliverTool", "GoNearToolStation": "DeliverTool", "PickTool": "DeliverTool",
+    "DeliverTool": "DeliverTool",
+    "DropTool": "DropTool",
+    "checkBeaconTimeout": "Emergency",
+}
+# Nodes shared by several task trees: the branch is the type of the agent's current task.
+SHARED_NODES = {"GoNearHumanTarget", "GoNearHuman"}
+TYPE_BRANCH = {"inspect": "Inspect", "monitor": "Monitor", "deliver": "DeliverTool", "recharge": "Recharge"}
+_LINE = re.compile(r"\[(?P<node>[A-Za-z_]+)\]\s*(?P<text>.*)$")
+
+
+@dataclass
+class AgentView:
+    id: str
+    connected: bool = False
+    battery_enough: bool | None = None
+    queue: list[str] = field(default_factory=list)
+    branch: str = ""  # from the companion's console
+    node: str = ""
+    bt: Any = None
+    lines: list[tuple[float, str]] = field(default_factory=list)
+    permission_waiting: str = ""
+    current: str = ""  # from the companion's journal: task_started .. task_result
+    current_type: str = ""
+    journal_seen: bool = False
+
+
+@dataclass
+class TaskView:
+    id: str
+    type: str = ""
+    state: str = ""
+    agents: list[str] = field(default_factory=list)
+    reason: str = ""
+
+
+@dataclass
+class Violation:
+    t: float
+    invariant: str
+    detail: str
+
+
+@dataclass
+class Interval:
+    """One stretch of an agent executing a task, for the Gantt chart."""
+
+    agent: str
+    task: str
+    type: str
+    start: float
+    end: float | None = None
+    outcome: str = ""
+
+
+class Observation:
+    def __init__(self, scenario: Scenario, telemetry: Telemetry) -> None:
+        self.scenario = scenario
+        self.telemetry = telemetry
+        self.agents: dict[str, AgentView] = {a: AgentView(a) for a in scenario.agents}
+        self.tasks: dict[str, TaskView] = {}
+        self.gcs_up = False
+        self.gcs_status: dict[str, Any] = {}
+        self.gcs_events: list[dict[str, Any]] = []
+        self.gcs_lines: list[tuple[float, str]] = []
+        self.acked: dict[str, float] = {}  # task id -> sim time the GCS acknowledged it
+        self.cancelled: set[str] = set()  # acknowledged as cancelled or replaced
+        self.final_seen: set[str] = set()
+        self.violations: list[Violation] = []
+        self.intervals: list[Interval] = []
+        self.events: list[tuple[float, str, str]] = []  # (t, who, what) marked on the plots
+        self._open: dict[str, Interval] = {}
+        self._separation_reported: set[tuple[str, str]] = set()
+        self._dead_reported: set[str] = set()
+        self.min_separation_seen: float = math.inf
+        self.gcs_restarted_at: float | None = None
+
+    # ------------------------------------------------------------------ updates
+    def on_status(self, t: float, st: dict[str, Any], asked: float | None = None) -> None:
+        """A status document received at `t`, asked for at `asked` (default `t`)."""
+        self.gcs_up = True
+        self.gcs_status = st
+        for a in st.get("agents", []):
+            v = self.agents.get(a.get("id"))
+            if v is None:
+                continue
+            v.connected = bool(a.get("connected"))
+            v.battery_enough = a.get("battery_enough")
+            v.queue = list(a.get("queue") or [])
+            v.bt = a.get("bt")
+            v.permission_waiting = a.get("permission_waiting") or ""
+        seen = set()
+        for d in st.get("tasks", []):
+            tv = self.tasks.setdefault(d["id"], TaskView(d["id"]))
+            tv.type, tv.state = d.get("type", ""), d.get("state", "")
+            tv.agents, tv.reason = list(d.get("agents") or []), d.get("reason") or ""
+            seen.add(tv.id)
+            if tv.state in ("succeeded", "failed", "cancelled"):
+                self.final_seen.add(tv.id)
+        for tid in list(self.tasks):
+            if tid not in seen:
+                self.tasks[tid].state = "absent"
+        self._gantt(t)
+        # min: a request sent before the timeline's zero was set reads as a later time.
+        self._check_lost(t, seen, t if asked is None else min(asked, t))
+
+    def on_gcs_down(self) -> None:
+        self.gcs_up = False
+
+    def on_gcs_event(self, t: float, rec: dict[str, Any]) -> None:
+        self.gcs_events.append(rec)
+        name = rec.get("event", "")
+        if name in ("agent_connected", "agent_lost", "battery_enough", "task_succeeded", "task_failed",
+                    "mission_over", "gcs_started", "permission_granted"):
+            who = rec.get("id") or rec.get("agent") or "gcs"
+            self.events.append((t, str(who), name))
+
+    def on_gcs_line(self, t: float, line: str) -> None:
+        self.gcs_lines.append((t, line))
+
+    def on_agent_line(self, t: float, agent: str, line: str) -> None:
+        v = self.agents.get(agent)
+        if v is None:
+            return
+        v.lines.append((t, line))
+        m = _LINE.search(line.split("]:", 1)[-1] if "]:" in line else line)
+        if not m:
+            return
+        node, text = m.group("node"), m.group("text")
+        if "halt requested" in text or "FINISHED" in text:
+            return
+        if node == "isBatteryEnough" and "false" in text:
+            self.events.append((t, agent, "battery_enough=false"))
+        if node in SHARED_NODES:
+            first = v.queue[0] if v.queue else ""
+            branch = TYPE_BRANCH.get(self.tasks[first].type, "") if first in self.tasks else ""
+        else:
+            branch = NODE_BRANCH.get(node, "")
+        if branch:
+            v.node, v.branch = node, branch
+            if branch == "BackToStation":
+                self.events.append((t, agent, "back_to_station"))
+
+    def on_agent_event(self, t: float, agent: str, rec: dict[str, Any]) -> None:
+        """The companion's journal (onboard/log.py): which task its tree is executing."""
+        v = self.agents.get(agent)
+        if v is None:
+            return
+        name = rec.get("event", "")
+        if name == "console":
+            return
+        v.journal_seen = True
+        if name == "task_started":
+            self._end_interval(agent, t)
+            v.current, v.current_type = str(rec.get("task", "")), str(rec.get("type", ""))
+            iv = Interval(agent, v.current, v.current_type, t)
+            self.intervals.append(iv)
+            self._open[agent] = iv
+        elif name == "task_result":
+            if rec.get("task") == v.current:
+                v.current = ""
+                self._end_interval(agent, t, str(rec.get("outcome", "")))
+        elif name in ("queue_emptied", "stop", "mission_over"):
+            v.current = ""
+            self._end_interval(agent, t)
+        elif name == "battery_enough":
+            self.events.append((t, agent, f"battery_enough={str(rec.get('enough')).lower()}"))
+        elif name == "planner_lost":
+            self.events.append((t, agent, "planner lost"))
+
+    def agent_gone(self, t: float, agent: str) -> None:
+        """The companion process died: it executes nothing any more."""
+        v = self.agents[agent]
+        v.current, v.branch, v.node = "", "", ""
+        self._end_interval(agent, t, "killed")
+
+    def _end_interval(self, agent: str, t: float, outcome: str = "") -> None:
+        iv = self._open.pop(agent, None)
+        if iv is not None:
+            iv.end = t
+            iv.outcome = outcome
+
+    def shift(self, dt: float) -> None:
+        """Re-date everything recorded so far by -dt (the timeline's 0 is set after start-up)."""
+        tel = self.telemetry
+        for smp in tel.samples:
+            smp.t = round(smp.t - dt, 2)
+        for st in tel.states.values():
+            st.last_seen -= dt
+        tel._last_sample = {k: v - dt for k, v in tel._last_sample.items()}
+        self.events = [(t - dt, who, what) for t, who, what in self.events]
+        self.gcs_lines = [(t - dt, line) for t, line in self.gcs_lines]
+        for v in self.agents.values():
+            v.lines = [(t - dt, line) for t, line in v.lines]
+        for iv in self.intervals:
+            iv.start -= dt
+            if iv.end is not None:
+                iv.end -= dt
+        for viol in self.violations:
+            viol.t = round(viol.t - dt, 2)
+        self.acked = {k: t - dt for k, t in self.acked.items()}
+
+    def note(self, t: float, who: str, what: str) -> None:
+        self.events.append((t, who, what))
+
+    # ------------------------------------------------------------------ Gantt
+    def executing(self, agent: str) -> str:
+        """The task the agent's tree is executing (its journal), else the GCS's view of it."""
+        v = self.agents[agent]
+        if v.journal_seen:
+            return v.current
+        if not v.connected or not v.queue:
+            return ""
+        first = v.queue[0]
+        tv = self.tasks.get(first)
+        if tv is None:
+            return ""
+        if tv.state == "running":
+            return first
+        if v.branch and TYPE_BRANCH.get(tv.type) == v.branch:
+            return first
+        return ""
+
+    def _gantt(self, t: float) -> None:
+        """Fallback Gantt from the GCS's view, for companions that keep no journal."""
+        for a in self.agents:
+            if self.agents[a].journal_seen:
+                continue
+            cur = self.executing(a)
+            iv = self._open.get(a)
+            if iv is not None and iv.task != cur:
+                iv.end = t
+                del self._open[a]
+                iv = None
+            if cur and iv is None:
+                iv = Interval(a, cur, self.tasks[cur].type if cur in self.tasks else "", t)
+                self.intervals.append(iv)
+                self._open[a] = iv
+
+    def close(self, t: float) -> None:
+        for iv in self._open.values():
+            iv.end = t
+        self._open.clear()
+
+    # ------------------------------------------------------------------ invariants
+    def _check_lost(self, t: float, seen: set[str], asked: float) -> None:
+        if not self.scenario.invariants.no_task_lost:
+            return
+        for tid, at in self.acked.items():
+            if tid in seen or tid in self.cancelled or tid in self.final_seen:
+                continue
+            # Only a document asked for after the acknowledgement must list the task: a big
+            # status (100 tasks, many parts) asked for before it can arrive after it (`stress`
+            # on a loaded machine). Plus a moment for the GCS between storing and listing.
+            if asked - at < 2.0:
+                continue
+            self.violate(t, "no_task_lost", f"{tid} was acknowledged at {at:.1f} s but the GCS no longer lists it")
+            self.final_seen.add(tid)  # report once
+
+    def check_vehicles(self, t: float) -> None:
+        inv: Invariants = self.scenario.invariants
+        states = self.telemetry.states
+        if inv.no_empty_battery:
+            for vid, s in states.items():
+                if s.dead and vid not in self._dead_reported:
+                    self._dead_reported.add(vid)
+                    self.violate(t, "no_empty_battery", f"{vid} died of an empty battery at {s.position}")
+        if inv.min_separation is None:
+            return
+        world = self.scenario.world
+        spots = list(world.charging_pads.values()) + list(world.parking_stations.values())
+        airborne = []
+        for vid, s in states.items():
+            if s.position is None or s.on_ground:
+                continue
+            if any(horizontal_distance(s.position, p) <= inv.pad_radius for p in spots):
+                continue
+            airborne.append((vid, s.position))
+        for i in range(len(airborne)):
+            for j in range(i + 1, len(airborne)):
+                (a, pa), (b, pb) = airborne[i], airborne[j]
+                d = math.dist(pa, pb)
+                self.min_separation_seen = min(self.min_separation_seen, d)
+                key = (a, b)
+                if d < inv.min_separation:
+                    if key not in self._separation_reported:
+                        self._separation_reported.add(key)
+                        self.violate(t, "min_separation", f"{a} and {b} {d:.2f} m apart at ({pa[0]:.1f}, {pa[1]:.1f}, {pa[2]:.1f})")
+                elif d > inv.min_separation * 2:
+                    self._separation_reported.discard(key)
+
+    def violate(self, t: float, invariant: str, detail: str) -> None:
+        self.violations.append(Violation(round(t, 2), invariant, detail))
+        self.events.append((t, "invariant", invariant))
+
+
+# ---------------------------------------------------------------------- conditions
+
+
+def place_points(scenario: Scenario, kind: str) -> list[Vec3]:
+    w = scenario.world
+    if kind == "pad":
+        return list(w.charging_pads.values())
+    if kind == "station":
+        return list(w.parking_stations.values())
+    if kind == "any":
+        return list(w.charging_pads.values()) + list(w.parking_stations.values())
+    return [w.place(kind)]
+
+
+def queue_matches(seen: list[str], want: list[str]) -> bool:
+    """Queues are equal; an expected entry with * ? [ is a pattern (e.g. recharge_*)."""
+    return len(seen) == len(want) and all(fnmatch.fnmatchcase(s, w) for s, w in zip(seen, want))
+
+
+def check(cond: Condition, obs: Observation, procs: Any = None) -> tuple[bool, str]:
+    """Whether the condition holds now, and what was seen (for the report)."""
+    k = cond.kind
+    if k == "all_of":
+        results = [check(c, obs, procs) for c in cond.children]
+        return all(r[0] for r in results), "; ".join(r[1] for r in results if not r[0]) or "all hold"
+    if k == "any_of":
+        results = [check(c, obs, procs) for c in cond.children]
+        return any(r[0] for r in results), "; ".join(r[1] for r in results)
+    subjects = obs.scenario.agents if cond.subject == ALL and k not in ("task_state", "task_assigned") else [cond.subject]
+    if len(subjects) > 1 and k not in ("process_exited", "process_running"):
+        results = [check(Condition(k, s, cond.value, cond.opts, line=cond.line), obs, procs) for s in subjects]
+        bad = [r[1] for r in results if not r[0]]
+        return not bad, "; ".join(bad) or f"all {k} {cond.value!r}"
+    s = cond.subject
+    if k == "queue":
+        seen = {a: obs.agents[a].queue for a in cond.value}
+        ok = obs.gcs_up and all(queue_matches(seen[a], q) for a, q in cond.value.items())
+        return ok, "queues " + ", ".join(f"{a}={q}" for a, q in seen.items()) + ("" if obs.gcs_up else " (GCS down)")
+    if k == "task_state":
+        ids = list(obs.scenario.tasks) if s == ALL else [s]
+        bad = []
+        for tid in ids:
+            tv = obs.tasks.get(tid)
+            state = tv.state if tv else "absent"
+            want = cond.value
+            if want == "final":
+                good = state in ("succeeded", "failed", "cancelled")
+            elif want == "known":
+                good = state not in ("absent", "")
+            else:
+                good = state == want
+            if not good:
+                bad.append(f"{tid} is {state}")
+        return not bad and (obs.gcs_up or cond.value == "absent"), "; ".join(bad) or f"{s} {cond.value}"
+    if k == "task_assigned":
+        tv = obs.tasks.get(s)
+        holders = [a for a, v in obs.agents.items() if s in v.queue]
+        return len(holders) == cond.value, f"{s} held by {holders}"
+    if k in ("executing", "branch", "connected", "battery_enough", "log", "idle", "agent_queue"):
+        v = obs.agents[s]
+        if k == "agent_queue":
+            return obs.gcs_up and queue_matches(v.queue, cond.value), f"{s} queue {v.queue}"
+        if k == "executing":
+            cur = obs.executing(s)
+            return cur == cond.value, f"{s} executing {cur or 'nothing'} (queue {v.queue}, branch {v.branch or '?'})"
+        if k == "branch":
+            return v.branch == cond.value, f"{s} in branch {v.branch or '?'} (last node {v.node or '?'})"
+        if k == "connected":
+            return obs.gcs_up and v.connected == cond.value, f"{s} connected={v.connected}" + ("" if obs.gcs_up else " (GCS down)")
+        if k == "battery_enough":
+            return obs.gcs_up and v.battery_enough == cond.value, f"{s} battery_enough={v.battery_enough}"
+        if k == "idle":
+            idle = not v.queue
+            return idle == cond.value, f"{s} queue {v.queue}"
+        if k == "log":
+            hit = any(cond.value in line for _, line in v.lines)
+            return hit, f"{s} {'logged' if hit else 'has not logged'} {cond.value!r}"
+    if k in ("landed_on", "landed", "in_air", "battery_below", "battery_above", "near", "alive"):
+        st = obs.telemetry.states.get(s)
+        if st is None or st.position is None:
+            return False, f"{s}: no telemetry yet"
+        pos = st.position
+        where = f"({pos[0]:.1f}, {pos[1]:.1f}, {pos[2]:.1f})"
+        if k == "landed_on":
+            tol = cond.opts.get("tolerance", 1.0)
+            near = any(horizontal_distance(pos, p) <= tol for p in place_points(obs.scenario, cond.value))
+            return st.on_ground and near, f"{s} at {where}, {'on ground' if st.on_ground else 'in air'}"
+        if k == "landed":
+            return st.on_ground == cond.value, f"{s} {'on ground' if st.on_ground else 'in air'} at {where}"
+        if k == "in_air":
+            return (not st.on_ground) == cond.value, f"{s} {'on ground' if st.on_ground else 'in air'} at {where}"
+        if k == "alive":
+            return (not st.dead) == cond.value, f"{s} {'dead' if st.dead else 'alive'}"
+        if k == "battery_below":
+            return st.battery is not None and st.battery < cond.value, f"{s} battery {st.battery}"
+        if k == "battery_above":
+            return st.battery is not None and st.battery > cond.value, f"{s} battery {st.battery}"
+        if k == "near":
+            target = obs.scenario.world.place(cond.value) if isinstance(cond.value, str) else tuple(cond.value)
+            tol = cond.opts.get("tolerance", 2.0)
+            d = horizontal_distance(pos, target)
+            return d <= tol, f"{s} at {where}, {d:.1f} m from {cond.value}"
+    if k == "gcs_event":
+        match = cond.opts.get("match") or {}
+        for rec in obs.gcs_events:
+            if rec.get("event") == cond.value and all(str(rec.get(f)) == str(v) for f, v in match.items()):
+                return True, f"GCS logged {cond.value} at {rec.get('sim', '?')} s"
+        return False, f"GCS has not logged {cond.value} {match or ''}".strip()
+    if k == "gcs_log":
+        hit = any(cond.value in line for _, line in obs.gcs_lines)
+        return hit, f"GCS {'logged' if hit else 'has not logged'} {cond.value!r}"
+    if k in ("process_exited", "process_running"):
+        names = (["gcs"] + list(obs.scenario.agents)) if s == ALL else [s]
+        bad = []
+        for n in names:
+            m = procs.procs.get(n) if procs else None
+            if m is None:
+                bad.append(f"{n} never started")
+                continue
+            if k == "process_running":
+                if m.running != cond.value:
+                    bad.append(f"{n} {'running' if m.running else 'not running'}")
+            elif m.running or m.returncode != cond.value:
+                bad.append(f"{n} {'still running' if m.running else f'exited with {m.returncode}'}")
+        return not bad, "; ".join(bad) or f"{s} {k.split('_')[1]} {cond.value}"
+    return False, f"unknown condition {k}"  # pragma: no cover - the loader refuses these

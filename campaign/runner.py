@@ -1,0 +1,471 @@
+"""Plays one scenario against real processes and decides pass or fail.
+
+A run: lease a port offset, write the run's fleet file, signing key and (for a scenario with
+a `flight:` header) planner config, start the stub
+(with an extra output to the runner's telemetry listener), the GCS and one companion per
+vehicle (each behind its own relay flow, netem.py), then play the timeline step by step in
+sim time while background tasks keep the observation fresh (GCS status, journals, console
+logs, telemetry) and check the invariants. Whatever happens — a failed step, an exception,
+Ctrl-C — every process is stopped and the report is written.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+import yaml
+
+from campaign import actions, commands
+from campaign.control import BATTERY_MODE, GcsControl, StubControl
+from campaign.logs import JsonTail, Tail
+from campaign.netem import Relay
+from campaign.observe import Observation, check
+from campaign.ports import PortLease, lease
+from campaign.processes import Supervisor
+from campaign.report import CheckResult, RunResult, StepResult, write_report
+from campaign.scenario import Condition, Scenario, Step
+from campaign.telemetry import Telemetry
+from acw.config import fleet_to_dict, load_fleet, with_port_offset
+from acw.simclock import SimClock
+
+# Wall-clock bounds for start-up: how long processes may take to import and bind.
+STARTUP_WALL = 60.0
+# Sim seconds the GCS and companions get to exit by themselves after mission over, when
+# the timeline ends before they have.
+EXIT_GRACE = 120.0
+# Exit codes of a process stopped by the runner that count as a clean stop.
+CLEAN_STOP = {0, -2, -15, 130, 143}
+
+
+@dataclass
+class RunOptions:
+    report_dir: Path
+    speedup: float | None = None  # None: the scenario's
+    keep_going: bool = False
+    port_offset: int | None = None
+    progress: Callable[[str], None] | None = print
+    status_period: float = 0.2  # wall seconds between GCS status polls
+    console: Callable[[str, str], None] | None = None  # (process, line) for live logs (demo)
+
+
+class Aborted(Exception):
+    """The run cannot go on (start-up failed, time limit); the reason is in the report."""
+
+
+class Runner:
+    def __init__(self, scenario: Scenario, opts: RunOptions) -> None:
+        self.sc = scenario
+        self.opts = opts
+        self.speedup = opts.speedup or scenario.speedup
+        self.out = Path(opts.report_dir)
+        self.files = commands.RunFiles(self.out)
+        self.lease: PortLease | None = None
+        self.clock: SimClock | None = None
+        self.fleet = scenario.fleet
+        self.result = RunResult(
+            scenario=scenario.name, file=str(scenario.path), description=scenario.description,
+            policy=scenario.policy, speedup=self.speedup, seed=scenario.seed, port_offset=0,
+            started=time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+        )
+        self.sup = Supervisor(self.files.logs)
+        self.relay: Relay | None = None
+        self.telemetry: Telemetry | None = None
+        self.obs: Observation | None = None
+        self.gcs: GcsControl | None = None
+        self.poller: GcsControl | None = None
+        self.stub: StubControl | None = None
+        self.key: bytes | None = None
+        self.mission_over_sent = False
+        self._bg: list[asyncio.Task] = []
+        self._tails: list[tuple[str, Tail]] = []
+        self._t0_wall = 0.0
+        self._t0 = 0.0  # the runner clock's reading at the timeline's 0
+
+    # ------------------------------------------------------------------ helpers
+    def now(self) -> float:
+        """Sim seconds since the timeline's 0 (negative during start-up)."""
+        return self.clock.now() - self._t0 if self.clock else 0.0
+
+    def say(self, text: str) -> None:
+        if self.opts.progress:
+            self.opts.progress(text)
+
+    def progress_line(self, res: StepResult) -> str:
+        r = self.result
+        passed = sum(1 for s in r.steps if s.verdict == "pass")
+        failed = sum(1 for s in r.steps if s.verdict in ("fail", "error"))
+        mark = {"pass": "ok  ", "fail": "FAIL", "error": "ERR ", "skipped": "skip"}[res.verdict]
+        viol = len(self.obs.violations) if self.obs else 0
+        text = (f"[{self.sc.name} {self.now():7.1f} s] {res.index + 1:>3}/{len(self.sc.steps)} {mark} "
+                f"{res.description}  (pass {passed}, fail {failed}, invariants {'ok' if not viol else viol})")
+        if res.verdict != "pass" and res.detail:
+            text += f"\n        {res.detail}"
+        return text
+
+    # ------------------------------------------------------------------ run
+    async def run(self) -> RunResult:
+        wall0 = time.monotonic()
+        try:
+            await self._setup()
+            await self._timeline()
+            await self._finish_mission()
+        except Aborted as e:
+            self.result.error = str(e)
+            self.say(f"[{self.sc.name}] aborted: {e}")
+        except asyncio.CancelledError:
+            self.result.error = "interrupted (Ctrl-C)"
+            self.say(f"[{self.sc.name}] interrupted: stopping every process")
+            await self._teardown(wall0)
+            raise
+        except Exception as e:  # a runner bug must still stop the processes and report
+            import traceback
+
+            self.result.error = f"{type(e).__name__}: {e}"
+            (self.out / "runner-error.txt").write_text(traceback.format_exc())
+            self.say(f"[{self.sc.name}] runner error: {e}")
+        await self._teardown(wall0)
+        return self.result
+
+    async def _setup(self) -> None:
+        for cmd in ("sitl", "gcs", "agent"):
+            if not commands.has_command(cmd):
+                raise Aborted(f"`acw {cmd}` is not available in this installation")
+        self.files.make()
+        n = len(self.sc.fleet.vehicles)
+        self.lease = lease(n, self.opts.port_offset)
+        off = self.lease.offset
+        self.result.port_offset = off
+        self.fleet = with_port_offset(self.sc.fleet, off)
+        self.files.fleet.write_text(
+            "# Written by acw campaign for this run (port offset %d).\n" % off
+            + yaml.safe_dump(fleet_to_dict(self.fleet), sort_keys=False))
+        # What the processes will read (a vehicle subset is renumbered from instance 0).
+        self.fleet = load_fleet(self.files.fleet, self.sc.world)
+        planner = write_planner(self.files, self.sc)
+        from acw.link.keys import ensure_key, load_key
+
+        ensure_key(self.files.key)
+        self.key = load_key(self.files.key)
+        # The runner's clock starts now; processes are started within a few wall seconds.
+        self.clock = SimClock(self.speedup)
+        sysids = {v.sysid: v.id for v in self.fleet.vehicles}
+        self.telemetry = Telemetry(self.sc.world.origin, sysids, self.now)
+        tport = await self.telemetry.start()
+        self.stub = StubControl(self.fleet, lambda: self.telemetry.transport, self.key)
+        self.telemetry.on_param = self.stub.on_param_value
+        self.obs = Observation(self.sc, self.telemetry)
+        self.relay = Relay(("127.0.0.1", self.fleet.gcs_port), seed=self.sc.seed)
+        relay_ports = {a: await self.relay.add(a) for a in self.sc.agents}
+        sc, k = self.sc, self.speedup
+        env = {"ACW_KEY": str(self.files.key), "PYTHONUNBUFFERED": "1"}
+        self.sup.add("stub", commands.stub_argv(self.files, sc.world_path, planner, k, [f"127.0.0.1:{tport}"]), env)
+        self.sup.add("gcs", commands.gcs_argv(self.files, sc.world_path, planner, k, sc.policy, sc.auto_permit_after), env)
+        for a in sc.agents:
+            self.sup.add(a, commands.agent_argv(self.files, a, sc.world_path, planner, k, relay_ports[a]), env)
+        self._tails = [("gcs", Tail(self.files.log("gcs")))] + [(a, Tail(self.files.log(a))) for a in sc.agents]
+        self._agent_journals = [(a, JsonTail(self.files.journal(a))) for a in sc.agents]
+        self._gcs_journal = JsonTail(self.files.journal("gcs"))
+        self._stub_journal = JsonTail(self.files.journal("stub"))
+        self.gcs = GcsControl("127.0.0.1", self.fleet.gcs_port, self.key, timeout=5.0)
+        self.poller = GcsControl("127.0.0.1", self.fleet.gcs_port, self.key, timeout=2.0)
+
+        self.say(f"[{sc.name}] port offset {off}, speedup {k:g}x, report in {self.out}")
+        await self.sup.start("stub")
+        self._bg.append(asyncio.create_task(self._watch_exits(), name="exits"))
+        await self._wait_wall(lambda: self.telemetry.all_reporting(), STARTUP_WALL, "telemetry from every vehicle of the stub")
+        await self.sup.start("gcs")
+        await self.wait_gcs_up()
+        self._bg += [
+            asyncio.create_task(self._poll_status(), name="status"),
+            asyncio.create_task(self._follow_files(), name="files"),
+            asyncio.create_task(self._check_invariants(), name="invariants"),
+        ]
+        for key, value in self.sc.stub_options.items():
+            if key == "battery_mode":
+                await self.stub.set_many(self.sc.agents, "SIM_BAT_MODE", BATTERY_MODE[value])
+            elif key == "packet_loss":
+                await self.stub.set_many(self.sc.agents, "SIM_PKT_LOSS", float(value))
+        for a in sc.agents:
+            await self.sup.start(a)
+        self._bg.append(asyncio.create_task(self._open_gate(), name="gate"))
+        # Sim time 0 of the timeline: everything is started. What was recorded before keeps
+        # its (negative) times, so plots and events stay in order.
+        self._t0 = self.clock.now()
+        self.obs.shift(self._t0)
+        self._t0_wall = time.monotonic()
+
+    async def _wait_wall(self, pred: Callable[[], bool], timeout: float, what: str) -> None:
+        deadline = time.monotonic() + timeout
+        while not pred():
+            if time.monotonic() > deadline:
+                raise Aborted(f"no {what} within {timeout:g} s wall (see {self.files.logs})")
+            self._fail_if_dead("stub")
+            await asyncio.sleep(0.1)
+
+    def _fail_if_dead(self, name: str) -> None:
+        m = self.sup.procs.get(name)
+        if m and m.lives and not m.running:
+            raise Aborted(f"{name} exited with code {m.returncode} during start-up (see {m.log_path})")
+
+    Aborted = Aborted  # for actions.py, without an import cycle
+
+    async def wait_gcs_up(self, timeout: float = STARTUP_WALL) -> None:
+        deadline = time.monotonic() + timeout
+        while True:
+            self._fail_if_dead("gcs")
+            try:
+                asked = self.now()
+                st = await self.poller.call("status")
+                self.obs.on_status(self.now(), st, asked=asked)
+                return
+            except Exception:
+                await self.poller.reset()
+                if time.monotonic() > deadline:
+                    raise Aborted(f"the GCS did not answer within {timeout:g} s wall (see {self.files.log('gcs')})")
+                await asyncio.sleep(0.2)
+
+    async def _open_gate(self) -> None:
+        silent = await self.relay.wait_spoken(self.sc.agents, STARTUP_WALL)
+        if silent:
+            self.say(f"[{self.sc.name}] companions not heard within {STARTUP_WALL:g} s: {', '.join(silent)}")
+        wait = self.sc.agents_start_at - self.now()
+        if wait > 0:
+            await self.clock.sleep(wait)
+        self.relay.open_gate()
+        self.obs.note(self.now(), "gcs", "agents join")
+
+    # ------------------------------------------------------------------ background
+    async def _poll_status(self) -> None:
+        fails = 0
+        while True:
+            try:
+                asked = self.now()
+                st = await self.poller.call("status")
+                self.obs.on_status(self.now(), st, asked=asked)
+                fails = 0
+            except asyncio.CancelledError:
+                raise
+            except Exception:
+                fails += 1
+                if fails >= 2:
+                    self.obs.on_gcs_down()
+                await self.poller.reset()
+            await asyncio.sleep(self.opts.status_period)
+
+    async def _follow_files(self) -> None:
+        while True:
+            self._read_files()
+            await asyncio.sleep(0.1)
+
+    def _read_files(self) -> None:
+        t = self.now()
+        for name, tail in self._tails:
+            for line in tail.lines():
+                if line.startswith("====="):
+                    continue
+                if name == "gcs":
+                    self.obs.on_gcs_line(t, line)
+                else:
+                    self.obs.on_agent_line(t, name, line)
+                if self.opts.console:
+                    self.opts.console(name, line)
+        for rec in self._gcs_journal.records():
+            self.obs.on_gcs_event(t, rec)
+        for a, tail in self._agent_journals:
+            for rec in tail.records():
+                self.obs.on_agent_event(t, a, rec)
+        for rec in self._stub_journal.records():
+            ev = rec.get("event", "")
+            vid = rec.get("vehicle", "stub")
+            if ev == "battery_dead" and self.sc.invariants.no_empty_battery:
+                self.obs.violate(t, "no_empty_battery", f"{vid} battery dead (stub journal: {rec})")
+            elif ev in ("battery_critical", "battery_low", "link_cut", "link_restored", "revived"):
+                self.obs.note(t, vid, ev)
+
+    async def _check_invariants(self) -> None:
+        while True:
+            self.obs.check_vehicles(self.now())
+            await asyncio.sleep(0.1)
+
+    async def _watch_exits(self) -> None:
+        while True:
+            name, life = await self.sup.exits.get()
+            t = self.now()
+            m = self.sup.procs[name]
+            if life.killed or life.stopped:
+                continue
+            if life.returncode == 0 and m.must_exit_zero:
+                self.say(f"[{self.sc.name} {t:7.1f} s] {name} finished cleanly (exit 0)")
+                self.obs.note(t, name, "exit 0")
+                continue
+            if self.sc.invariants.clean_exit:
+                self.obs.violate(t, "clean_exit", f"{name} exited unexpectedly with code {life.returncode} (log {m.log_path})")
+            self.say(f"[{self.sc.name} {t:7.1f} s] {name} exited unexpectedly with code {life.returncode}")
+
+    # ------------------------------------------------------------------ timeline
+    async def _timeline(self) -> None:
+        for step in self.sc.steps:
+            kind = "action" if step.action else ("expect" if step.expect else "wait")
+            res = StepResult(step.index, step.line, step.describe(), kind, note=step.note)
+            self.result.steps.append(res)
+            try:
+                await self._step(step, res)
+            except Aborted:
+                raise
+            except (ConnectionError, TimeoutError, OSError) as e:
+                res.verdict, res.detail = "error", f"{type(e).__name__}: {e}"
+            res.end = round(self.now(), 2)
+            self.say(self.progress_line(res))
+            if res.verdict != "pass" and not self.opts.keep_going:
+                raise Aborted(f"step {step.index + 1} (line {step.line}) {res.verdict}: {res.detail}")
+            if self.now() > self.sc.time_limit:
+                raise Aborted(f"time limit of {self.sc.time_limit:g} s sim reached")
+
+    async def _sleep_until(self, t: float) -> None:
+        left = t - self.now()
+        if left > 0:
+            await self.clock.sleep(left)
+
+    async def _step(self, step: Step, res: StepResult) -> None:
+        if step.at is not None:
+            await self._sleep_until(step.at)
+        elif step.after is not None:
+            await self.clock.sleep(step.after)
+        res.start = round(self.now(), 2)
+        res.verdict = "pass"
+        if step.wait_until is not None:
+            ok, cr = await self._wait_for(step.wait_until, step.timeout)
+            res.checks.append(cr)
+            if not ok:
+                res.verdict, res.detail = "fail", f"not within {step.timeout:g} s: {cr.detail}"
+                return
+            res.detail = cr.detail
+        if step.action:
+            detail = await actions.perform(self, step.action, step.args)
+            if detail.startswith("!"):
+                res.verdict, res.detail = "error", detail[1:]
+            else:
+                res.detail = detail
+        if step.expect:
+            results = await asyncio.gather(*(self._wait_for(c, step.within) for c in step.expect))
+            res.checks += [cr for _, cr in results]
+            bad = [cr for ok, cr in results if not ok]
+            if bad:
+                res.verdict = "fail"
+                res.detail = "; ".join(f"{cr.condition}: {cr.detail}" for cr in bad)
+            else:
+                res.detail = "; ".join(cr.detail for cr in res.checks)
+
+    async def _wait_for(self, cond: Condition, within: float) -> tuple[bool, CheckResult]:
+        """Wait until the condition holds (latched at the first moment it does) or time runs out."""
+        deadline = self.now() + within
+        while True:
+            self._read_files()
+            ok, detail = check(cond, self.obs, self.sup)
+            if ok or self.now() >= deadline:
+                return ok, CheckResult(cond.describe(), "pass" if ok else "fail", detail, round(self.now(), 2), cond.line)
+            if self.now() > self.sc.time_limit:
+                return False, CheckResult(cond.describe(), "fail", detail + " (time limit)", round(self.now(), 2), cond.line)
+            await asyncio.sleep(min(0.05, max(0.01, 0.5 / self.speedup)))
+
+    # ------------------------------------------------------------------ end
+    async def _finish_mission(self) -> None:
+        """After mission over, give the GCS and companions time to exit by themselves."""
+        if not self.mission_over_sent:
+            return
+        names = ["gcs"] + list(self.sc.agents)
+        deadline = self.now() + EXIT_GRACE
+        while any(self.sup.procs[n].running for n in names) and self.now() < deadline:
+            await asyncio.sleep(0.1)
+        for n in names:
+            m = self.sup.procs[n]
+            if m.running and self.sc.invariants.clean_exit:
+                self.obs.violate(self.now(), "clean_exit", f"{n} still running {EXIT_GRACE:g} s after mission over")
+
+    async def _teardown(self, wall0: float) -> None:
+        for t in self._bg:
+            t.cancel()
+        for t in self._bg:
+            try:
+                await t
+            except (asyncio.CancelledError, Exception):
+                pass
+        self._bg.clear()
+        order = list(self.sc.agents) + ["gcs", "stub"]
+        try:
+            await self.sup.stop_all(order, timeout=5.0)
+        except BaseException:
+            self.sup.kill_all_now()
+            raise
+        finally:
+            for c in (self.gcs, self.poller):
+                if c is not None:
+                    try:
+                        await c.close()
+                    except Exception:
+                        pass
+            if self.relay:
+                self.result.stats["relay"] = self.relay.stats()
+                self.relay.close()
+            if self.telemetry:
+                self.result.stats["telemetry_frames"] = self.telemetry.frames
+                self.telemetry.close()
+            if self.lease:
+                self.lease.release()
+        if self.obs is not None:
+            self._read_files()
+            self.obs.close(self.now())
+            # A process the runner stopped must have stopped cleanly.
+            for name, m in self.sup.procs.items():
+                for life in m.lives:
+                    if life.stopped and life.returncode not in CLEAN_STOP and self.sc.invariants.clean_exit:
+                        self.obs.violate(self.now(), "clean_exit", f"{name} did not stop cleanly when asked (code {life.returncode})")
+        self._verdict(wall0)
+        if self.obs is not None:
+            if self.obs.gcs_status:  # the GCS's last word, for post-mortems (drain ratios, reasons)
+                (self.out / "gcs-status-last.json").write_text(json.dumps(self.obs.gcs_status, indent=1, default=str))
+            write_report(self.out, self.result, self.sc, self.obs)
+
+    def _verdict(self, wall0: float) -> None:
+        r = self.result
+        r.wall_seconds = round(time.monotonic() - wall0, 2)
+        r.sim_seconds = round(self.now(), 2)
+        ran = {s.index for s in r.steps}
+        for step in self.sc.steps:
+            if step.index not in ran:
+                r.steps.append(StepResult(step.index, step.line, step.describe(),
+                                          "action" if step.action else ("expect" if step.expect else "wait"),
+                                          verdict="skipped", note=step.note))
+        r.steps.sort(key=lambda s: s.index)
+        if self.obs is not None:
+            r.violations = [vars(v) for v in self.obs.violations]
+        r.processes = [
+            {"name": n, "starts": len(m.lives), "log": str(m.log_path.relative_to(self.out)) if m.log_path.is_relative_to(self.out) else str(m.log_path),
+             "exits": [("killed -9" if l.killed else ("stopped " if l.stopped else "") + str(l.returncode)) for l in m.lives]}
+            for n, m in self.sup.procs.items()
+        ]
+        all_ran = all(s.verdict == "pass" for s in r.steps)
+        r.verdict = "pass" if all_ran and not r.violations and not r.error else "fail"
+
+
+def write_planner(files: commands.RunFiles, sc: Scenario) -> Path:
+    """The planner config every process of the run reads: the scenario's planner_config file
+    itself, or, when the header has `flight:`, that file's data with the override merged
+    (checked when the scenario was loaded) written to the run directory as planner.yaml."""
+    if sc.planner_data is None:
+        return sc.planner_path
+    given = ", ".join(f"{k}: {v}" for k, v in (sc.flight_override or {}).items())
+    files.planner.write_text(
+        f"# Written by acw campaign for this run: {sc.planner_path}\n"
+        f"# with the flight: override of {sc.path} ({given}).\n"
+        + yaml.safe_dump(sc.planner_data, sort_keys=False))
+    return files.planner
+
+
+async def run_scenario(scenario: Scenario, opts: RunOptions) -> RunResult:
+    return await Runner(scenario, opts).run()
