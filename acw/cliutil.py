@@ -8,7 +8,8 @@ from pathlib import Path
 from typing import NoReturn
 
 from acw import paths
-from acw.config import ConfigError, Fleet, PlannerConfig, World, load_fleet, load_planner, load_world
+from acw.config import ConfigError, Fleet, PlannerConfig, load_fleet, load_planner, load_world
+from acw.world import World
 
 
 def add_world_options(p: argparse.ArgumentParser, *, fleet: bool = True, planner: bool = False) -> None:

@@ -1,17 +1,20 @@
 """Configuration: YAML files validated into typed, frozen objects at load time.
 
-Three files describe a run (DESIGN §6): `world.yaml` (origin, pads, stations, tools,
+Three files describe a run (docs/design.md §6): `world.yaml` (origin, pads, stations, tools,
 humans, towers), `fleet.yaml` (the vehicles, their types and ports) and `planner.yaml`
 (energy model, cost weights, protocol timings). Every error names the file, the key and
 the problem, e.g. ``config/world.yaml: humans.human_target_1: expected [x, y, z], got 'a'``.
+
+This module parses and loads; the scene it builds is the domain model of acw.world.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any, Iterable
+from typing import TYPE_CHECKING, Any
 
 import yaml
 
@@ -19,7 +22,11 @@ from acw import paths
 from acw.energy import EnergyModel
 from acw.geometry import GeoOrigin, Vec3
 from acw.separation import Clearance
-from acw.tasks import AcwType, MAX_ID_LEN
+from acw.tasks import MAX_ID_LEN, AcwType
+from acw.world import Tool, Tower, World
+
+if TYPE_CHECKING:
+    from _typeshed import DataclassInstance
 
 
 class ConfigError(ValueError):
@@ -48,7 +55,7 @@ class _Reader:
             raise self.fail(f"expected a mapping, got {type(self.data).__name__}")
         return self.data
 
-    def child(self, name: str, default: Any = ..., *, required: bool = False) -> "_Reader":
+    def child(self, name: str, default: Any = ..., *, required: bool = False) -> _Reader:
         m = self.mapping()
         if name not in m:
             if required or default is ...:
@@ -123,51 +130,6 @@ def _load_yaml(path: str | Path) -> Any:
 # --------------------------------------------------------------------------- world
 
 
-@dataclass(frozen=True)
-class Tool:
-    id: str
-    mass: float  # kg
-    station: str
-
-
-@dataclass(frozen=True)
-class Tower:
-    id: str
-    position: Vec3
-    height: float
-
-
-@dataclass(frozen=True)
-class World:
-    """The static scene of thesis §5 in local ENU metres from `origin`."""
-
-    origin: GeoOrigin
-    bounds_min: Vec3
-    bounds_max: Vec3
-    charging_pads: dict[str, Vec3]
-    parking_stations: dict[str, Vec3]
-    tool_stations: dict[str, Vec3]
-    tools: dict[str, Tool]
-    humans: dict[str, Vec3]
-    towers: dict[str, Tower] = field(default_factory=dict)
-    source: str = "<memory>"
-
-    def in_bounds(self, p: Vec3) -> bool:
-        return all(lo <= c <= hi for c, lo, hi in zip(p, self.bounds_min, self.bounds_max))
-
-    def tool_position(self, tool_id: str) -> Vec3:
-        return self.tool_stations[self.tools[tool_id].station]
-
-    def place(self, name: str) -> Vec3:
-        """Any named place: pad, parking or tool station, human, tower."""
-        for table in (self.charging_pads, self.parking_stations, self.tool_stations, self.humans):
-            if name in table:
-                return table[name]
-        if name in self.towers:
-            return self.towers[name].position
-        raise KeyError(name)
-
-
 def _named_points(r: _Reader) -> dict[str, Vec3]:
     out: dict[str, Vec3] = {}
     for name in r.mapping():
@@ -228,7 +190,7 @@ def load_world(path: str | Path | None = None) -> World:
 
 # --------------------------------------------------------------------------- fleet
 
-# PX4 SITL port conventions (DESIGN §2). Instances 0-9 follow PX4 exactly. PX4 sends every
+# PX4 SITL port conventions (docs/design.md §2). Instances 0-9 follow PX4 exactly. PX4 sends every
 # instance above 9 to API port 14549; acw gives each of those its own port instead, from
 # HIGH_API_PORT_BASE + i, far from the GCS port and from the stub's own bind ranges.
 GCS_PORT = 14550
@@ -384,7 +346,7 @@ class CostWeights:
 
 @dataclass(frozen=True)
 class Timing:
-    """Protocol and controller timings, all in sim seconds (DESIGN §5, §7)."""
+    """Protocol and controller timings, all in sim seconds (docs/design.md §5, §7)."""
 
     beacon_period: float = 1.0
     beacon_timeout: float = 5.0
@@ -395,7 +357,7 @@ class Timing:
 
 @dataclass(frozen=True)
 class Thresholds:
-    """Nearness thresholds of the original code (DESIGN §5)."""
+    """Nearness thresholds of the original code (docs/design.md §5)."""
 
     near_waypoint: float = 2.0
     near_human_extra: float = 1.0
@@ -473,7 +435,7 @@ class PlannerConfig:
 POLICIES = ("thesis", "default")
 
 
-def _dataclass_from(r: _Reader, cls: type, optional: frozenset[str] = frozenset()) -> Any:
+def _dataclass_from(r: _Reader, cls: type[DataclassInstance], optional: frozenset[str] = frozenset()) -> Any:
     """Build a flat dataclass of numbers from a mapping, keeping defaults for absent keys."""
     defaults = cls()
     names = [f for f in cls.__dataclass_fields__]

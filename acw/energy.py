@@ -1,4 +1,4 @@
-"""The battery model shared by planner, companion and stub (thesis §3.2, DESIGN §4).
+"""The battery model shared by planner, companion and stub (thesis §3.2, docs/design.md §4).
 
 Battery levels are fractions of a full battery (0..1). The stub simulates exactly this
 model by default (its SIM_BAT_* parameters start from these numbers), the planner uses it
@@ -12,17 +12,13 @@ Pure: no clocks, no I/O.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, replace
-from typing import TYPE_CHECKING, Iterable, Sequence
 
 from acw.formations import slot_position
 from acw.geometry import Vec3, distance
-from acw.tasks import TaskType  # acw.tasks imports only acw.geometry: no cycle
-
-if TYPE_CHECKING:
-    from acw.config import World
-    from acw.tasks import Assignment
-
+from acw.tasks import Assignment, TaskType
+from acw.world import World
 
 _LEG_MEMO = 1 << 15  # legs memoised per model before the memo starts over
 
@@ -75,7 +71,7 @@ class EnergyModel:
         key = (a, b)
         legs = self._legs  # type: ignore[attr-defined]
         try:
-            hit = legs.get(key)
+            hit: tuple[float, float] | None = legs.get(key)
         except TypeError:
             return self._leg_uncached(a, b)
         if hit is None:
@@ -133,7 +129,7 @@ class EnergyModel:
     def charge_time(self, level: float, target: float) -> float:
         return max(0.0, target - level) / self.charge_per_s
 
-    def scaled(self, factor: float) -> "EnergyModel":
+    def scaled(self, factor: float) -> EnergyModel:
         """The same model with every drain multiplied by `factor` (learned correction)."""
         return replace(
             self,
@@ -164,9 +160,9 @@ def _route(model: EnergyModel, start: Vec3, points: Iterable[Vec3], payload: flo
 
 def estimate(
     model: EnergyModel,
-    entry: "Assignment",
+    entry: Assignment,
     start: Vec3,
-    world: "World",
+    world: World,
     *,
     holding: str = "",
     battery: float = 1.0,
@@ -174,7 +170,7 @@ def estimate(
 ) -> Estimate:
     """Energy and time of one queue entry, starting at `start` holding tool `holding`.
 
-    Follows the companion's trees (DESIGN §5): inspections visit the assigned waypoints
+    Follows the companion's trees (docs/design.md §5): inspections visit the assigned waypoints
     in order with one image each; deliveries drop a foreign tool, pick the tool, fly
     to the human and hand it over; monitoring flies to the slot and holds it for the
     horizon; recharges fly to the pad, land and charge to the target.
@@ -229,7 +225,7 @@ def trip_to_pad(model: EnergyModel, start: Vec3, pad: Vec3, payload_kg: float = 
     return model.flight(start, pad, payload_kg)[0]
 
 
-def nearest_pad(world: "World", start: Vec3, free: Iterable[str] | None = None) -> tuple[str, Vec3] | None:
+def nearest_pad(world: World, start: Vec3, free: Iterable[str] | None = None) -> tuple[str, Vec3] | None:
     """The nearest charging pad among `free` (all pads when None); None if there is none."""
     names = list(world.charging_pads) if free is None else [p for p in free if p in world.charging_pads]
     if not names:
@@ -240,10 +236,10 @@ def nearest_pad(world: "World", start: Vec3, free: Iterable[str] | None = None) 
 
 def queue_levels(
     model: EnergyModel,
-    queue: Sequence["Assignment"],
+    queue: Sequence[Assignment],
     start: Vec3,
     battery: float,
-    world: "World",
+    world: World,
     *,
     holding: str = "",
     humans: dict[str, Vec3] | None = None,
@@ -261,10 +257,10 @@ def queue_levels(
 
 def battery_enough(
     model: EnergyModel,
-    entry: "Assignment | None",
+    entry: Assignment | None,
     start: Vec3,
     battery: float,
-    world: "World",
+    world: World,
     *,
     holding: str = "",
     free_pads: Iterable[str] | None = None,

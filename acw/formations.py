@@ -1,4 +1,4 @@
-"""Monitoring formations (thesis §4.3.3, DESIGN §4): chosen from the number of ACWs.
+"""Monitoring formations (thesis §4.3.3, docs/design.md §4): chosen from the number of ACWs.
 
 Shared by the planner (which picks formation and slot to minimise travel) and the
 companion (which flies to its slot around the human and follows the human).

@@ -8,6 +8,7 @@ and the companion's goto_location agree exactly.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import pymap3d
@@ -19,7 +20,12 @@ def distance(a: Vec3, b: Vec3) -> float:
     return math.dist(a, b)
 
 
-def horizontal_distance(a: Vec3, b: Vec3) -> float:
+def squared_distance(a: Vec3, b: Vec3) -> float:
+    """|a - b|², for comparing distances without the square root."""
+    return (a[0] - b[0]) ** 2 + (a[1] - b[1]) ** 2 + (a[2] - b[2]) ** 2
+
+
+def horizontal_distance(a: Sequence[float], b: Sequence[float]) -> float:
     return math.hypot(a[0] - b[0], a[1] - b[1])
 
 

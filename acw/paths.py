@@ -19,7 +19,7 @@ DEFAULT_PLANNER = CONFIG_DIR / "planner.yaml"
 
 
 def default_key_path() -> Path:
-    """The signing key every acw process reads unless given `--key` (issue 4).
+    """The signing key every acw process reads unless given `--key` (docs/protocol.md).
 
     `$ACW_KEY` overrides it; otherwise `~/.config/acw/signing.key`.
     """

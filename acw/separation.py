@@ -17,8 +17,8 @@ Pure geometry: no sockets, no clocks.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass
-from typing import Iterable
 
 from acw.geometry import Vec3
 

@@ -1,4 +1,4 @@
-"""Sim time under `--speedup K` (DESIGN §7): every process runs K times faster than the wall.
+"""Sim time under `--speedup K` (docs/design.md §7): every process runs K times faster than the wall.
 
 This is an edge module (it reads the monotonic clock); the domain core never calls it.
 """

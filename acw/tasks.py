@@ -10,14 +10,13 @@ scenario files) refuses the same inputs with the same reasons.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from enum import IntEnum, StrEnum
-from typing import TYPE_CHECKING, Any, Mapping
+from typing import Any
 
 from acw.geometry import Vec3
-
-if TYPE_CHECKING:
-    from acw.config import World
+from acw.world import World
 
 # Task, agent, human, tool and pad ids travel as MAVLink char[24] fields (docs/protocol.md).
 MAX_ID_LEN = 24
@@ -29,7 +28,7 @@ class AcwType(StrEnum):
     SAFETY = "safety"
 
     @classmethod
-    def parse(cls, text: str) -> "AcwType":
+    def parse(cls, text: str) -> AcwType:
         """Accept `physical`, `Physical` and the thesis's `PhysicalACW` spellings."""
         key = str(text).strip().lower().removesuffix("acw").removesuffix("-").removesuffix("_")
         aliases = {"inspect": "inspection"}
@@ -51,7 +50,7 @@ class TaskType(StrEnum):
     RECHARGE = "recharge"  # created by the planner only (thesis's future work)
 
     @classmethod
-    def parse(cls, text: str) -> "TaskType":
+    def parse(cls, text: str) -> TaskType:
         key = str(text).strip().lower()
         key = {"delivertool": "deliver", "deliver_tool": "deliver", "i": "inspect", "m": "monitor", "d": "deliver"}.get(key, key)
         try:
@@ -173,7 +172,7 @@ def check_id(value: Any, what: str = "task id") -> str:
 
 
 def task_from_dict(
-    data: Mapping[str, Any], world: "World", *, max_monitor_number: int = 8, allow_recharge: bool = False
+    data: Mapping[str, Any], world: World, *, max_monitor_number: int = 8, allow_recharge: bool = False
 ) -> Task:
     """Parse and validate an operator's task. Raises TaskError with the precise reason."""
     if not isinstance(data, Mapping):
@@ -226,28 +225,31 @@ def _integer(v: Any, name: str) -> int:
     if isinstance(v, bool):
         raise TaskError(f"{name} must be an integer, got {v!r}")
     if isinstance(v, float) and v.is_integer():
-        v = int(v)
-    if not isinstance(v, int):
-        try:
-            v = int(str(v))
-        except ValueError:
-            raise TaskError(f"{name} must be an integer, got {v!r}") from None
-    return v
+        return int(v)
+    if isinstance(v, int):
+        return v
+    try:
+        return int(str(v))
+    except ValueError:
+        raise TaskError(f"{name} must be an integer, got {v!r}") from None
 
 
 def _waypoints(v: Any) -> tuple[Vec3, ...]:
     if not isinstance(v, (list, tuple)):
         raise TaskError(f"waypoints must be a list of [x, y, z], got {type(v).__name__}")
-    out = []
+    out: list[Vec3] = []
     for i, w in enumerate(v):
         if not isinstance(w, (list, tuple)) or len(w) != 3:
             raise TaskError(f"waypoint {i + 1} must be [x, y, z], got {w!r}")
-        out.append(tuple(_number(c, f"waypoint {i + 1} coordinate") for c in w))
-    return tuple(out)  # type: ignore[return-value]
+        x, y, z = (_number(c, f"waypoint {i + 1} coordinate") for c in w)
+        out.append((x, y, z))
+    return tuple(out)
 
 
-def validate_task(task: Task, world: "World", *, max_monitor_number: int = 8) -> None:
-    """Every refusal of issue 3's list, each with its own reason."""
+def validate_task(task: Task, world: World, *, max_monitor_number: int = 8) -> None:
+    """Refuse a task the world or the fleet cannot do (unknown tool or human, waypoint out of
+    bounds, bad distance or number, …), each with its own reason; tests/planner/test_validation.py
+    lists them all."""
     check_id(task.id)
     if task.type is TaskType.INSPECT:
         if not task.waypoints:
@@ -279,7 +281,7 @@ def validate_task(task: Task, world: "World", *, max_monitor_number: int = 8) ->
             raise TaskError(f"recharge target level must be in (0, 1], got {task.target_level:g}")
 
 
-def _check_human(hid: str, world: "World") -> None:
+def _check_human(hid: str, world: World) -> None:
     if hid not in world.humans:
         raise TaskError(f"unknown human {hid!r} (known: {', '.join(sorted(world.humans))})")
 
@@ -314,7 +316,7 @@ class Assignment:
     def type(self) -> TaskType:
         return self.task.type
 
-    def with_task(self, task: Task) -> "Assignment":
+    def with_task(self, task: Task) -> Assignment:
         return replace(self, task=task)
 
     def to_dict(self) -> dict[str, Any]:

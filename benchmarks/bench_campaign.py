@@ -19,7 +19,7 @@ import subprocess
 import sys
 import tempfile
 import time
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
 from acw import paths
@@ -88,7 +88,7 @@ def main() -> int:
     args = ap.parse_args()
     IGNORED.update(args.ignore_invariant)
     work = Path(tempfile.mkdtemp(prefix="acw-bench-campaign-"))
-    started = datetime.now(timezone.utc)
+    started = datetime.now(UTC)
     walls: list[dict] = []
     if not args.skip_walls:
         print("phase2 wall time:", flush=True)

@@ -1,4 +1,4 @@
-"""GCS reaction latency on loopback (issue 6): `python -m benchmarks.bench_gcs`.
+"""GCS reaction latency on loopback: `python -m benchmarks.bench_gcs`.
 
 Measured end to end with a real `acw gcs` process (signed MAVLink, 1x sim time) and
 scripted companions on the real link layer in this process:
@@ -146,7 +146,7 @@ async def run_fleet(n: int, port_offset: int, samples: dict[str, int], tmp: Path
                 mark = gcs.mark()
                 await comps[aid].stop()
                 lost = await gcs.wait_event("agent_lost", lambda e, aid=aid: e["id"] == aid, after=mark, timeout=20)
-                lat = await held_after(gcs, comps, mark, lost["t"])
+                lat = await held_after(gcs, comps, mark, lost["wall"])
                 if lat is not None:
                     out["agent_lost"].append(lat)
                 mark = gcs.mark()

@@ -1,4 +1,4 @@
-"""Link-layer benchmark (issue 4): `python -m benchmarks.bench_link`.
+"""Link-layer benchmark: `python -m benchmarks.bench_link`.
 
 1. Latency of a 10-task queue transfer on loopback, GCS → companion, signed, at 1x sim time
    (the default timings a real run uses): 0 % loss (direct) and 30 % loss each way (through

@@ -1,4 +1,4 @@
-"""Planner benchmark (issue 3): replan time and plan quality.
+"""Planner benchmark: replan time and plan quality.
 
     python -m benchmarks.bench_planner [--quick] [--out docs/bench/planner.md]
 
@@ -24,7 +24,6 @@ from acw import paths
 from acw.config import load_planner, load_world
 from acw.formations import formation_for
 from acw.tasks import AcwType, Assignment, Task, TaskType
-
 from benchmarks.common import command, header, load_average, percentile, write_results
 from benchmarks.exhaustive import solve
 from benchmarks.planner_instances import random_snapshot

@@ -1,4 +1,4 @@
-"""SITL stub benchmark (issue 2): `python -m benchmarks.bench_stub`.
+"""SITL stub benchmark: `python -m benchmarks.bench_stub`.
 
 1. Scale at real time: how many vehicles one stub process keeps at 1x on one core, with
    the default streams on both links (GCS link signed), and the CPU share per vehicle.

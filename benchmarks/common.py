@@ -10,9 +10,9 @@ import math
 import os
 import platform
 import sys
-from datetime import datetime, timezone
+from collections.abc import Sequence
+from datetime import UTC, datetime
 from pathlib import Path
-from typing import Sequence
 
 
 def cpu_model() -> str:
@@ -43,7 +43,7 @@ def machine(load_before: float | None = None) -> str:
 
 
 def utc_date(when: datetime | None = None) -> str:
-    return f"{when or datetime.now(timezone.utc):%Y-%m-%d %H:%M} UTC"
+    return f"{when or datetime.now(UTC):%Y-%m-%d %H:%M} UTC"
 
 
 def percentile(xs: Sequence[float], q: float) -> float:

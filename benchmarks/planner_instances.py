@@ -1,7 +1,7 @@
 """Random planner snapshots for the planner benchmark and tests (seeded, reproducible).
 
 Small instances use the bundled world; large fleets get a world with one charging pad per
-vehicle (DESIGN §4's "one pad per vehicle") laid out on a grid around the bundled pads.
+vehicle (docs/design.md §4's "one pad per vehicle") laid out on a grid around the bundled pads.
 """
 
 from __future__ import annotations
@@ -9,9 +9,9 @@ from __future__ import annotations
 import random
 from dataclasses import replace
 
-from acw.config import PlannerConfig, World
+from acw.config import PlannerConfig
 from acw.tasks import AcwType, Task, TaskType
-
+from acw.world import World
 from gcs.planner import AgentState, Snapshot
 
 TYPES = [AcwType.PHYSICAL, AcwType.INSPECTION, AcwType.SAFETY]

@@ -1,1 +1,1 @@
-"""Scripted SITL test campaigns (issue 7): scenarios, runner, reports, `acw demo`."""
+"""Scripted SITL test campaigns (docs/scenarios.md): scenarios, runner, reports, `acw demo`."""

@@ -151,7 +151,6 @@ THESIS_LINE_MARKERS = ("[/task_planner]", "/agent]", "[ INFO]", "[ WARN]", "[ERR
 
 
 def demo_main(args: argparse.Namespace) -> int:
-    from campaign.commands import has_command
     from campaign.scenario import ScenarioError, load_scenario
 
     try:
@@ -160,12 +159,12 @@ def demo_main(args: argparse.Namespace) -> int:
         print(f"acw demo: {e}", file=sys.stderr)
         return 2
     report = args.report or _default_report("demo")
-    dashboard = not args.headless and sys.stdin.isatty() and sys.stdout.isatty() and has_command("dashboard")
+    dashboard = not args.headless and sys.stdin.isatty() and sys.stdout.isatty()
     return asyncio.run(_demo(sc, args, report, dashboard))
 
 
 async def _demo(sc, args: argparse.Namespace, report: Path, dashboard: bool) -> int:
-    from campaign.runner import RunOptions, Runner
+    from campaign.runner import Runner, RunOptions
 
     _install_sigterm()
     report.mkdir(parents=True, exist_ok=True)
@@ -239,6 +238,6 @@ async def _dashboard(runner) -> None:
             proc.terminate()
             try:
                 await asyncio.wait_for(proc.wait(), 5)
-            except asyncio.TimeoutError:
+            except TimeoutError:
                 proc.kill()
         raise

@@ -1,45 +1,26 @@
 """The command lines a run starts: `acw sitl`, `acw gcs`, `acw agent` with the run's files.
 
-One place that knows the other commands' options. Options a command does not offer (yet)
-are left out rather than failing, by asking the real `acw` parser which ones exist, so a
-campaign keeps working while the commands grow.
+One place that knows the other commands' options. The processes are started as
+`python -m acw_cli …` by name, so the campaign package does not import the dispatcher
+that sits above it.
 """
 
 from __future__ import annotations
 
-import argparse
 import sys
 from dataclasses import dataclass
-from functools import lru_cache
 from pathlib import Path
-
-
-@lru_cache(maxsize=None)
-def known_options(command: str) -> frozenset[str]:
-    """The long options of `acw COMMAND` (empty if the command does not exist)."""
-    from acw_cli import build_parser
-
-    parser = build_parser()
-    for action in parser._actions:
-        if isinstance(action, argparse._SubParsersAction) and command in action.choices:
-            sub = action.choices[command]
-            return frozenset(o for a in sub._actions for o in a.option_strings if o.startswith("--"))
-    return frozenset()
-
-
-def has_command(command: str) -> bool:
-    return bool(known_options(command))
 
 
 def _acw() -> list[str]:
     return [sys.executable, "-m", "acw_cli"]
 
 
-def _opts(command: str, pairs: list[tuple[str, object]]) -> list[str]:
-    have = known_options(command)
+def _opts(pairs: list[tuple[str, object]]) -> list[str]:
+    """Option pairs as argv: None and False leave the option out, True is a bare flag."""
     out: list[str] = []
     for opt, value in pairs:
-        if opt not in have or value is None or value is False:
+        if value is None or value is False:
             continue
         out.append(opt)
         if value is not True:
@@ -99,10 +80,9 @@ def stub_argv(files: RunFiles, world: Path, planner: Path, speedup: float, outs:
         ("--world", world), ("--fleet", files.fleet), ("--planner-config", planner), ("--speedup", speedup),
         ("--journal", files.journal("stub")), ("--key", files.key if key else None), ("--quiet", True),
     ]
-    argv = _acw() + ["sitl"] + _opts("sitl", pairs)
-    if "--out" in known_options("sitl"):
-        for o in outs:
-            argv += ["--out", o]
+    argv = _acw() + ["sitl"] + _opts(pairs)
+    for o in outs:
+        argv += ["--out", o]
     return argv
 
 
@@ -113,7 +93,7 @@ def gcs_argv(files: RunFiles, world: Path, planner: Path, speedup: float, policy
         ("--policy", policy), ("--speedup", speedup), ("--key", files.key), ("--journal", files.journal("gcs")),
         ("--tlog", files.tlog), ("--auto-permit", auto_permit),
     ]
-    return _acw() + ["gcs"] + _opts("gcs", pairs)
+    return _acw() + ["gcs"] + _opts(pairs)
 
 
 def agent_argv(files: RunFiles, agent: str, world: Path, planner: Path, speedup: float, gcs_port: int) -> list[str]:
@@ -123,4 +103,4 @@ def agent_argv(files: RunFiles, agent: str, world: Path, planner: Path, speedup:
         ("--journal", files.journal(agent)), ("--bt-log", files.journals / f"{agent}.bt.log"),
         ("--tlog", files.root / f"{agent}.tlog"),
     ]
-    return _acw() + ["agent"] + _opts("agent", pairs)
+    return _acw() + ["agent"] + _opts(pairs)

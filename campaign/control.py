@@ -10,15 +10,18 @@ so the control traffic never steals PX4's partner lock from the GCS.
 from __future__ import annotations
 
 import asyncio
-import time
+from collections.abc import Callable
 from typing import Any
 
-from pymavlink.dialects.v20 import common as mavlink2
-
 from acw.config import Fleet
+from acw.simctl import ControlError, ParamClient
+from acw.simparams import BATTERY_MODES
 
-# SIM_BAT_MODE values (sitl_stub/params.py): the scenario's names → the stub's numbers.
-BATTERY_MODE = {"static": 0, "pad": 1, "anywhere": 2, "never": 3}
+# SIM_BAT_MODE values: the scenario's names → the stub's numbers (the shared contract).
+BATTERY_MODE = BATTERY_MODES
+# The runner's identity on the stub's GCS links (MAV_COMP_ID_MISSIONPLANNER, its own signing stream).
+RUNNER_COMPID, RUNNER_LINK_ID = 190, 200
+ATTEMPT_WALL = 0.5  # wall seconds to wait for the echo before sending again
 
 
 class GcsControl:
@@ -53,46 +56,29 @@ class GcsControl:
 
 
 class StubControl:
-    """PARAM_SET of SIM_* parameters on each vehicle's GCS link, confirmed by PARAM_VALUE."""
+    """PARAM_SET of SIM_* parameters on each vehicle's GCS link, confirmed by PARAM_VALUE.
 
-    def __init__(self, fleet: Fleet, transport_getter: Any, key: bytes | None = None) -> None:
+    The shared `acw.simctl.ParamClient`, sending from the runner's telemetry socket; the
+    telemetry listener feeds it the PARAM_VALUE echoes (`on_param_value`)."""
+
+    def __init__(self, fleet: Fleet, transport_getter: Callable[[], Any], key: bytes | None = None) -> None:
         self.fleet = fleet
         self.get_transport = transport_getter
-        self.mav = mavlink2.MAVLink(None, srcSystem=255, srcComponent=190)
-        if key is not None:
-            self.mav.signing.secret_key = key
-            self.mav.signing.link_id = 200
-            self.mav.signing.sign_outgoing = True
-            self.mav.signing.timestamp = int((time.time() - 1420070400) * 100000)
-        self.values: dict[tuple[int, str], float] = {}
-        self._changed = asyncio.Event()
+        self.client = ParamClient(key, compid=RUNNER_COMPID, link_id=RUNNER_LINK_ID,
+                                  sender=lambda data, addr: self.get_transport().sendto(data, addr))
 
     def on_param_value(self, sysid: int, name: str, value: float) -> None:
         """Fed by the telemetry listener with every PARAM_VALUE it sees."""
-        self.values[(sysid, name)] = value
-        self._changed.set()
+        self.client.on_param_value(sysid, name, value)
 
     async def set(self, vid: str, name: str, value: float, attempts: int = 6) -> bool:
-        v = self.fleet.by_id(vid)
-        dest = ("127.0.0.1", v.stub_gcs_port)
-        for _ in range(attempts):
-            if self.mav.signing.sign_outgoing:
-                self.mav.signing.timestamp = max(self.mav.signing.timestamp + 1,
-                                                 int((time.time() - 1420070400) * 100000))
-            msg = self.mav.param_set_encode(v.sysid, 1, name.encode(), float(value),
-                                            mavlink2.MAV_PARAM_TYPE_REAL32)
-            self.values.pop((v.sysid, name), None)
-            self.get_transport().sendto(msg.pack(self.mav), dest)
-            deadline = asyncio.get_running_loop().time() + 0.5
-            while asyncio.get_running_loop().time() < deadline:
-                if (v.sysid, name) in self.values:
-                    return True
-                self._changed.clear()
-                try:
-                    await asyncio.wait_for(self._changed.wait(), 0.1)
-                except asyncio.TimeoutError:
-                    pass
-        return False
+        """True once the stub echoed the value; False if it did not answer or refused it."""
+        try:
+            await self.client.set(self.fleet.by_id(vid), name, float(value),
+                                  timeout=attempts * ATTEMPT_WALL, retry=ATTEMPT_WALL)
+        except ControlError:
+            return False
+        return True
 
     async def set_many(self, vids: list[str], name: str, value: float) -> list[str]:
         """Set on several vehicles; returns those that did not confirm."""

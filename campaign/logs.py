@@ -8,8 +8,9 @@ the run; reading new bytes a few times per second costs nothing.
 from __future__ import annotations
 
 import json
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 
 class Tail:

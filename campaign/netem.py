@@ -16,8 +16,8 @@ from __future__ import annotations
 
 import asyncio
 import random
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
 
 @dataclass
@@ -120,7 +120,7 @@ class Relay:
             await self.flows[a].spoke.wait()
         try:
             await asyncio.wait_for(asyncio.gather(*(one(a) for a in agents)), timeout)
-        except asyncio.TimeoutError:
+        except TimeoutError:
             pass
         return [a for a in agents if not self.flows[a].spoke.is_set()]
 

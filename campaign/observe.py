@@ -1,4 +1,6 @@
-"""What the runner knows about a run at any moment, and the checks made against it.
+"""What the runner knows about a run at any moment, and the invariants checked against it.
+
+The conditions of the timeline are evaluated against it in conditions.py.
 
 Three sources, chosen so that every check still works while one process is down:
 - the GCS's own status document (`GcsClient.status()`, the same as `acw status --json`):
@@ -11,17 +13,17 @@ Three sources, chosen so that every check still works while one process is down:
 
 from __future__ import annotations
 
-import fnmatch
 import math
 import re
 from dataclasses import dataclass, field
 from typing import Any
 
-from campaign.scenario import ALL, Condition, Invariants, Scenario
+from acw.geometry import horizontal_distance
+from acw.status import BtStatus, StatusDocument
+from campaign.model import Invariants, Scenario
 from campaign.telemetry import Telemetry
-from acw.geometry import Vec3, horizontal_distance
 
-# Which branch of the tree (DESIGN §5) a node named in a console line belongs to.
+# Which branch of the tree a node named in a console line belongs to.
 NODE_BRANCH = {
     "Recharge": "Recharge", "GoNearChargingPad": "Recharge", "IsBatteryFull": "Recharge",
     "BackToStation": "BackToStation",
@@ -39,14 +41,16 @@ _LINE = re.compile(r"\[(?P<node>[A-Za-z_]+)\]\s*(?P<text>.*)$")
 
 
 @dataclass
-class AgentView:
+class ObservedAgent:
+    """One companion as the runner sees it: the GCS's view, its console and its journal."""
+
     id: str
     connected: bool = False
     battery_enough: bool | None = None
     queue: list[str] = field(default_factory=list)
     branch: str = ""  # from the companion's console
     node: str = ""
-    bt: Any = None
+    bt: BtStatus | None = None  # the companion's last BT status, as the GCS relays it
     lines: list[tuple[float, str]] = field(default_factory=list)
     permission_waiting: str = ""
     current: str = ""  # from the companion's journal: task_started .. task_result
@@ -55,7 +59,9 @@ class AgentView:
 
 
 @dataclass
-class TaskView:
+class ObservedTask:
+    """One task as the GCS's last status document lists it."""
+
     id: str
     type: str = ""
     state: str = ""
@@ -86,8 +92,8 @@ class Observation:
     def __init__(self, scenario: Scenario, telemetry: Telemetry) -> None:
         self.scenario = scenario
         self.telemetry = telemetry
-        self.agents: dict[str, AgentView] = {a: AgentView(a) for a in scenario.agents}
-        self.tasks: dict[str, TaskView] = {}
+        self.agents: dict[str, ObservedAgent] = {a: ObservedAgent(a) for a in scenario.agents}
+        self.tasks: dict[str, ObservedTask] = {}
         self.gcs_up = False
         self.gcs_status: dict[str, Any] = {}
         self.gcs_events: list[dict[str, Any]] = []
@@ -106,23 +112,27 @@ class Observation:
 
     # ------------------------------------------------------------------ updates
     def on_status(self, t: float, st: dict[str, Any], asked: float | None = None) -> None:
-        """A status document received at `t`, asked for at `asked` (default `t`)."""
+        """A status document received at `t`, asked for at `asked` (default `t`).
+
+        Read through the shared schema (acw.status); a document it refuses raises
+        StatusError and changes nothing here."""
+        doc = StatusDocument.from_dict(st)
         self.gcs_up = True
-        self.gcs_status = st
-        for a in st.get("agents", []):
-            v = self.agents.get(a.get("id"))
+        self.gcs_status = st  # as received, for the post-mortem file
+        for a in doc.agents:
+            v = self.agents.get(a.id)
             if v is None:
                 continue
-            v.connected = bool(a.get("connected"))
-            v.battery_enough = a.get("battery_enough")
-            v.queue = list(a.get("queue") or [])
-            v.bt = a.get("bt")
-            v.permission_waiting = a.get("permission_waiting") or ""
+            v.connected = a.connected
+            v.battery_enough = a.battery_enough
+            v.queue = list(a.queue)
+            v.bt = a.bt
+            v.permission_waiting = a.permission_waiting
         seen = set()
-        for d in st.get("tasks", []):
-            tv = self.tasks.setdefault(d["id"], TaskView(d["id"]))
-            tv.type, tv.state = d.get("type", ""), d.get("state", "")
-            tv.agents, tv.reason = list(d.get("agents") or []), d.get("reason") or ""
+        for d in doc.tasks:
+            tv = self.tasks.setdefault(d.id, ObservedTask(d.id))
+            tv.type, tv.state = d.type.value, d.state.value
+            tv.agents, tv.reason = list(d.agents), d.reason
             seen.add(tv.id)
             if tv.state in ("succeeded", "failed", "cancelled"):
                 self.final_seen.add(tv.id)
@@ -321,131 +331,3 @@ class Observation:
     def violate(self, t: float, invariant: str, detail: str) -> None:
         self.violations.append(Violation(round(t, 2), invariant, detail))
         self.events.append((t, "invariant", invariant))
-
-
-# ---------------------------------------------------------------------- conditions
-
-
-def place_points(scenario: Scenario, kind: str) -> list[Vec3]:
-    w = scenario.world
-    if kind == "pad":
-        return list(w.charging_pads.values())
-    if kind == "station":
-        return list(w.parking_stations.values())
-    if kind == "any":
-        return list(w.charging_pads.values()) + list(w.parking_stations.values())
-    return [w.place(kind)]
-
-
-def queue_matches(seen: list[str], want: list[str]) -> bool:
-    """Queues are equal; an expected entry with * ? [ is a pattern (e.g. recharge_*)."""
-    return len(seen) == len(want) and all(fnmatch.fnmatchcase(s, w) for s, w in zip(seen, want))
-
-
-def check(cond: Condition, obs: Observation, procs: Any = None) -> tuple[bool, str]:
-    """Whether the condition holds now, and what was seen (for the report)."""
-    k = cond.kind
-    if k == "all_of":
-        results = [check(c, obs, procs) for c in cond.children]
-        return all(r[0] for r in results), "; ".join(r[1] for r in results if not r[0]) or "all hold"
-    if k == "any_of":
-        results = [check(c, obs, procs) for c in cond.children]
-        return any(r[0] for r in results), "; ".join(r[1] for r in results)
-    subjects = obs.scenario.agents if cond.subject == ALL and k not in ("task_state", "task_assigned") else [cond.subject]
-    if len(subjects) > 1 and k not in ("process_exited", "process_running"):
-        results = [check(Condition(k, s, cond.value, cond.opts, line=cond.line), obs, procs) for s in subjects]
-        bad = [r[1] for r in results if not r[0]]
-        return not bad, "; ".join(bad) or f"all {k} {cond.value!r}"
-    s = cond.subject
-    if k == "queue":
-        seen = {a: obs.agents[a].queue for a in cond.value}
-        ok = obs.gcs_up and all(queue_matches(seen[a], q) for a, q in cond.value.items())
-        return ok, "queues " + ", ".join(f"{a}={q}" for a, q in seen.items()) + ("" if obs.gcs_up else " (GCS down)")
-    if k == "task_state":
-        ids = list(obs.scenario.tasks) if s == ALL else [s]
-        bad = []
-        for tid in ids:
-            tv = obs.tasks.get(tid)
-            state = tv.state if tv else "absent"
-            want = cond.value
-            if want == "final":
-                good = state in ("succeeded", "failed", "cancelled")
-            elif want == "known":
-                good = state not in ("absent", "")
-            else:
-                good = state == want
-            if not good:
-                bad.append(f"{tid} is {state}")
-        return not bad and (obs.gcs_up or cond.value == "absent"), "; ".join(bad) or f"{s} {cond.value}"
-    if k == "task_assigned":
-        tv = obs.tasks.get(s)
-        holders = [a for a, v in obs.agents.items() if s in v.queue]
-        return len(holders) == cond.value, f"{s} held by {holders}"
-    if k in ("executing", "branch", "connected", "battery_enough", "log", "idle", "agent_queue"):
-        v = obs.agents[s]
-        if k == "agent_queue":
-            return obs.gcs_up and queue_matches(v.queue, cond.value), f"{s} queue {v.queue}"
-        if k == "executing":
-            cur = obs.executing(s)
-            return cur == cond.value, f"{s} executing {cur or 'nothing'} (queue {v.queue}, branch {v.branch or '?'})"
-        if k == "branch":
-            return v.branch == cond.value, f"{s} in branch {v.branch or '?'} (last node {v.node or '?'})"
-        if k == "connected":
-            return obs.gcs_up and v.connected == cond.value, f"{s} connected={v.connected}" + ("" if obs.gcs_up else " (GCS down)")
-        if k == "battery_enough":
-            return obs.gcs_up and v.battery_enough == cond.value, f"{s} battery_enough={v.battery_enough}"
-        if k == "idle":
-            idle = not v.queue
-            return idle == cond.value, f"{s} queue {v.queue}"
-        if k == "log":
-            hit = any(cond.value in line for _, line in v.lines)
-            return hit, f"{s} {'logged' if hit else 'has not logged'} {cond.value!r}"
-    if k in ("landed_on", "landed", "in_air", "battery_below", "battery_above", "near", "alive"):
-        st = obs.telemetry.states.get(s)
-        if st is None or st.position is None:
-            return False, f"{s}: no telemetry yet"
-        pos = st.position
-        where = f"({pos[0]:.1f}, {pos[1]:.1f}, {pos[2]:.1f})"
-        if k == "landed_on":
-            tol = cond.opts.get("tolerance", 1.0)
-            near = any(horizontal_distance(pos, p) <= tol for p in place_points(obs.scenario, cond.value))
-            return st.on_ground and near, f"{s} at {where}, {'on ground' if st.on_ground else 'in air'}"
-        if k == "landed":
-            return st.on_ground == cond.value, f"{s} {'on ground' if st.on_ground else 'in air'} at {where}"
-        if k == "in_air":
-            return (not st.on_ground) == cond.value, f"{s} {'on ground' if st.on_ground else 'in air'} at {where}"
-        if k == "alive":
-            return (not st.dead) == cond.value, f"{s} {'dead' if st.dead else 'alive'}"
-        if k == "battery_below":
-            return st.battery is not None and st.battery < cond.value, f"{s} battery {st.battery}"
-        if k == "battery_above":
-            return st.battery is not None and st.battery > cond.value, f"{s} battery {st.battery}"
-        if k == "near":
-            target = obs.scenario.world.place(cond.value) if isinstance(cond.value, str) else tuple(cond.value)
-            tol = cond.opts.get("tolerance", 2.0)
-            d = horizontal_distance(pos, target)
-            return d <= tol, f"{s} at {where}, {d:.1f} m from {cond.value}"
-    if k == "gcs_event":
-        match = cond.opts.get("match") or {}
-        for rec in obs.gcs_events:
-            if rec.get("event") == cond.value and all(str(rec.get(f)) == str(v) for f, v in match.items()):
-                return True, f"GCS logged {cond.value} at {rec.get('sim', '?')} s"
-        return False, f"GCS has not logged {cond.value} {match or ''}".strip()
-    if k == "gcs_log":
-        hit = any(cond.value in line for _, line in obs.gcs_lines)
-        return hit, f"GCS {'logged' if hit else 'has not logged'} {cond.value!r}"
-    if k in ("process_exited", "process_running"):
-        names = (["gcs"] + list(obs.scenario.agents)) if s == ALL else [s]
-        bad = []
-        for n in names:
-            m = procs.procs.get(n) if procs else None
-            if m is None:
-                bad.append(f"{n} never started")
-                continue
-            if k == "process_running":
-                if m.running != cond.value:
-                    bad.append(f"{n} {'running' if m.running else 'not running'}")
-            elif m.running or m.returncode != cond.value:
-                bad.append(f"{n} {'still running' if m.running else f'exited with {m.returncode}'}")
-        return not bad, "; ".join(bad) or f"{s} {k.split('_')[1]} {cond.value}"
-    return False, f"unknown condition {k}"  # pragma: no cover - the loader refuses these

@@ -20,9 +20,10 @@ import os
 import signal
 import sys
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import IO, Sequence
+from typing import IO
 
 
 def _die_with_parent() -> None:  # pragma: no cover - runs in the child before exec
@@ -166,7 +167,7 @@ class Supervisor:
             try:
                 await asyncio.wait_for(asyncio.shield(m.proc.wait()), wait)
                 break
-            except asyncio.TimeoutError:
+            except TimeoutError:
                 continue
         # Whatever the leader spawned dies with it.
         self._signal_group(m, signal.SIGKILL)
@@ -183,7 +184,7 @@ class Supervisor:
         if m._waiter is not None:
             try:
                 await asyncio.wait_for(asyncio.shield(m._waiter), 10.0)
-            except asyncio.TimeoutError:  # pragma: no cover - the kernel always reaps
+            except TimeoutError:  # pragma: no cover - the kernel always reaps
                 pass
 
     async def wait_exit(self, name: str, timeout: float) -> int | None:
@@ -193,7 +194,7 @@ class Supervisor:
             return None
         try:
             await asyncio.wait_for(asyncio.shield(m.proc.wait()), timeout)
-        except asyncio.TimeoutError:
+        except TimeoutError:
             return None
         await self._join(m)
         return m.returncode

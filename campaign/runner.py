@@ -14,24 +14,28 @@ from __future__ import annotations
 import asyncio
 import json
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
 
 import yaml
 
+from acw.config import fleet_to_dict, load_fleet, with_port_offset
+from acw.simclock import SimClock
 from campaign import actions, commands
+from campaign.conditions import check
+from campaign.context import Aborted, RunContext
 from campaign.control import BATTERY_MODE, GcsControl, StubControl
 from campaign.logs import JsonTail, Tail
+from campaign.model import Condition, Scenario, ScenarioStep
 from campaign.netem import Relay
-from campaign.observe import Observation, check
+from campaign.observe import Observation
 from campaign.ports import PortLease, lease
 from campaign.processes import Supervisor
 from campaign.report import CheckResult, RunResult, StepResult, write_report
-from campaign.scenario import Condition, Scenario, Step
 from campaign.telemetry import Telemetry
-from acw.config import fleet_to_dict, load_fleet, with_port_offset
-from acw.simclock import SimClock
+
+__all__ = ["Aborted", "RunOptions", "Runner", "run_scenario", "write_planner"]
 
 # Wall-clock bounds for start-up: how long processes may take to import and bind.
 STARTUP_WALL = 60.0
@@ -51,10 +55,6 @@ class RunOptions:
     progress: Callable[[str], None] | None = print
     status_period: float = 0.2  # wall seconds between GCS status polls
     console: Callable[[str, str], None] | None = None  # (process, line) for live logs (demo)
-
-
-class Aborted(Exception):
-    """The run cannot go on (start-up failed, time limit); the reason is in the report."""
 
 
 class Runner:
@@ -80,7 +80,7 @@ class Runner:
         self.poller: GcsControl | None = None
         self.stub: StubControl | None = None
         self.key: bytes | None = None
-        self.mission_over_sent = False
+        self.context: RunContext | None = None  # what the timeline's actions act on, once started
         self._bg: list[asyncio.Task] = []
         self._tails: list[tuple[str, Tail]] = []
         self._t0_wall = 0.0
@@ -132,9 +132,6 @@ class Runner:
         return self.result
 
     async def _setup(self) -> None:
-        for cmd in ("sitl", "gcs", "agent"):
-            if not commands.has_command(cmd):
-                raise Aborted(f"`acw {cmd}` is not available in this installation")
         self.files.make()
         n = len(self.sc.fleet.vehicles)
         self.lease = lease(n, self.opts.port_offset)
@@ -142,7 +139,7 @@ class Runner:
         self.result.port_offset = off
         self.fleet = with_port_offset(self.sc.fleet, off)
         self.files.fleet.write_text(
-            "# Written by acw campaign for this run (port offset %d).\n" % off
+            f"# Written by acw campaign for this run (port offset {off}).\n"
             + yaml.safe_dump(fleet_to_dict(self.fleet), sort_keys=False))
         # What the processes will read (a vehicle subset is renumbered from instance 0).
         self.fleet = load_fleet(self.files.fleet, self.sc.world)
@@ -198,6 +195,10 @@ class Runner:
         self._t0 = self.clock.now()
         self.obs.shift(self._t0)
         self._t0_wall = time.monotonic()
+        self.context = RunContext(
+            scenario=sc, obs=self.obs, gcs=self.gcs, stub=self.stub, relay=self.relay, processes=self.sup,
+            gcs_port=self.fleet.gcs_port, speedup=self.speedup, now=self.now, say=self.say,
+            refresh=self._read_files, reconnect_gcs=self._reconnect_gcs)
 
     async def _wait_wall(self, pred: Callable[[], bool], timeout: float, what: str) -> None:
         deadline = time.monotonic() + timeout
@@ -212,8 +213,6 @@ class Runner:
         if m and m.lives and not m.running:
             raise Aborted(f"{name} exited with code {m.returncode} during start-up (see {m.log_path})")
 
-    Aborted = Aborted  # for actions.py, without an import cycle
-
     async def wait_gcs_up(self, timeout: float = STARTUP_WALL) -> None:
         deadline = time.monotonic() + timeout
         while True:
@@ -226,8 +225,14 @@ class Runner:
             except Exception:
                 await self.poller.reset()
                 if time.monotonic() > deadline:
-                    raise Aborted(f"the GCS did not answer within {timeout:g} s wall (see {self.files.log('gcs')})")
+                    raise Aborted(f"the GCS did not answer within {timeout:g} s wall (see {self.files.log('gcs')})") from None
                 await asyncio.sleep(0.2)
+
+    async def _reconnect_gcs(self) -> None:
+        """After a GCS restart: reopen both clients and wait until it answers."""
+        await self.gcs.reset()
+        await self.poller.reset()
+        await self.wait_gcs_up()
 
     async def _open_gate(self) -> None:
         silent = await self.relay.wait_spoken(self.sc.agents, STARTUP_WALL)
@@ -331,7 +336,7 @@ class Runner:
         if left > 0:
             await self.clock.sleep(left)
 
-    async def _step(self, step: Step, res: StepResult) -> None:
+    async def _step(self, step: ScenarioStep, res: StepResult) -> None:
         if step.at is not None:
             await self._sleep_until(step.at)
         elif step.after is not None:
@@ -346,7 +351,8 @@ class Runner:
                 return
             res.detail = cr.detail
         if step.action:
-            detail = await actions.perform(self, step.action, step.args)
+            assert self.context is not None, "actions run after start-up"
+            detail = await actions.perform(self.context, step.action, step.args)
             if detail.startswith("!"):
                 res.verdict, res.detail = "error", detail[1:]
             else:
@@ -376,7 +382,7 @@ class Runner:
     # ------------------------------------------------------------------ end
     async def _finish_mission(self) -> None:
         """After mission over, give the GCS and companions time to exit by themselves."""
-        if not self.mission_over_sent:
+        if self.context is None or not self.context.mission_over_sent:
             return
         names = ["gcs"] + list(self.sc.agents)
         deadline = self.now() + EXIT_GRACE
@@ -446,7 +452,8 @@ class Runner:
             r.violations = [vars(v) for v in self.obs.violations]
         r.processes = [
             {"name": n, "starts": len(m.lives), "log": str(m.log_path.relative_to(self.out)) if m.log_path.is_relative_to(self.out) else str(m.log_path),
-             "exits": [("killed -9" if l.killed else ("stopped " if l.stopped else "") + str(l.returncode)) for l in m.lives]}
+             "exits": [("killed -9" if life.killed else ("stopped " if life.stopped else "") + str(life.returncode))
+                       for life in m.lives]}
             for n, m in self.sup.procs.items()
         ]
         all_ran = all(s.verdict == "pass" for s in r.steps)

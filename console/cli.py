@@ -13,6 +13,7 @@ import json
 import math
 import os
 import sys
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -20,6 +21,8 @@ import yaml
 
 from acw.cliutil import host_port, positive_float
 from acw.geometry import Vec3
+from acw.status import StatusDocument
+from acw.tasks import TaskState
 
 EXIT_REJECTED = 1
 EXIT_USAGE = 2
@@ -129,9 +132,9 @@ def _read_wp_file(path: Path) -> list[Vec3]:
     try:
         data = yaml.safe_load(path.read_text())
     except OSError as e:
-        raise SystemExit(_usage(f"cannot read {path}: {e.strerror or e}"))
+        raise SystemExit(_usage(f"cannot read {path}: {e.strerror or e}")) from None
     except yaml.YAMLError as e:
-        raise SystemExit(_usage(f"{path}: invalid YAML: {e}"))
+        raise SystemExit(_usage(f"{path}: invalid YAML: {e}")) from None
     if isinstance(data, dict):
         data = data.get("waypoints")
     if not isinstance(data, list):
@@ -253,24 +256,26 @@ def _status(args: argparse.Namespace) -> int:
     return _run(args, fn)
 
 
-def format_status(st: dict[str, Any]) -> str:
-    g = st.get("gcs", {})
-    lines = [f"GCS: policy {g.get('policy')}, plan v{g.get('plan_version')}"
-             f"{', MISSION OVER' if g.get('mission_over') else ''}", "", "Agents:"]
-    for a in st["agents"]:
-        bat = f"{a['battery'] * 100:5.1f}%" if a.get("battery") is not None else "    ?"
-        link = "connected" if a["connected"] else "offline"
-        enough = "" if a.get("battery_enough") in (True, None) else " (battery not enough)"
-        q = " ".join(a["queue"]) or "-"
-        lines.append(f"  {a['id']:<10} {a['type']:<11} {link:<10} {bat}{enough}  queue: {q}")
+def format_status(st: Mapping[str, Any]) -> str:
+    """The human-readable `acw status` of a status document (acw/status.py)."""
+    doc = StatusDocument.from_dict(st)
+    g = doc.gcs
+    lines = [f"GCS: policy {g.policy}, plan v{g.plan_version}{', MISSION OVER' if g.mission_over else ''}",
+             "", "Agents:"]
+    for a in doc.agents:
+        bat = f"{a.battery * 100:5.1f}%" if a.battery is not None else "    ?"
+        link = "connected" if a.connected else "offline"
+        enough = "" if a.battery_enough in (True, None) else " (battery not enough)"
+        q = " ".join(a.queue) or "-"
+        lines.append(f"  {a.id:<10} {a.type.value:<11} {link:<10} {bat}{enough}  queue: {q}")
     lines += ["", "Tasks:"]
-    live = [t for t in st["tasks"] if t["state"] not in ("succeeded", "failed", "cancelled")]
+    live = [t for t in doc.tasks if not t.state.final]
     for t in live:
-        who = ", ".join(t["agents"]) or "-"
-        extra = f"  ({t['reason']})" if t.get("reason") and t["state"] == "pending" else ""
-        lines.append(f"  {t['id']:<16} {t['type']:<8} {t['state']:<10} {who}{extra}")
+        who = ", ".join(t.agents) or "-"
+        extra = f"  ({t.reason})" if t.reason and t.state is TaskState.PENDING else ""
+        lines.append(f"  {t.id:<16} {t.type.value:<8} {t.state.value:<10} {who}{extra}")
     if not live:
         lines.append("  none")
-    if st.get("permissions"):
-        lines += ["", "Waiting for permission:"] + [f"  {p['agent']}: {p['task']}" for p in st["permissions"]]
+    if doc.permissions:
+        lines += ["", "Waiting for permission:"] + [f"  {p.agent}: {p.task}" for p in doc.permissions]
     return "\n".join(lines)

@@ -20,12 +20,12 @@ import asyncio
 import json
 import os
 import random
+from collections.abc import AsyncIterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, AsyncIterator, Mapping, Sequence
+from typing import Any
 
-from acw.link import codec
-from acw.link.endpoint import GCS_COMPID, GCS_SYSID, TOOL_SYSID, Endpoint, LinkTimings, PeerLost
+from acw.link import GCS_COMPID, GCS_SYSID, TOOL_SYSID, Endpoint, LinkTimings, PeerLost, codec
 from acw.link.transfer import ListTransfers, TransferFailed
 from acw.tasks import IntakeResult, Task, TaskType
 
@@ -81,7 +81,7 @@ class GcsClient:
         self.lists: ListTransfers | None = None
 
     @classmethod
-    def from_args(cls, args: argparse.Namespace) -> "GcsClient":
+    def from_args(cls, args: argparse.Namespace) -> GcsClient:
         """From the operator CLI's --gcs/--key/--insecure/--timeout (and $ACW_GCS)."""
         addr = getattr(args, "gcs", None)
         if addr is None:
@@ -98,7 +98,7 @@ class GcsClient:
                 raise GcsError(str(e)) from None
         return cls(addr[0], addr[1], key=key, timeout=getattr(args, "timeout", 5.0))
 
-    async def __aenter__(self) -> "GcsClient":
+    async def __aenter__(self) -> GcsClient:
         await self.open()
         return self
 
@@ -127,7 +127,7 @@ class GcsClient:
     async def _await(self, fut: asyncio.Future, what: str, sender: asyncio.Task | None = None) -> Reply:
         try:
             msg = await asyncio.wait_for(asyncio.shield(fut), self.timeout)
-        except asyncio.TimeoutError:
+        except TimeoutError:
             raise NoAnswer(f"no answer to {what} from {self.address[0]}:{self.address[1]} within "
                            f"{self.timeout:g} s (is `acw gcs` running there, with the same key?)") from None
         finally:
@@ -237,7 +237,7 @@ class GcsClient:
                                    f"{self.timeout:g} s (is `acw gcs` running there, with the same key?)")
                 try:
                     await asyncio.wait_for(done, min(left, 1.0))
-                except asyncio.TimeoutError:
+                except TimeoutError:
                     continue  # lost parts: ask again
                 return json.loads(codec.join_text(list(parts.values())))
             finally:

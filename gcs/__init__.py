@@ -1,1 +1,1 @@
-"""The ground control station: the planner (pure), the GCS service, the dashboard."""
+"""The ground control station: the planner (pure) and the GCS service around it."""

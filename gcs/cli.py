@@ -1,4 +1,4 @@
-"""`acw gcs`: run the High-Level Planner service on the GCS port (issue 6, docs/gcs.md)."""
+"""`acw gcs`: run the High-Level Planner service on the GCS port (docs/gcs.md)."""
 
 from __future__ import annotations
 

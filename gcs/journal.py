@@ -1,4 +1,4 @@
-"""The GCS's three logs (DESIGN §7): thesis-style console lines, a JSON-lines journal, SQLite.
+"""The GCS's three logs (docs/design.md §7): thesis-style console lines, a JSON-lines journal, SQLite.
 
 Why one place: each event is reported once, by name, and lands in all three, so the
 campaign runner and the dashboard can rely on the journal names documented in docs/gcs.md.
@@ -6,12 +6,12 @@ campaign runner and the dashboard can rely on the journal names documented in do
 
 from __future__ import annotations
 
-import json
 import sys
-import time
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import IO, Any, Callable, Sequence
+from typing import IO, Any
 
+from acw.journal import JournalFile
 from acw.tasks import AcwType, Assignment, Task, TaskType
 
 NODE = "/task_planner"
@@ -57,21 +57,21 @@ def allocation_lines(queues: Sequence[tuple[str, AcwType, Sequence[Assignment]]]
 
 
 class Journal:
-    """JSON-lines file (one object per event) plus the store's events table."""
+    """JSON-lines file (one object per event, acw.journal's stamps: `t` sim, `wall` wall)
+    plus the store's events table."""
 
     def __init__(self, path: str | Path | None, store: Any = None, sim_now: Callable[[], float] | None = None) -> None:
-        self.file = open(path, "a", buffering=1) if path else None
+        self.file = JournalFile(path)
         self.store = store
         self.sim_now = sim_now or (lambda: 0.0)
         self.listeners: list[Callable[[dict[str, Any]], None]] = []
 
     def event(self, name: str, **data: Any) -> dict[str, Any]:
         sim = self.sim_now()
-        rec: dict[str, Any] = {"t": round(time.time(), 6), "sim": round(sim, 3), "event": name, **data}
+        rec = self.file.stamp(sim, {"event": name, **data})
         if self.store is not None:
             rec["seq"] = self.store.append_event(name, data, sim)
-        if self.file:
-            self.file.write(json.dumps(rec, default=_json_default) + "\n")
+        self.file.write(rec)
         for fn in list(self.listeners):
             try:
                 fn(rec)
@@ -80,11 +80,4 @@ class Journal:
         return rec
 
     def close(self) -> None:
-        if self.file:
-            self.file.close()
-
-
-def _json_default(o: Any) -> Any:
-    if isinstance(o, (set, frozenset, tuple)):
-        return list(o)
-    return str(o)
+        self.file.close()

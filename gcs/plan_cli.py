@@ -14,7 +14,6 @@ from pathlib import Path
 from acw import paths
 from acw.cliutil import die
 from acw.config import ConfigError, _load_yaml, load_planner, load_world
-
 from gcs.planner import POLICIES, Plan, Snapshot, plan
 from gcs.planner.snapshot import snapshot_from_dict
 

@@ -7,13 +7,15 @@ and says which agents are new or lost. No sockets, no clocks: callers pass `now`
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from typing import Iterable
+from collections.abc import Iterable
+from dataclasses import dataclass
 
-from acw.config import Fleet, World
+from acw.config import Fleet
 from acw.energy import DrainEstimator, EnergyModel
 from acw.geometry import Vec3, distance
+from acw.status import BtStatus
 from acw.tasks import AcwType, Assignment
+from acw.world import World
 
 UNKNOWN_QUEUE: tuple[Assignment, ...] | None = None  # a new connection: what it holds is unknown
 # Learn the drain over windows of at least 3 % of predicted use: BATTERY_STATUS reports whole
@@ -82,7 +84,7 @@ class Agent:
     queue: tuple[Assignment, ...] | None = UNKNOWN_QUEUE
     queue_version: int = 0  # version of `queue` as sent
     acked_version: int = 0  # last version the companion acknowledged as held whole
-    bt: dict = field(default_factory=dict)  # last BT status (dashboard)
+    bt: BtStatus | None = None  # last BT status (dashboard); None: none received
     session: int | None = None  # random per companion start (beacon): a change = a restart
     current_task: str = ""  # what the companion says it is doing (beacon)
     state: int = 0  # ACW_AGENT_STATE from the beacon

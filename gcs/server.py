@@ -12,20 +12,30 @@ import json
 import logging
 import math
 import random
+from collections.abc import Mapping, Sequence
+from dataclasses import replace
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any
 
-from acw.config import Fleet, PlannerConfig, World
 from acw import px4
+from acw.config import Fleet, PlannerConfig
 from acw.dialect import ID_RANGE, mavlink
 from acw.geometry import Vec3
-from acw.link import codec
-from acw.link.endpoint import (
-    AUTOPILOT_COMPID, COMPANION_COMPID, GCS_COMPID, GCS_SYSID, Endpoint, LinkTimings, PeerLost,
+from acw.link import (
+    AUTOPILOT_COMPID,
+    COMPANION_COMPID,
+    GCS_COMPID,
+    GCS_SYSID,
+    Endpoint,
+    LinkTimings,
+    PeerLost,
+    codec,
 )
 from acw.link.transfer import ListTransfers, Superseded, TransferFailed
 from acw.simclock import SimClock
+from acw.status import BtStatus
 from acw.tasks import Assignment, IntakeResult, Task, TaskType
+from acw.world import World
 from gcs.journal import Journal
 from gcs.registry import Agent
 from gcs.service import Answer, GcsService
@@ -35,7 +45,7 @@ from gcs.traffic import TrafficBoard
 log = logging.getLogger(__name__)
 
 # Fields each task type may carry at the wire level; anything else set is refused
-# ("unknown fields at the wire level", issue 6).
+# (docs/gcs.md, "unknown fields at the wire level").
 _WIRE_FIELDS = {
     TaskType.INSPECT: {"waypoints"},
     TaskType.MONITOR: {"human", "distance", "number"},
@@ -154,7 +164,7 @@ class GcsServer:
         return self.ep.stats.as_dict() if self.ep else {}
 
     def _guarded(self, fn: Any) -> Any:
-        """Decode errors in one message must never stop the GCS (fuzzed frames, issue 6)."""
+        """Decode errors in one message must never stop the GCS (fuzzed frames)."""
 
         def handler(msg: Any) -> None:
             try:
@@ -292,10 +302,10 @@ class GcsServer:
         a = self._agent_of(msg)
         if a is None or self.svc is None:
             return
-        prev = a.bt if a.bt.get("tree_hash") == msg.tree_hash else {}
-        states = codec.unpack_bt_states(msg, list(prev.get("states", [])) or None)
-        self.svc.on_bt_status(a.id, {"tree_hash": msg.tree_hash, "node_count": msg.node_count, "states": states,
-                                     "time": msg.time_usec / 1e6})
+        prev = list(a.bt.states) if a.bt is not None and a.bt.tree_hash == msg.tree_hash else []
+        states = codec.unpack_bt_states(msg, prev or None)
+        self.svc.on_bt_status(a.id, BtStatus(int(msg.tree_hash), int(msg.node_count), tuple(states),
+                                             msg.time_usec / 1e6))
 
     def _on_permission_request(self, msg: Any) -> None:
         a = self._agent_of(msg)
@@ -375,8 +385,7 @@ class GcsServer:
         topic = codec.text(msg, "topic").strip()
         arg = codec.text(msg, "arg").strip()
         if topic in ("status", "agents", "tasks"):
-            doc: Any = self.svc.status()
-            doc["link"] = self.ep.stats.as_dict()
+            doc: Any = replace(self.svc.status_document(), link=self.ep.stats.as_dict()).to_dict()
             if topic != "status":
                 doc = doc[topic]
         elif topic == "events":

@@ -14,19 +14,33 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, Callable, Mapping, Protocol, Sequence
+from typing import Any, Protocol
 
-from acw.config import Fleet, PlannerConfig, World
-from acw.energy import battery_enough as energy_battery_enough, queue_levels
+from acw.config import Fleet, PlannerConfig
+from acw.energy import battery_enough as energy_battery_enough
+from acw.energy import queue_levels
 from acw.geometry import Vec3, horizontal_distance
+from acw.status import AgentStatus, BtStatus, GcsInfo, PermissionWait, PlanSummary, StatusDocument, TaskStatus
 from acw.tasks import (
-    AcwType, Assignment, IntakeResult, Task, TaskError, TaskOutcome, TaskState, TaskType, check_id, task_from_dict,
+    AcwType,
+    Assignment,
+    IntakeResult,
+    Task,
+    TaskError,
+    TaskOutcome,
+    TaskState,
+    TaskType,
+    check_id,
+    task_from_dict,
 )
+from acw.world import World
 from gcs.journal import Journal, allocation_lines, console, describe_task
-from gcs.planning import AgentView, Planner, PlanView, core_planner
+from gcs.planner import AgentState, Plan, Snapshot
+from gcs.planning import Planner, plan_snapshot, timeline_step
 from gcs.registry import Agent, Registry
-from gcs.store import Store
+from gcs.store import Store, StoredTask
 
 
 class Outbox(Protocol):
@@ -81,7 +95,7 @@ class GcsService:
         *,
         fleet: Fleet | None = None,
         policy: str | None = None,
-        planner: Planner = core_planner,
+        planner: Planner = plan_snapshot,
         outbox: Outbox | None = None,
         journal: Journal | None = None,
         now: Callable[[], float] = time.monotonic,
@@ -99,7 +113,7 @@ class GcsService:
         self.auto_permit_after = auto_permit_after if auto_permit_after is not None else config.timing.auto_permit_after
         self.quiet = quiet
         self.plan_version = int(store.get_meta("plan_version", "0") or 0)
-        self.last_plan: PlanView = PlanView({})
+        self.last_plan: Plan | None = None  # the last replan's (None: none yet)
         self.last_plan_time: float | None = None  # sim time of the last replan (timeline origin)
         self.mission_over = store.get_meta("mission_over") == "1"
         self.ended = False
@@ -411,6 +425,19 @@ class GcsService:
             return a.current_task
         return None
 
+    def snapshot(self, agents: Sequence[Agent], live: Sequence[StoredTask]) -> Snapshot:
+        """The planner's input: `agents` in connection order, what is left of each live task."""
+        states = tuple(
+            AgentState(a.id, a.type, self.registry.position(a), self.registry.battery(a), a.battery_enough,
+                       a.queue or (), a.holding, self._drain_ratio(a), self._running(a), self._held_pad(a))
+            for a in agents)
+        return Snapshot(states, tuple(t.remaining() for t in live), self.world, self.config,
+                        dict(self.registry.humans))
+
+    def _drain_ratio(self, a: Agent) -> float:
+        t = self.registry.telemetry.get(a.sysid)
+        return t.drain_ratio if t is not None else 1.0
+
     def _drop_from_queue(self, agent: Agent | None, task_id: str) -> None:
         """The companion removes a succeeded task itself; mirror it so the diff stays true."""
         if agent is not None and agent.queue is not None:
@@ -428,7 +455,7 @@ class GcsService:
         """Agents that do not hold the queue last sent to them (a transfer that failed)."""
         return [a for a in self.registry.connected() if a.queue is not None and a.acked_version != a.queue_version]
 
-    def on_bt_status(self, agent_id: str, status: dict[str, Any]) -> None:
+    def on_bt_status(self, agent_id: str, status: BtStatus) -> None:
         agent = self.registry.agents.get(agent_id)
         if agent is not None:
             agent.bt = status
@@ -579,7 +606,7 @@ class GcsService:
         if first:
             self.on_flush_needed()
 
-    def flush(self) -> PlanView | None:
+    def flush(self) -> Plan | None:
         if not self._replan_reasons:
             return None
         reasons, self._replan_reasons = self._replan_reasons, []
@@ -587,7 +614,7 @@ class GcsService:
             return None
         return self.replan(reasons)
 
-    def replan(self, reasons: Sequence[str] = ("manual",)) -> PlanView | None:
+    def replan(self, reasons: Sequence[str] = ("manual",)) -> Plan | None:
         agents = self.registry.connected()
         live = self.store.tasks()
         if not agents:
@@ -598,12 +625,8 @@ class GcsService:
                 self.store.set_assignment({t.id: (TaskState.PENDING, (), "no agents connected") for t in live})
             return None
         t0 = time.perf_counter()
-        views = [AgentView(a.id, a.type, self.registry.position(a), self.registry.battery(a), a.battery_enough,
-                           a.queue or (), a.holding, self.registry.telemetry[a.sysid].drain_ratio
-                           if a.sysid in self.registry.telemetry else 1.0, self._running(a), self._held_pad(a))
-                 for a in agents]
-        plan = self.planner(views, [t.remaining() for t in live], self.world, self.registry.humans,
-                            self.config, self.policy)
+        plan = self.planner(self.snapshot(agents, live), self.policy)
+        pending = dict(plan.pending)  # task id -> reason
         self.replans += 1
         changed: list[Agent] = []
         for a in agents:
@@ -624,7 +647,7 @@ class GcsService:
             if t.id in holders:
                 states[t.id] = (TaskState.RUNNING if t.id in running else TaskState.ASSIGNED, tuple(holders[t.id]), "")
             else:
-                states[t.id] = (TaskState.PENDING, (), plan.pending.get(t.id, "not allocated"))
+                states[t.id] = (TaskState.PENDING, (), pending.get(t.id, "not allocated"))
         if changed:
             self.plan_version = self.store.next_counter("plan_version")
         queues = {a.id: [e.id for e in a.queue or ()] for a in agents}
@@ -634,12 +657,13 @@ class GcsService:
             self.store.save_plan(self.plan_version, {
                 "queues": {a.id: [e.to_dict() for e in a.queue or ()] for a in agents},
                 "versions": {a.id: a.queue_version for a in agents},
-                "pending": plan.pending, "objective": plan.objective, "timeline": plan.timeline,
+                "pending": pending, "objective": plan.objective,
+                "timeline": [timeline_step(s).to_dict() for s in plan.timeline],
             })
             self.store.set_meta("plan_version", self.plan_version)
             self.journal.event("plan", reasons=list(reasons), version=self.plan_version,
                                changed=[a.id for a in changed], queues=queues,
-                               pending={k: v for k, v in plan.pending.items()}, objective=plan.objective,
+                               pending=dict(pending), objective=plan.objective,
                                ms=round(ms, 3))
         self.last_plan = plan
         self.last_plan_time = self.now()
@@ -654,54 +678,60 @@ class GcsService:
     # -- status --------------------------------------------------------------------------
 
     def status(self) -> dict[str, Any]:
-        """The `acw status --json` document (docs/gcs.md)."""
+        """The `acw status --json` document (docs/gcs.md) as JSON-ready data."""
+        return self.status_document().to_dict()
+
+    def status_document(self) -> StatusDocument:
+        """The status document, typed (acw/status.py); the server adds the link counters."""
         now = self.now()
-        agents_out = []
         connected = {a.id: a for a in self.registry.connected()}
-        ids = list(self.registry.fleet_ids()) + [i for i in connected if i not in set(self.registry.fleet_ids())]
+        fleet_ids = list(self.registry.fleet_ids())
+        ids = fleet_ids + [i for i in connected if i not in set(fleet_ids)]
         types = {v.id: v.type for v in self.fleet.vehicles} if self.fleet else {}
         sysids = {v.id: v.sysid for v in self.fleet.vehicles} if self.fleet else {}
+        agents_out = []
         for aid in ids:
             a = connected.get(aid)
             sysid = a.sysid if a else sysids.get(aid, 0)
             t = self.registry.telemetry.get(sysid)
-            agents_out.append({
-                "id": aid,
-                "type": (a.type if a else types.get(aid, AcwType.SAFETY)).value,
-                "connected": a is not None,
-                "sysid": sysid,
-                "battery": round(t.battery, 4) if t and t.battery is not None else None,
-                "battery_enough": a.battery_enough if a else None,
-                "queue": [e.id for e in (a.queue or ())] if a else [],
-                "queue_version": a.queue_version if a else 0,
-                "held_version": a.acked_version if a else 0,
-                "position": [round(c, 3) for c in t.position] if t and t.position else None,
-                "landed_state": t.landed if t else 0,
-                "armed": t.armed if t else False,
-                "mode": t.mode if t else None,
-                "telemetry_age": round(now - t.last_seen, 3) if t and t.last_seen is not None else None,
-                "holding": a.holding if a else "",
-                "last_beacon_age": round(now - a.last_beacon, 3) if a else None,
-                "drain_ratio": round(t.drain_ratio, 3) if t else 1.0,
-                "permission_waiting": self.permissions.get(aid, ("",))[0] if a else "",
-                "bt": a.bt if a else {},
-            })
-        tasks_out = []
-        for st in self.store.tasks(live_only=False):
-            tasks_out.append({
-                "id": st.id, "type": st.task.type.value, "state": st.state.value, "agents": list(st.agents),
-                "arrival": st.arrival, "reason": st.reason, "params": st.task.to_dict(),
-                "done_waypoints": len(st.done),
-            })
-        return {
-            "gcs": {"policy": self.policy, "plan_version": self.plan_version, "mission_over": self.mission_over,
-                    "time": round(now, 3), "replans": self.replans, "queues_sent": self.sent_queues},
-            "agents": agents_out,
-            "tasks": tasks_out,
-            "pending": [{"id": t["id"], "reason": t["reason"]} for t in tasks_out if t["state"] == "pending"],
-            "humans": {k: list(v) for k, v in self.registry.humans.items()},
-            "permissions": [{"agent": k, "task": v[0]} for k, v in self.permissions.items()],
-            "plan": {"time": self.last_plan_time, "objective": self.last_plan.objective,
-                     "timeline": self.last_plan.timeline,
-                     "pending": self.last_plan.pending},
-        }
+            agents_out.append(AgentStatus(
+                id=aid,
+                type=a.type if a else types.get(aid, AcwType.SAFETY),
+                connected=a is not None,
+                sysid=sysid,
+                battery=round(t.battery, 4) if t and t.battery is not None else None,
+                battery_enough=a.battery_enough if a else None,
+                queue=tuple(e.id for e in (a.queue or ())) if a else (),
+                queue_version=a.queue_version if a else 0,
+                held_version=a.acked_version if a else 0,
+                position=_rounded(t.position) if t and t.position else None,
+                landed_state=t.landed if t else 0,
+                armed=t.armed if t else False,
+                mode=t.mode if t else None,
+                telemetry_age=round(now - t.last_seen, 3) if t and t.last_seen is not None else None,
+                holding=a.holding if a else "",
+                last_beacon_age=round(now - a.last_beacon, 3) if a else None,
+                drain_ratio=round(t.drain_ratio, 3) if t else 1.0,
+                permission_waiting=self.permissions.get(aid, ("",))[0] if a else "",
+                bt=a.bt if a else None,
+            ))
+        tasks_out = tuple(
+            TaskStatus(st.id, st.task.type, st.state, tuple(st.agents), st.arrival, st.reason, st.task.to_dict(),
+                       len(st.done))
+            for st in self.store.tasks(live_only=False))
+        last = self.last_plan
+        return StatusDocument(
+            gcs=GcsInfo(self.policy, self.plan_version, self.mission_over, round(now, 3), self.replans,
+                        self.sent_queues),
+            agents=tuple(agents_out),
+            tasks=tasks_out,
+            humans=dict(self.registry.humans),
+            permissions=tuple(PermissionWait(k, v[0]) for k, v in self.permissions.items()),
+            plan=PlanSummary() if last is None else PlanSummary(
+                self.last_plan_time, last.objective, tuple(timeline_step(s) for s in last.timeline),
+                dict(last.pending)),
+        )
+
+
+def _rounded(p: Vec3) -> Vec3:
+    return (round(p[0], 3), round(p[1], 3), round(p[2], 3))

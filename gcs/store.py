@@ -1,6 +1,6 @@
-"""SQLite persistence of the GCS (DESIGN §7): tasks, the plan, humans and the event journal.
+"""SQLite persistence of the GCS (docs/design.md §7): tasks, the plan, humans and the event journal.
 
-Why: "no task acknowledged to an operator is ever lost" (issue 6). Every intake is
+Why: "no task acknowledged to an operator is ever lost" (docs/gcs.md). Every intake is
 committed here *before* its acknowledgement leaves the GCS; `acw gcs` restarted on the
 same file after a kill -9 resumes with every unfinished task, in arrival order.
 
@@ -13,9 +13,10 @@ from __future__ import annotations
 import json
 import sqlite3
 import time
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any
 
 from acw.geometry import Vec3
 from acw.tasks import IntakeResult, Task, TaskState, TaskType, merge_task
@@ -75,8 +76,8 @@ class StoredTask:
     def remaining(self) -> Task:
         """The task the planner should still plan: inspections without done waypoints.
 
-        The original code overwrote the stored waypoint list at every replan (issue 3's
-        note on Code 5.12); here the operator's task is kept and only a view is derived.
+        The original code overwrote the stored waypoint list at every replan (the cause of
+        the thesis's Code 5.12 showing one inspector); here the operator's task is kept and only a view is derived.
         """
         if self.task.type is not TaskType.INSPECT or not self.done:
             return self.task
@@ -243,7 +244,7 @@ class Store:
         rows = self.db.execute(
             "SELECT seq, wall, sim, name, data FROM events WHERE seq > ? ORDER BY seq LIMIT ?", (since, limit)
         ).fetchall()
-        return [{"seq": r[0], "wall": r[1], "sim": r[2], "event": r[3], **json.loads(r[4])} for r in rows]
+        return [{"seq": r[0], "t": r[2], "wall": r[1], "event": r[3], **json.loads(r[4])} for r in rows]
 
     # -- helpers ---------------------------------------------------------------------
 
@@ -261,10 +262,10 @@ class Store:
             if self.outer:
                 self.db.execute("ROLLBACK" if exc_type else "COMMIT")
 
-    def _tx(self) -> "Store._Tx":
+    def _tx(self) -> Store._Tx:
         return Store._Tx(self.db)
 
-    def transaction(self) -> "Store._Tx":
+    def transaction(self) -> Store._Tx:
         """Group several writes into one commit (one fsync) — e.g. an intake and its event."""
         return Store._Tx(self.db)
 

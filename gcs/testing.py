@@ -17,12 +17,12 @@ import signal
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 from acw.config import Vehicle
-from acw.link import codec
-from acw.link.endpoint import COMPANION_COMPID, GCS_COMPID, GCS_SYSID, Endpoint, LinkTimings
+from acw.link import COMPANION_COMPID, GCS_COMPID, GCS_SYSID, Endpoint, LinkTimings, codec
 from acw.link.transfer import ListTransfers
 from acw.simclock import SimClock
 from acw.tasks import Assignment, TaskOutcome
@@ -54,7 +54,7 @@ class ScriptedCompanion:
         self.ep: Endpoint | None = None
         self.beaconing = True
 
-    async def start(self) -> "ScriptedCompanion":
+    async def start(self) -> ScriptedCompanion:
         self.ep = await Endpoint.client(self.gcs, bind=("127.0.0.1", 0), sysid=self.v.sysid, compid=COMPANION_COMPID,
                                         signing_key=self.key, clock=self.clock, timings=LinkTimings(),
                                         name=f"scripted-{self.v.id}")
@@ -143,7 +143,7 @@ class ScriptedCompanion:
     def ids(self) -> list[str]:
         return [e.id for e in self.queue]
 
-    async def wait_for(self, pred: Callable[["ScriptedCompanion"], bool], timeout: float = 10.0) -> None:
+    async def wait_for(self, pred: Callable[[ScriptedCompanion], bool], timeout: float = 10.0) -> None:
         deadline = time.monotonic() + timeout
         while not pred(self):
             left = deadline - time.monotonic()
@@ -152,7 +152,7 @@ class ScriptedCompanion:
                                      f"received {self.received[-3:]}")
             try:
                 await asyncio.wait_for(self.changed.wait(), min(left, 0.2))
-            except asyncio.TimeoutError:
+            except TimeoutError:
                 pass
 
     async def wait_queue(self, ids: list[str], timeout: float = 10.0) -> None:
@@ -204,7 +204,7 @@ class GcsProcess:
         self.proc: subprocess.Popen | None = None
         self._seen = 0
 
-    def start(self) -> "GcsProcess":
+    def start(self) -> GcsProcess:
         self.out = open(self.tmp / f"gcs-{self.port}.out", "ab")
         self.proc = subprocess.Popen(self.args, stdout=self.out, stderr=subprocess.STDOUT, cwd=ROOT)
         return self

@@ -13,8 +13,8 @@ No sockets, no clocks: callers pass `now` (sim seconds).
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass
-from typing import Iterable
 
 from acw.geometry import Vec3
 from acw.link.codec import TrafficEntry

@@ -1,5 +1,5 @@
 # Task intakes the GCS must drop: one unsigned, one signed with a foreign key (MAVLink 2
-# signing, DESIGN §3). Neither gets an answer or changes anything; the signed operator's
+# signing, docs/design.md §3). Neither gets an answer or changes anything; the signed operator's
 # tasks keep working.
 name: faults_rogue_intake
 description: A rogue unsigned intake and one with a wrong key are ignored.

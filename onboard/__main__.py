@@ -1,7 +1,11 @@
-"""`python -m onboard ...` is `acw agent ...`."""
+"""`python -m onboard ...` is `acw agent ...`, without the dispatcher above every package."""
 
+import argparse
 import sys
 
-from acw_cli import main
+from onboard.cli import register
 
-sys.exit(main(["agent", *sys.argv[1:]]))
+parser = argparse.ArgumentParser(prog="python -m onboard")
+register(parser.add_subparsers(dest="command"))
+args = parser.parse_args(["agent", *sys.argv[1:]])
+sys.exit(int(args.func(args) or 0))

@@ -21,19 +21,21 @@ from typing import Any
 
 from py_trees.common import Status
 
-from acw.config import Fleet, PlannerConfig, Vehicle, World
+from acw.config import Fleet, PlannerConfig, Vehicle
 from acw.energy import nearest_pad
 from acw.simclock import SimClock
 from acw.tasks import AcwType
+from acw.world import World
 from onboard.autopilot import MavsdkAutopilot
 from onboard.bt.loader import default_tree_path, load_tree
 from onboard.bt.nodes import registry
 from onboard.bt.status import StatusTracker
 from onboard.context import AgentContext
 from onboard.emergency import check_battery, check_failsafe, check_planner_beacon
-from onboard.flight import AutopilotPort, FlightError, land_here
+from onboard.flight import land_here
 from onboard.gcs_link import GcsLink
 from onboard.log import AgentLog, TransitionLog
+from onboard.ports import AutopilotPort, FlightError
 
 # However high the speedup, the tree is not ticked faster than this (wall seconds).
 MIN_TICK_WALL = 0.02
@@ -196,7 +198,7 @@ class Agent:
                 return
             try:
                 await asyncio.wait_for(self._stop.wait(), period)
-            except asyncio.TimeoutError:
+            except TimeoutError:
                 pass
 
     async def _land_where_it_is(self) -> None:

@@ -16,11 +16,12 @@ import asyncio
 import math
 import threading
 import time
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
-from typing import Any, Callable
+from typing import Any
 
 from acw.geometry import GeoOrigin, Vec3
-from onboard.flight import FlightError
+from onboard.ports import FlightError
 
 try:  # imported lazily by tests that only use the fake
     from mavsdk import ComponentType, Configuration, LogLevel, log_subscribe
@@ -40,7 +41,7 @@ CLOSE_TIMEOUT = 5.0
 
 
 class MavsdkAutopilot:
-    """Implements onboard.flight.AutopilotPort over MAVSDK."""
+    """Implements onboard.ports.AutopilotPort over MAVSDK."""
 
     def __init__(self, url: str, origin: GeoOrigin, *, on_event: Callable[[str, dict[str, Any]], None] | None = None) -> None:
         self.url = url
@@ -203,7 +204,7 @@ class MavsdkAutopilot:
     def _battery_text(self) -> str:
         return "battery unknown" if self.battery is None else f"battery {self.battery:.0%}"
 
-    def _emit(self, name: str, **fields: Any) -> None:
+    def _emit(self, name: str, /, **fields: Any) -> None:  # positional: a field may be called `name`
         loop = self._loop
         if loop is not None and not loop.is_closed():
             loop.call_soon_threadsafe(self.on_event, name, fields)

@@ -1,4 +1,4 @@
-"""`acw agent`: one onboard companion (Agent Behaviour Manager) per drone (issue 5)."""
+"""`acw agent`: one onboard companion (Agent Behaviour Manager) per drone (docs/companion.md)."""
 
 from __future__ import annotations
 
@@ -6,8 +6,8 @@ import argparse
 import asyncio
 from pathlib import Path
 
-from acw.config import with_port_offset
 from acw.cliutil import add_speedup, add_world_options, die, host_port, load_configs, positive_float
+from acw.config import with_port_offset
 from acw.link.keys import add_signing_options, resolve_signing
 from acw.tasks import AcwType
 

@@ -11,17 +11,17 @@ from __future__ import annotations
 import asyncio
 import math
 from dataclasses import dataclass, field
-from typing import Protocol
 
-from acw.config import PlannerConfig, World
+from acw.config import PlannerConfig
 from acw.energy import nearest_pad
 from acw.formations import slot_position
 from acw.geometry import Vec3, horizontal_distance
 from acw.separation import Traffic
 from acw.simclock import SimClock
 from acw.tasks import AcwType, Assignment, TaskOutcome, TaskType
-from onboard.flight import AutopilotPort
+from acw.world import World
 from onboard.log import AgentLog
+from onboard.ports import AutopilotPort, NullUplink, Uplink
 
 # Horizontal distance of the tool hand-over point from the human (Physical-ACW, §3.1.3).
 HANDOVER_DISTANCE = 1.0
@@ -35,34 +35,6 @@ MAX_FLIGHT_FAILURES = 3
 FLIGHT_RETRY_DELAY = 5.0
 # Relayed traffic older than this (sim seconds) is not trusted: the GCS sends it every second.
 TRAFFIC_STALE = 3.0
-
-
-class Uplink(Protocol):
-    """Messages to the GCS (acknowledged and retried by the link layer)."""
-
-    def task_result(self, task_id: str, queue_version: int, outcome: TaskOutcome, cause: str) -> None: ...
-
-    def battery_enough(self, enough: bool, task_id: str, remaining: float, required: float) -> None: ...
-
-    def permission_request(self, task_id: str, tool: str, human: str) -> None: ...
-
-    def intent(self, goal: Vec3 | None, holding: bool) -> None: ...
-
-
-class NullUplink:
-    """No GCS (unit tests, or before the link is up): messages are only journaled."""
-
-    def task_result(self, task_id: str, queue_version: int, outcome: TaskOutcome, cause: str) -> None:
-        pass
-
-    def battery_enough(self, enough: bool, task_id: str, remaining: float, required: float) -> None:
-        pass
-
-    def permission_request(self, task_id: str, tool: str, human: str) -> None:
-        pass
-
-    def intent(self, goal: Vec3 | None, holding: bool) -> None:
-        pass
 
 
 @dataclass
@@ -193,7 +165,7 @@ class AgentContext:
         return (human[0] + HANDOVER_DISTANCE * dx / norm, human[1] + HANDOVER_DISTANCE * dy / norm, human[2])
 
     def near_human_radius(self) -> float:
-        """IsNearHuman: within the monitoring distance (or hand-over distance) + 1 m (DESIGN §5)."""
+        """IsNearHuman: within the monitoring distance (or hand-over distance) + 1 m (docs/design.md §5)."""
         h = self.head()
         base = h.task.distance if h is not None and h.type is TaskType.MONITOR else HANDOVER_DISTANCE
         return base + self.planner.thresholds.near_human_extra
@@ -208,7 +180,7 @@ class AgentContext:
         return horizontal_distance(pos, self.human_position(h.task.human)) <= self.near_human_radius()
 
     def needs_tool_drop(self) -> bool:
-        """A held tool that the current task does not need goes back first (DESIGN §5)."""
+        """A held tool that the current task does not need goes back first (docs/design.md §5)."""
         if not self.held_tool:
             return False
         h = self.head()

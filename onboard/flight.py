@@ -12,7 +12,7 @@ or descent the vehicle holds where it is, and a vehicle cruising at its own laye
 holding is always safe) also stops mid-leg when another's path comes to cross its own.
 Every set-point is announced to the GCS (ACW_INTENT), which relays them to the others.
 
-Nodes see only `AutopilotPort`, so tests can swap in a kinematic fake. A failed move
+Nodes see only `AutopilotPort` (onboard.ports), so tests can swap in a kinematic fake. A failed move
 raises FlightError, which nodes turn into a BT FAILURE and a report — never a crash.
 """
 
@@ -20,38 +20,16 @@ from __future__ import annotations
 
 import asyncio
 import math
-from typing import TYPE_CHECKING, Callable, Protocol
+from collections.abc import Callable
 
 from acw.geometry import Vec3, distance, horizontal_distance
 from acw.separation import Traffic, first_blocker
-
-if TYPE_CHECKING:
-    from onboard.context import AgentContext
-
-
-class FlightError(RuntimeError):
-    """A flight command was denied, timed out, or the vehicle is lost or in failsafe."""
-
-
-class AutopilotPort(Protocol):
-    position: Vec3 | None  # local ENU metres from the world origin
-    battery: float | None  # 0..1
-    in_air: bool
-    armed: bool
-    connected: bool
-    failsafe: str  # "" unless the vehicle's own failsafe has taken over (critical battery, RTL…)
-
-    async def takeoff(self, altitude: float) -> None: ...
-
-    async def goto(self, target: Vec3) -> None: ...
-
-    async def land(self) -> None: ...
-
-    async def disarm(self) -> None: ...
+from onboard.context import AgentContext
+from onboard.ports import FlightError
 
 
 async def wait_until(
-    ctx: "AgentContext", cond: Callable[[], bool], timeout: float, what: str, poll: float = 0.2
+    ctx: AgentContext, cond: Callable[[], bool], timeout: float, what: str, poll: float = 0.2
 ) -> None:
     """Wait (sim seconds) until cond() holds; FlightError on time-out or failsafe."""
     deadline = ctx.clock.now() + timeout
@@ -66,7 +44,7 @@ async def wait_until(
         await asyncio.sleep(max(0.01, ctx.clock.wall(poll)))
 
 
-async def retry_pause(ctx: "AgentContext") -> None:
+async def retry_pause(ctx: AgentContext) -> None:
     """After a failed flight, wait a little before commanding again (still preemptible)."""
     wait = ctx.flight_retry_at - ctx.clock.now()
     if wait > 0:
@@ -89,25 +67,25 @@ def transit_path(layer: float | None, direct_within: float, a: Vec3 | None, b: V
     return points
 
 
-def announce(ctx: "AgentContext", point: Vec3) -> None:
+def announce(ctx: AgentContext, point: Vec3) -> None:
     """Tell the GCS where this vehicle is going (ACW_INTENT), so the others can keep clear."""
     ctx.setpoint = point
     ctx.uplink.intent(point, ctx.holding)
 
 
-async def command(ctx: "AgentContext", point: Vec3) -> None:
+async def command(ctx: AgentContext, point: Vec3) -> None:
     """Send a set-point and announce it."""
     await ctx.autopilot.goto(point)
     announce(ctx, point)
 
 
 # Vertical moves within this many metres (horizontally) of a pad or parking station are not
-# held: vehicles take off and land there on spots of their own (one pad per vehicle, DESIGN
-# §4), and a hold over a shared spot could only deadlock two vehicles stacked above it.
+# held: vehicles take off and land there on spots of their own (one pad per vehicle,
+# docs/design.md §4), and a hold over a shared spot could only deadlock two vehicles stacked above it.
 PAD_ZONE = 2.0
 
 
-def _at_pad(ctx: "AgentContext", a: Vec3, b: Vec3) -> bool:
+def _at_pad(ctx: AgentContext, a: Vec3, b: Vec3) -> bool:
     spots = list(ctx.world.charging_pads.values()) + list(ctx.world.parking_stations.values())
     return any(horizontal_distance(a, s) <= PAD_ZONE and horizontal_distance(b, s) <= PAD_ZONE for s in spots)
 
@@ -130,7 +108,7 @@ def parts_to_check(pos: Vec3, legs: list[Vec3]) -> list[tuple[Vec3, Vec3]]:
     return parts
 
 
-def blocker(ctx: "AgentContext", legs: list[Vec3]) -> Traffic | None:
+def blocker(ctx: AgentContext, legs: list[Vec3]) -> Traffic | None:
     """The other vehicle whose path comes too close to the rest of this leg, if any."""
     pos, f = ctx.autopilot.position, ctx.planner.flight
     if pos is None or f.max_hold <= 0 or not legs:
@@ -147,7 +125,7 @@ def blocker(ctx: "AgentContext", legs: list[Vec3]) -> Traffic | None:
     return None
 
 
-async def hold_until_clear(ctx: "AgentContext", tag: str, legs: list[Vec3]) -> tuple[float, bool]:
+async def hold_until_clear(ctx: AgentContext, tag: str, legs: list[Vec3]) -> tuple[float, bool]:
     """Hold where the vehicle is while another vehicle's path crosses the rest of the leg.
 
     Returns (sim seconds held, whether it gave up after `max_hold` — two vehicles each in
@@ -187,7 +165,7 @@ def _level(a: Vec3 | None, b: Vec3) -> bool:
     return a is not None and abs(a[2] - b[2]) < LEG_TOLERANCE
 
 
-def travel_timeout(ctx: "AgentContext", a: Vec3 | None, b: Vec3) -> float:
+def travel_timeout(ctx: AgentContext, a: Vec3 | None, b: Vec3) -> float:
     """A generous bound on a flight a → b: twice the model's time (layered legs included,
     acw.energy) plus 30 s."""
     if a is None:
@@ -195,7 +173,7 @@ def travel_timeout(ctx: "AgentContext", a: Vec3 | None, b: Vec3) -> float:
     return 2.0 * ctx.planner.energy.flight_time(a, b) + 30.0
 
 
-async def ensure_airborne(ctx: "AgentContext", tag: str) -> None:
+async def ensure_airborne(ctx: AgentContext, tag: str) -> None:
     """Arm and take off to the take-off altitude if the vehicle is on the ground."""
     ap = ctx.autopilot
     if ap.in_air:
@@ -212,7 +190,7 @@ async def ensure_airborne(ctx: "AgentContext", tag: str) -> None:
 
 
 async def fly_to(
-    ctx: "AgentContext",
+    ctx: AgentContext,
     tag: str,
     target: Callable[[], Vec3] | Vec3,
     tolerance: float,
@@ -280,7 +258,7 @@ async def fly_to(
         await asyncio.sleep(max(0.01, ctx.clock.wall(0.2)))
 
 
-async def land_here(ctx: "AgentContext", tag: str) -> None:
+async def land_here(ctx: AgentContext, tag: str) -> None:
     """Land where the vehicle is and disarm (the stub charges only landed and disarmed)."""
     ap = ctx.autopilot
     if ap.in_air:

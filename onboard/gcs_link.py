@@ -1,4 +1,4 @@
-"""The companion's side of the GCS ↔ companion protocol (DESIGN §3, docs/protocol.md).
+"""The companion's side of the GCS ↔ companion protocol (docs/design.md §3, docs/protocol.md).
 
 A client endpoint (acw.link) to the GCS port, sysid = the vehicle's sysid, compid 191.
 Inbound callbacks only write the blackboard (thesis §4.3.1); outbound messages are the
@@ -10,11 +10,11 @@ from __future__ import annotations
 
 import asyncio
 import random
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 from acw.dialect import mavlink
-from acw.link import COMPANION_COMPID, GCS_COMPID, GCS_SYSID, Endpoint, LinkTimings, ListTransfers, PeerLost
-from acw.link import codec
+from acw.link import COMPANION_COMPID, GCS_COMPID, GCS_SYSID, Endpoint, LinkTimings, ListTransfers, PeerLost, codec
 from acw.link.transfer import QUEUE
 from acw.simclock import SimClock
 from acw.tasks import TaskOutcome
@@ -33,7 +33,7 @@ AGENT_STATES = {
 
 
 class GcsLink:
-    """Implements onboard.context.Uplink over the acw link layer."""
+    """Implements onboard.ports.Uplink over the acw link layer."""
 
     def __init__(self, ctx: AgentContext, gcs: tuple[str, int], sysid: int, key: bytes | None, clock: SimClock,
                  *, tlog: str | None = None) -> None:

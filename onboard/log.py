@@ -1,4 +1,4 @@
-"""The companion's three logs (DESIGN §7): thesis-style console lines, a JSON-lines event
+"""The companion's three logs (docs/design.md §7): thesis-style console lines, a JSON-lines event
 journal, and the BT transition log.
 
 Console lines follow the thesis's ROS output (Codes 5.1-5.9) so a run reads like the thesis:
@@ -7,11 +7,12 @@ Console lines follow the thesis's ROS output (Codes 5.1-5.9) so a run reads like
 
 from __future__ import annotations
 
-import json
 import sys
-import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable, TextIO
+from typing import Any, TextIO
+
+from acw.journal import JournalFile
 
 
 class AgentLog:
@@ -26,10 +27,7 @@ class AgentLog:
         self.agent_id = agent_id
         self.now = now
         self.stream = stream if stream is not None else sys.stdout
-        self._journal: TextIO | None = None
-        if journal is not None:
-            journal.parent.mkdir(parents=True, exist_ok=True)
-            self._journal = open(journal, "a", buffering=1)
+        self._journal = JournalFile(journal)
         self.lines: list[str] = []  # every console line, for tests and the final report
         self.listeners: list[Callable[[str, dict[str, Any]], None]] = []
 
@@ -56,22 +54,14 @@ class AgentLog:
 
     # -- journal -------------------------------------------------------------------
 
-    def event(self, name: str, **fields: Any) -> None:
-        """One JSON line: sim time, wall time, agent, event name and its fields."""
-        record = {"t": round(self.now(), 3), "wall": round(time.time(), 3), "agent": self.agent_id, "event": name}
-        record.update(fields)
-        if self._journal is not None:
-            try:
-                self._journal.write(json.dumps(record, default=str) + "\n")
-            except ValueError:
-                pass
+    def event(self, name: str, /, **fields: Any) -> None:
+        """One JSON line (acw.journal): sim time, wall time, agent, event name and its fields."""
+        record = self._journal.append(self.now(), {"agent": self.agent_id, "event": name, **fields})
         for fn in list(self.listeners):
             fn(name, record)
 
     def close(self) -> None:
-        if self._journal is not None:
-            self._journal.close()
-            self._journal = None
+        self._journal.close()
 
 
 class TransitionLog:

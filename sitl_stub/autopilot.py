@@ -1,6 +1,6 @@
 """The MAVLink side of one simulated vehicle: its two links, streams, and message handlers.
 
-DESIGN §2: sysid i+1, autopilot compid 1; the GCS link (signed) and the API/offboard link
+docs/design.md §2: sysid i+1, autopilot compid 1; the GCS link (signed) and the API/offboard link
 (unsigned, where MAVSDK connects). Commands, parameters and offboard setpoints from
 either link act on the same SimVehicle.
 """
@@ -10,13 +10,14 @@ from __future__ import annotations
 import logging
 import math
 import struct
-from typing import Callable
+from collections.abc import Callable
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from acw.config import World
 from acw.geometry import GeoOrigin
-from sitl_stub import commands, telemetry as tm
+from acw.world import World
+from sitl_stub import commands
+from sitl_stub import telemetry as tm
 from sitl_stub.link import Addr, Link, LinkFault
 from sitl_stub.params import ParamError
 from sitl_stub.streams import Streams
@@ -262,8 +263,8 @@ class Autopilot:
         v = self.vehicle
         tmask = msg.type_mask
         frame = msg.coordinate_frame
-        pos = [None, None, None]
-        vel = [None, None, None]
+        pos: list[float | None] = [None, None, None]
+        vel: list[float | None] = [None, None, None]
         # NED → ENU; body frames rotate by the current yaw; offset frames add the position.
         n, e, d = msg.x, msg.y, msg.z
         vn, ve, vd = msg.vx, msg.vy, msg.vz
@@ -282,7 +283,7 @@ class Autopilot:
         for i, bit in enumerate((16, 8, 32)):
             if not tmask & bit and math.isfinite(venu[i]):
                 vel[i] = venu[i]
-        v.offboard_setpoint(Setpoint(tuple(pos), tuple(vel), self.now()))
+        v.offboard_setpoint(Setpoint((pos[0], pos[1], pos[2]), (vel[0], vel[1], vel[2]), self.now()))
 
     def _global_setpoint(self, msg, link, addr, _control) -> None:
         if not self._for_me(msg.target_system, msg.target_component):
@@ -292,8 +293,8 @@ class Autopilot:
         frame = msg.coordinate_frame
         if frame not in commands.AMSL_FRAMES | commands.RELATIVE_FRAMES:
             return
-        pos = [None, None, None]
-        vel = [None, None, None]
+        pos: list[float | None] = [None, None, None]
+        vel: list[float | None] = [None, None, None]
         alt = msg.alt
         if frame in commands.RELATIVE_FRAMES:
             alt = self.origin.to_geodetic(v.home)[2] + alt
@@ -306,7 +307,7 @@ class Autopilot:
         for i, (bit, val) in enumerate(((16, msg.vy), (8, msg.vx), (32, -msg.vz))):
             if not tmask & bit and math.isfinite(val):
                 vel[i] = val
-        v.offboard_setpoint(Setpoint(tuple(pos), tuple(vel), self.now()))
+        v.offboard_setpoint(Setpoint((pos[0], pos[1], pos[2]), (vel[0], vel[1], vel[2]), self.now()))
 
     # misc ------------------------------------------------------------------
 

@@ -171,11 +171,11 @@ def _banner(stub, fleet: Fleet, signed: bool) -> None:
 
 
 def run_ctl(args: argparse.Namespace) -> int:
-    from sitl_stub.control import ControlError, ParamClient
-    from sitl_stub.params import Params
+    from acw.simctl import ControlError, ParamClient
+    from acw.simparams import ParamTable
 
     if args.list:
-        p = Params()
+        p = ParamTable()
         for name in p.names():
             s = p.spec(name)
             print(f"{name:<17}{s.default:>10g}  [{s.lo:g}..{s.hi:g}]  {s.doc}")

@@ -1,4 +1,4 @@
-"""COMMAND_LONG / COMMAND_INT → the vehicle, with PX4's results (DESIGN §2).
+"""COMMAND_LONG / COMMAND_INT → the vehicle, with PX4's results (docs/design.md §2).
 
 Every command addressed to the autopilot gets exactly one COMMAND_ACK (sent by the
 caller); the handlers are idempotent because MAVSDK resends a command it saw no ACK for.
@@ -10,17 +10,15 @@ from __future__ import annotations
 
 import logging
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Callable
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from sitl_stub.command_target import CommandTarget
+from sitl_stub.link import Addr, Link
 from sitl_stub.px4 import FORCE_MAGIC, Mode
 from sitl_stub.vehicle import ACCEPTED, DENIED, FAILED
-
-if TYPE_CHECKING:
-    from sitl_stub.autopilot import Autopilot
-    from sitl_stub.link import Addr, Link
 
 log = logging.getLogger("acw.sitl")
 M = mavlink
@@ -54,7 +52,7 @@ def _finite(x: float) -> bool:
     return isinstance(x, (int, float)) and math.isfinite(x)
 
 
-def execute(ap: "Autopilot", c: Command, link: "Link", addr: "Addr") -> int:
+def execute(ap: CommandTarget, c: Command, link: Link, addr: Addr) -> int:
     """Run one command; returns its MAV_RESULT (never raises)."""
     fn = HANDLERS.get(c.command)
     if fn is None:
@@ -66,7 +64,7 @@ def execute(ap: "Autopilot", c: Command, link: "Link", addr: "Addr") -> int:
         return FAILED
 
 
-def _arm_disarm(ap, c, link, addr) -> int:
+def _arm_disarm(ap: CommandTarget, c: Command, link: Link, addr: Addr) -> int:
     v, now = ap.vehicle, ap.now()
     force = _finite(c.p[1]) and int(c.p[1]) == FORCE_MAGIC
     if c.p[0] == 1.0:
@@ -76,7 +74,7 @@ def _arm_disarm(ap, c, link, addr) -> int:
     return DENIED
 
 
-def _takeoff(ap, c, link, addr) -> int:
+def _takeoff(ap: CommandTarget, c: Command, link: Link, addr: Addr) -> int:
     v = ap.vehicle
     alt = c.p[6]
     rel = None
@@ -90,19 +88,19 @@ def _takeoff(ap, c, link, addr) -> int:
     return v.takeoff(rel)
 
 
-def _land(ap, c, link, addr) -> int:
+def _land(ap: CommandTarget, c: Command, link: Link, addr: Addr) -> int:
     return ap.vehicle.land()
 
 
-def _rtl(ap, c, link, addr) -> int:
+def _rtl(ap: CommandTarget, c: Command, link: Link, addr: Addr) -> int:
     return ap.vehicle.rtl()
 
 
-def _loiter(ap, c, link, addr) -> int:
+def _loiter(ap: CommandTarget, c: Command, link: Link, addr: Addr) -> int:
     return ap.vehicle.hold()
 
 
-def _reposition(ap, c, link, addr) -> int:
+def _reposition(ap: CommandTarget, c: Command, link: Link, addr: Addr) -> int:
     v = ap.vehicle
     if c.is_int and c.frame not in AMSL_FRAMES | RELATIVE_FRAMES:
         return UNSUPPORTED
@@ -122,7 +120,7 @@ def _reposition(ap, c, link, addr) -> int:
     return v.reposition(target, speed)
 
 
-def _set_mode(ap, c, link, addr) -> int:
+def _set_mode(ap: CommandTarget, c: Command, link: Link, addr: Addr) -> int:
     base, main, sub = c.p[0], c.p[1], c.p[2]
     if not (_finite(base) and int(base) & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED and _finite(main)):
         return UNSUPPORTED
@@ -133,14 +131,14 @@ def _set_mode(ap, c, link, addr) -> int:
     return ap.vehicle.set_mode(mode, ap.now())
 
 
-def _change_speed(ap, c, link, addr) -> int:
+def _change_speed(ap: CommandTarget, c: Command, link: Link, addr: Addr) -> int:
     speed = c.p[1]
     if not _finite(speed):
         return DENIED
     return ap.vehicle.change_speed(speed)
 
 
-def _set_home(ap, c, link, addr) -> int:
+def _set_home(ap: CommandTarget, c: Command, link: Link, addr: Addr) -> int:
     v = ap.vehicle
     if c.p[0] == 1.0:
         return v.set_home()
@@ -150,14 +148,14 @@ def _set_home(ap, c, link, addr) -> int:
     return v.set_home(ap.origin.to_enu(lat, lon, alt))
 
 
-def _set_message_interval(ap, c, link, addr) -> int:
+def _set_message_interval(ap: CommandTarget, c: Command, link: Link, addr: Addr) -> int:
     if not (_finite(c.p[0]) and _finite(c.p[1])):
         return DENIED
     ok = ap.streams[link.name].set_interval(int(c.p[0]), c.p[1], ap.now())
     return ACCEPTED if ok else UNSUPPORTED
 
 
-def _get_message_interval(ap, c, link, addr) -> int:
+def _get_message_interval(ap: CommandTarget, c: Command, link: Link, addr: Addr) -> int:
     if not _finite(c.p[0]):
         return DENIED
     mid = int(c.p[0])
@@ -165,13 +163,13 @@ def _get_message_interval(ap, c, link, addr) -> int:
     return ACCEPTED
 
 
-def _request_message(ap, c, link, addr) -> int:
+def _request_message(ap: CommandTarget, c: Command, link: Link, addr: Addr) -> int:
     if not _finite(c.p[0]):
         return DENIED
     return ACCEPTED if ap.send_now(int(c.p[0]), link, addr) else UNSUPPORTED
 
 
-def _request_capabilities(ap, c, link, addr) -> int:
+def _request_capabilities(ap: CommandTarget, c: Command, link: Link, addr: Addr) -> int:
     ap.send_now(M.MAVLINK_MSG_ID_AUTOPILOT_VERSION, link, addr)
     return ACCEPTED
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Iterable
+from collections.abc import Iterable
 
 from sitl_stub.vehicle import IN_AIR, LANDING, ON_GROUND, TAKING_OFF, SimVehicle
 

@@ -30,8 +30,9 @@ async def _rounds(stub: Stub, v: SimVehicle, k: int) -> None:
         for dx, dy in ((side, 0), (side, side), (0, side), (0, 0)):
             if v.reposition((x0 + dx, y0 + dy, height), None) != 0:
                 break
-            await stub.wait_until(lambda: v.mode is not Mode.HOLD or v.dead or
-                                  abs(v.pos[0] - x0 - dx) + abs(v.pos[1] - y0 - dy) < 0.05, timeout=None)
+            # The lambda is awaited within this iteration, so the loop variables are current.
+            await stub.wait_until(lambda: v.mode is not Mode.HOLD or v.dead or  # noqa: B023
+                                  abs(v.pos[0] - x0 - dx) + abs(v.pos[1] - y0 - dy) < 0.05, timeout=None)  # noqa: B023
         v.rtl()
         await stub.wait_until(lambda: not v.armed, timeout=None)
         await stub.run_for(5.0)

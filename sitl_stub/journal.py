@@ -1,4 +1,4 @@
-"""The stub's JSON-lines event journal (DESIGN §7): one object per line, flushed at once.
+"""The stub's JSON-lines event journal (docs/design.md §7): acw.journal's records, `proc: "sitl"`.
 
 Also mirrors each event to the console log in the readable style of the thesis's
 feedback messages, e.g. ``[uav_3] battery dead at (10.0, 10.0, 4.2)``.
@@ -6,11 +6,11 @@ feedback messages, e.g. ``[uav_3] battery dead at (10.0, 10.0, 4.2)``.
 
 from __future__ import annotations
 
-import json
 import logging
-import time
 from pathlib import Path
-from typing import Any, TextIO
+from typing import Any
+
+from acw.journal import JournalFile
 
 log = logging.getLogger("acw.sitl")
 
@@ -20,28 +20,21 @@ _QUIET = {"param", "partner"}  # journaled, but only debug on the console
 class Journal:
     def __init__(self, path: Path | None) -> None:
         self.path = path
-        self._f: TextIO | None = None
-        if path is not None:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            self._f = path.open("a", encoding="utf-8")
+        self._file = JournalFile(path)
         self.events: list[dict[str, Any]] = []  # kept in memory too (tests, status)
 
     def write(self, sim_time: float, event: dict[str, Any]) -> None:
-        rec = {"t": round(sim_time, 3), "wall": round(time.time(), 3), "proc": "sitl", **event}
+        rec = self._file.stamp(sim_time, {"proc": "sitl", **event})
         self.events.append(rec)
         if len(self.events) > 10000:
             del self.events[:5000]
-        if self._f is not None:
-            self._f.write(json.dumps(rec, default=str) + "\n")
-            self._f.flush()
+        self._file.write(rec)
         level = logging.DEBUG if event.get("event") in _QUIET else logging.INFO
         if log.isEnabledFor(level):
             log.log(level, "%s", readable(rec))
 
     def close(self) -> None:
-        if self._f is not None:
-            self._f.close()
-            self._f = None
+        self._file.close()
 
 
 def readable(rec: dict[str, Any]) -> str:

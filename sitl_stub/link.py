@@ -1,7 +1,7 @@
 """One UDP link of one vehicle: PX4's partner locking, signing, and fault injection.
 
 PX4 SITL sends to a fixed address until the first datagram arrives from a peer, then
-replies go to that peer (DESIGN §2). The stub locks only on a datagram that carried a
+replies go to that peer (docs/design.md §2). The stub locks only on a datagram that carried a
 valid frame (signed, on a signed link) other than SIM_* parameter traffic, so noise from
 another port or a passing `acw sitl-ctl` cannot take the link.
 Faults (SIM_LINK_CUT, SIM_PKT_LOSS, SIM_LATENCY_MS) act on whole datagrams, both ways.
@@ -15,8 +15,8 @@ import asyncio
 import logging
 import random
 import socket
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
 from pymavlink.dialects.v20 import common as mavlink
 

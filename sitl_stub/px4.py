@@ -1,4 +1,4 @@
-"""PX4 conventions the stub imitates (DESIGN §2): the modes it flies, sensor bits, versions.
+"""PX4 conventions the stub imitates (docs/design.md §2): the modes it flies, sensor bits, versions.
 
 The custom_mode encoding (main << 16 | sub << 24) and PX4's mode numbers are in acw.px4,
 shared with the GCS, which names the modes vehicles report.
@@ -28,7 +28,7 @@ class Mode(Enum):
         return px4.encode(*self.value)
 
     @classmethod
-    def from_main_sub(cls, main: int, sub: int) -> "Mode | None":
+    def from_main_sub(cls, main: int, sub: int) -> Mode | None:
         """The stub's mode for a DO_SET_MODE request, or None if it does not fly it."""
         if main == MAIN_OFFBOARD:
             return cls.OFFBOARD

@@ -1,4 +1,4 @@
-"""The stub process: N PX4-style vehicles in one asyncio loop (DESIGN §1, §2, §7).
+"""The stub process: N PX4-style vehicles in one asyncio loop (docs/design.md §1, §2, §7).
 
 A fixed-step loop advances every vehicle by DT sim seconds and sends the streams that
 are due, keeping sim time at K × wall time (`--speedup K`, acw.simclock). When the CPU
@@ -17,13 +17,14 @@ import asyncio
 import logging
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Callable
 
-from acw.config import Fleet, Vehicle, World, synthetic_fleet
+from acw.config import Fleet, Vehicle, synthetic_fleet
 from acw.energy import EnergyModel
 from acw.simclock import SimClock
+from acw.world import World
 from sitl_stub.autopilot import Autopilot
 from sitl_stub.console import table
 from sitl_stub.journal import Journal
@@ -100,7 +101,7 @@ class Stub:
 
     # ------------------------------------------------------------------ lifecycle
 
-    async def start(self) -> "Stub":
+    async def start(self) -> Stub:
         cfg = self.cfg
         gcs = (cfg.fleet.gcs_host, cfg.fleet.gcs_port)
         try:
@@ -148,7 +149,7 @@ class Stub:
             for link in ap.links.values():
                 link.close()
 
-    async def __aenter__(self) -> "Stub":
+    async def __aenter__(self) -> Stub:
         return await self.start()
 
     async def __aexit__(self, *exc) -> None:

@@ -1,4 +1,4 @@
-"""Per-link message intervals, in sim seconds (DESIGN §2 streams, §7 sim time).
+"""Per-link message intervals, in sim seconds (docs/design.md §2 streams, §7 sim time).
 
 Each link has its own table so SET_MESSAGE_INTERVAL from MAVSDK on the API link does
 not change what the GCS gets, as with PX4's per-instance streams.

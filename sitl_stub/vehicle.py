@@ -1,6 +1,6 @@
 """One simulated PX4 vehicle: flight modes, landed states, battery and failsafes.
 
-Pure state machine (DESIGN §2): commands return a MAV_RESULT, `step(dt, now)` advances
+Pure state machine (docs/design.md §2): commands return a MAV_RESULT, `step(dt, now)` advances
 sim time, and what happened is queued in `events` (for the journal) and `texts` (for
 STATUSTEXT). Positions are local ENU metres from the world origin; the ground is z = 0.
 """
@@ -13,9 +13,9 @@ from typing import Any
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from acw.config import World
 from acw.energy import EnergyModel
 from acw.geometry import Vec3, horizontal_distance
+from acw.world import World
 from sitl_stub import kinematics
 from sitl_stub.battery import step_battery
 from sitl_stub.params import BAT_MODE_NAMES, Params
@@ -73,7 +73,7 @@ class SimVehicle:
     stepped_at: float = 0.0  # sim time of the last step (the server steps idle vehicles less often)
     events: list[dict[str, Any]] = field(default_factory=list, repr=False)
     texts: list[tuple[int, str]] = field(default_factory=list, repr=False)
-    geo_cache: dict = field(default_factory=dict, repr=False)  # telemetry's geodetic positions
+    geo_cache: dict[tuple[float, ...], tuple[float, float, float]] = field(default_factory=dict, repr=False)  # telemetry's geodetic positions
     _rtl_phase: str = ""
     _landed_at: float | None = None
     _armed_at: float | None = None
@@ -85,7 +85,7 @@ class SimVehicle:
     def __post_init__(self) -> None:
         self.params = Params(self.energy)
         self.pos = list(self.start)
-        self.home = tuple(self.start)
+        self.home = (self.start[0], self.start[1], self.start[2])
         self.level = self.params["SIM_BAT_LEVEL"]
 
     # ------------------------------------------------------------------ queries
@@ -215,7 +215,7 @@ class SimVehicle:
         if self.dead or not self.armed or not self.in_air:
             return DENIED
         base = self.target if (self.mode is Mode.HOLD and self.target) else self.pos
-        t = [base[i] if target[i] is None else float(target[i]) for i in range(3)]
+        t = [b if c is None else float(c) for b, c in zip(base, target)]
         t[2] = max(0.5, t[2])  # never a reposition into the ground
         if not all(math.isfinite(c) for c in t):
             return DENIED

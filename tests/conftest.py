@@ -3,13 +3,14 @@ test modules (and parallel runs on one machine) never fight over PX4's fixed por
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Iterator
 
 import pytest
 
+from acw.config import Fleet, load_fleet, load_planner, load_world, with_port_offset
+from acw.world import World
 from campaign.ports import PortLease, lease
-from acw.config import Fleet, World, load_fleet, load_planner, load_world, with_port_offset
 
 # Offsets are leased through campaign.ports, the scheme campaigns use: a lock file per
 # offset keeps parallel test runs and campaigns from picking the same range.

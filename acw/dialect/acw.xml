@@ -1,6 +1,6 @@
 <?xml version="1.0"?>
 <!--
-  The aerial co-workers (acw) dialect: the GCS <-> companion protocol (DESIGN §3, issue 4).
+  The aerial co-workers (acw) dialect: the GCS <-> companion protocol (docs/design.md §3).
   The single source of truth for both sides; compiled by pymavlink's mavgen at import time
   (acw/dialect/__init__.py). Documented message by message in docs/protocol.md.
 

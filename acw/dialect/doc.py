@@ -28,14 +28,14 @@ def render() -> str:
             extra = []
             if f.get("enum"):
                 extra.append(f"enum `{f.get('enum')}`")
-            if f.get("units"):
-                extra.append(f.get("units"))
+            if units := f.get("units"):
+                extra.append(units)
             suffix = f" ({', '.join(extra)})" if extra else ""
             out.append(f"| `{f.get('name')}` | `{f.get('type')}` | {_clean(f.text)}{suffix} |")
         out.append("")
     out.append("#### Enums\n")
     for e in root.iter("enum"):
-        entries = ", ".join(f"{x.get('value')} `{x.get('name').removeprefix(e.get('name') + '_')}`" for x in e.iter("entry"))
+        entries = ", ".join(f"{x.get('value')} `{x.attrib['name'].removeprefix(e.attrib['name'] + '_')}`" for x in e.iter("entry"))
         out.append(f"- `{e.get('name')}`: {entries}")
     return "\n".join(out) + "\n"
 

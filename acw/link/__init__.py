@@ -1,4 +1,4 @@
-"""The MAVLink link layer shared by GCS, companions and tools (issue 4, docs/protocol.md).
+"""The MAVLink link layer shared by GCS, companions and tools (docs/protocol.md).
 
 What to import for what:
 
@@ -53,13 +53,10 @@ from acw.link.endpoint import (
     GCS_SYSID,
     TOOL_SYSID,
     Endpoint,
-    LinkStats,
-    LinkTimings,
-    Peer,
-    PeerKey,
-    PeerLost,
-    UnknownPeer,
 )
+from acw.link.peer import Peer, PeerKey, PeerLost, UnknownPeer
+from acw.link.stats import LinkStats
+from acw.link.timings import LinkTimings
 from acw.link.transfer import ListTransfers, Superseded, TransferFailed
 
 __all__ = [

@@ -17,7 +17,8 @@ from __future__ import annotations
 
 import math
 import zlib
-from typing import Any, Iterable, Sequence
+from collections.abc import Iterable, Sequence
+from typing import Any
 
 from acw.dialect import mavlink
 from acw.tasks import AcwType, Assignment, IntakeResult, Task, TaskOutcome, TaskType
@@ -59,7 +60,7 @@ def intake_result_from_wire(v: int) -> IntakeResult:
 # ---------------------------------------------------------------- generic messages
 
 
-def message_class(name: str) -> type:
+def message_class(name: str) -> type[Any]:
     """The generated class for e.g. "ACW_TASK_RESULT" (or any common.xml message)."""
     cls = getattr(mavlink, f"MAVLink_{name.lower()}_message", None)
     if cls is None:
@@ -67,10 +68,10 @@ def message_class(name: str) -> type:
     return cls
 
 
-_LENGTHS: dict[type, dict[str, int]] = {}
+_LENGTHS: dict[type[Any], dict[str, int]] = {}
 
 
-def _field_lengths(cls: type) -> dict[str, int]:
+def _field_lengths(cls: type[Any]) -> dict[str, int]:
     """Array length per field (0 for scalars), by field name."""
     got = _LENGTHS.get(cls)
     if got is None:
@@ -100,7 +101,7 @@ def make(name: str, **values: Any) -> Message:
     unknown = set(values) - set(cls.fieldnames)
     if unknown:
         raise CodecError(f"{name} has no field {sorted(unknown)[0]!r}")
-    args = []
+    args: list[Any] = []
     for i, f in enumerate(cls.fieldnames):
         ftype = cls.fieldtypes[i]
         n = lengths[f]

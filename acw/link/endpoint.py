@@ -1,4 +1,4 @@
-"""An asyncio MAVLink endpoint on one UDP socket, serving many peers (DESIGN §1, issue 4).
+"""An asyncio MAVLink endpoint on one UDP socket, serving many peers (docs/design.md §1).
 
 Server mode (the GCS port): frames from every vehicle's autopilot and companion arrive on
 one socket. Each peer is keyed by (sysid, compid) and remembers the address its last
@@ -24,19 +24,20 @@ import logging
 import os
 import random
 import socket
-from dataclasses import dataclass, field, fields as dc_fields
-from typing import Any, Awaitable, Callable, Iterable
+from collections.abc import Awaitable, Callable, Iterable
+from typing import Any
 
 from acw.dialect import ID_RANGE, mavlink
+from acw.link.peer import Address, Peer, PeerKey, UnknownPeer
+from acw.link.reliable import AckTracker
 from acw.link.signing import Signer, Verdict, Verifier
+from acw.link.stats import LinkStats
+from acw.link.timings import LinkTimings
 from acw.link.tlog import TlogWriter
 from acw.simclock import SimClock
 
 log = logging.getLogger(__name__)
 
-PeerKey = tuple[int, int]
-"""(sysid, compid) of a peer."""
-Address = tuple[str, int]
 Handler = Callable[[Any], Any]  # called with the message; may return an awaitable
 
 # Conventions of the acw system (docs/protocol.md, "Identities").
@@ -47,72 +48,13 @@ RECEIVE_BUFFER = 1 << 20  # bytes asked for the socket (the kernel caps it at ne
 TOOL_SYSID = 250  # operator tools (acw task, acw status, dashboard): a compid of their own each
 
 
-@dataclass(frozen=True)
-class LinkTimings:
-    """Link-health and retry timings, in sim seconds (scaled by --speedup)."""
-
-    beacon_period: float = 1.0
-    loss_timeout: float = 5.0  # a peer silent this long is declared lost
-    retry: float = 0.25  # first retry of acknowledged messages and list transfers
-    retry_max: float = 1.0  # back-off cap (at least 5 tries per loss time-out)
-    backoff: float = 2.0  # retry interval factor after each silent retry
-    # Retries never come faster than this many wall seconds, whatever the speedup: the
-    # network does not get faster with the simulation.
-    min_wall: float = 0.01
-
-
-@dataclass
-class LinkStats:
-    """Counters of everything the endpoint did or refused."""
-
-    datagrams_in: int = 0
-    frames_in: int = 0  # accepted and dispatched
-    frames_out: int = 0
-    bytes_in: int = 0
-    bytes_out: int = 0
-    bad_frames: int = 0  # garbage, bad CRC, bad length
-    unknown_msgid: int = 0
-    unsigned: int = 0  # dropped: no signature while signing is on
-    bad_signature: int = 0  # dropped: wrong key or forged
-    replayed: int = 0  # dropped: timestamp not newer than the stream's last
-    not_for_us: int = 0  # acw messages whose target is someone else
-    duplicates: int = 0  # acknowledged messages seen before (acked again, not dispatched)
-    retries: int = 0  # acknowledged messages and list-transfer frames re-sent
-    address_changes: int = 0
-    peers_lost: int = 0
-    handler_errors: int = 0
-    internal_errors: int = 0
-
-    def as_dict(self) -> dict[str, int]:
-        return {f.name: getattr(self, f.name) for f in dc_fields(self)}
-
-
-@dataclass
-class Peer:
-    key: PeerKey
-    address: Address
-    first_seen: float  # sim time
-    last_seen: float
-    link_id: int  # signing link id of our frames towards this peer
-    packer: Any = field(repr=False)  # pymavlink MAVLink object: our seq numbers towards it
-    alive: bool = True
-
-
-class UnknownPeer(KeyError):
-    """send() to a peer the server has never heard from (no address to send to)."""
-
-
-class PeerLost(ConnectionError):
-    """The peer stayed silent for the loss time-out during an exchange."""
-
-
 class Endpoint:
     """One UDP socket speaking the acw dialect. Create with `await Endpoint.server(...)` or
     `await Endpoint.client(...)`; close with `await ep.close()` (or `async with`)."""
 
     def __init__(self, *, sysid: int, compid: int, signing_key: bytes | None,
                  clock: SimClock | None = None, timings: LinkTimings | None = None,
-                 tlog: "str | os.PathLike[str] | None" = None, accept_unsigned: Callable[[int, int, int], bool] | None = None,
+                 tlog: str | os.PathLike[str] | None = None, accept_unsigned: Callable[[int, int, int], bool] | None = None,
                  name: str = "") -> None:
         """`signing_key=None` means insecure (send unsigned, accept unsigned).
         `accept_unsigned(sysid, compid, msgid)` may let some unsigned frames in while signing is on
@@ -142,21 +84,19 @@ class Endpoint:
         self.closed = False
         # Round-trip estimators by peer key (reliable.RttEstimator), used for retry intervals.
         self.rtt: dict[Any, Any] = {}
-        from acw.link.reliable import AckTracker  # noqa: PLC0415 (reliable imports this module)
-
         self.acks = AckTracker(self)
 
     # ------------------------------------------------------------ construction
 
     @classmethod
-    async def server(cls, bind: Address = ("0.0.0.0", 14550), **kw: Any) -> "Endpoint":
+    async def server(cls, bind: Address = ("0.0.0.0", 14550), **kw: Any) -> Endpoint:
         """Listen on `bind`; send to each peer where its frames come from."""
         ep = cls(**kw)
         await ep._open(local_addr=bind)
         return ep
 
     @classmethod
-    async def client(cls, remote: Address, bind: Address = ("0.0.0.0", 0), **kw: Any) -> "Endpoint":
+    async def client(cls, remote: Address, bind: Address = ("0.0.0.0", 0), **kw: Any) -> Endpoint:
         """Send everything to `remote` (e.g. the GCS at 127.0.0.1:14550) from `bind`."""
         ep = cls(**kw)
         ep.remote = (remote[0], int(remote[1]))
@@ -180,7 +120,7 @@ class Endpoint:
         assert self._transport is not None
         return self._transport.get_extra_info("sockname")[:2]
 
-    async def __aenter__(self) -> "Endpoint":
+    async def __aenter__(self) -> Endpoint:
         return self
 
     async def __aexit__(self, *exc: Any) -> None:

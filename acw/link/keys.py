@@ -1,4 +1,4 @@
-"""The MAVLink 2 signing key: a file of 32 random bytes (DESIGN §3, issue 4).
+"""The MAVLink 2 signing key: a file of 32 random bytes (docs/design.md §3).
 
 Every acw process reads the key from `--key FILE` or the default path
 (`acw.paths.default_key_path()`); `acw keygen` writes it.

@@ -20,12 +20,14 @@ from __future__ import annotations
 import asyncio
 import random
 from collections import OrderedDict
-from typing import TYPE_CHECKING, Any
+from collections.abc import Iterator
+from typing import Any, Protocol
 
 from acw.dialect import mavlink
-
-if TYPE_CHECKING:
-    from acw.link.endpoint import Endpoint, PeerKey
+from acw.link.peer import Address, Peer, PeerKey, PeerLost
+from acw.link.stats import LinkStats
+from acw.link.timings import LinkTimings
+from acw.simclock import SimClock
 
 ACKED_MESSAGE_IDS: frozenset[int] = frozenset(
     msgid for msgid, cls in mavlink.mavlink_map.items() if "ack_seq" in cls.fieldnames and cls.msgname != "ACW_ACK"
@@ -33,6 +35,22 @@ ACKED_MESSAGE_IDS: frozenset[int] = frozenset(
 """Ids of the messages that are acknowledged (every dialect message with ack_seq)."""
 
 DEDUP_WINDOW = 1024
+
+
+class AckLink(Protocol):
+    """What acknowledged messages need of their endpoint (acw.link.endpoint.Endpoint is one):
+    its clock and timings, counters, peers, per-peer round-trip estimators, and sending."""
+
+    clock: SimClock
+    timings: LinkTimings
+    stats: LinkStats
+    peers: dict[PeerKey, Peer]
+    remote: Address | None
+    rtt: dict[Any, Any]  # peer key (or ("remote",)) → RttEstimator
+
+    def send(self, msg: Any, peer: PeerKey | None = None) -> None: ...
+
+    def silent_for(self, key: PeerKey, since: float) -> float: ...
 
 
 class RttEstimator:
@@ -65,7 +83,7 @@ class RttEstimator:
         return max(floor, min(ceiling, self.srtt + 4 * self.rttvar))
 
 
-def rtt_of(ep: "Endpoint", peer: "PeerKey | None") -> RttEstimator:
+def rtt_of(ep: AckLink, peer: PeerKey | None) -> RttEstimator:
     """The estimator for `peer` (client endpoints: the remote's), created on first use."""
     key = peer if peer is not None else ("remote",)
     est = ep.rtt.get(key)
@@ -77,7 +95,7 @@ def rtt_of(ep: "Endpoint", peer: "PeerKey | None") -> RttEstimator:
 FLAT_TRIES = 3  # tries at the base interval before backing off: random loss is not congestion
 
 
-def backoff_delays(ep: "Endpoint", peer: "PeerKey | None" = None):
+def backoff_delays(ep: AckLink, peer: PeerKey | None = None) -> Iterator[float]:
     """Wall-second retry intervals: the peer's RTO (at most `retry`) for the first
     FLAT_TRIES tries, then ×backoff after each unanswered one, capped at `retry_max`
     (sim seconds), never under `min_wall`."""
@@ -94,17 +112,17 @@ def backoff_delays(ep: "Endpoint", peer: "PeerKey | None" = None):
 class AckTracker:
     """Both halves of acknowledged messages for one endpoint (created by the Endpoint)."""
 
-    def __init__(self, ep: "Endpoint") -> None:
+    def __init__(self, ep: AckLink) -> None:
         self.ep = ep
         self._seq = random.getrandbits(32)
         self._pending: dict[tuple[int, int], asyncio.Future] = {}  # (msgid, seq) → ACK future
-        self._seen: dict["PeerKey", OrderedDict[tuple[int, int], None]] = {}
+        self._seen: dict[PeerKey, OrderedDict[tuple[int, int], None]] = {}
 
     def next_seq(self) -> int:
         self._seq = (self._seq + 1) & 0xFFFFFFFF
         return self._seq
 
-    async def send(self, msg: Any, peer: "PeerKey | None", timeout: float | None = None) -> None:
+    async def send(self, msg: Any, peer: PeerKey | None, timeout: float | None = None) -> None:
         ep = self.ep
         msgid = msg.get_msgId() if hasattr(msg, "get_msgId") else msg.id
         if msgid not in ACKED_MESSAGE_IDS:
@@ -131,19 +149,15 @@ class AckTracker:
                     if tries == 1:
                         rtt_of(ep, peer).sample(loop.time() - sent)
                     return
-                except asyncio.TimeoutError:
+                except TimeoutError:
                     pass
                 if timeout is not None and ep.clock.now() - start > timeout:
                     raise TimeoutError(f"no ACW_ACK for {msg.get_type()} after {timeout:g} s")
                 if peer is not None and ep.silent_for(peer, start) > ep.timings.loss_timeout:
-                    from acw.link.endpoint import PeerLost
-
                     raise PeerLost(f"peer {peer} silent for {ep.timings.loss_timeout:g} s, "
                                    f"{msg.get_type()} not acknowledged")
                 heard = max([start, *(p.last_seen for p in ep.peers.values())])
                 if peer is None and ep.clock.now() - heard > ep.timings.loss_timeout:
-                    from acw.link.endpoint import PeerLost
-
                     raise PeerLost(f"no answer from {ep.remote} for {ep.timings.loss_timeout:g} s")
         finally:
             self._pending.pop(key, None)

@@ -9,10 +9,12 @@ runs pymavlink's mavlogdump that way.
 
 from __future__ import annotations
 
+import os
 import struct
 import time
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 from acw.dialect import mavlink
 
@@ -22,7 +24,7 @@ _STAMP = struct.Struct(">Q")
 class TlogWriter:
     """Appends frames to a .tlog; flushes at most once a second (and on close)."""
 
-    def __init__(self, path: str | Path) -> None:
+    def __init__(self, path: str | os.PathLike[str]) -> None:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._f = open(self.path, "ab")

@@ -25,16 +25,18 @@ from __future__ import annotations
 
 import asyncio
 import logging
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Callable, Sequence
+from typing import TYPE_CHECKING, Any
 
 from acw.dialect import mavlink
 from acw.link import codec
+from acw.link.peer import PeerKey, PeerLost
 from acw.link.reliable import backoff_delays, rtt_of
 from acw.tasks import Assignment, Task
 
 if TYPE_CHECKING:
-    from acw.link.endpoint import Endpoint, PeerKey
+    from acw.link.endpoint import Endpoint
 
 log = logging.getLogger(__name__)
 
@@ -63,7 +65,7 @@ def newer(a: int, b: int) -> bool:
 
 @dataclass
 class _Outgoing:
-    peer: "PeerKey"
+    peer: PeerKey
     kind: int
     version: int
     items: list[Any]
@@ -74,7 +76,7 @@ class _Outgoing:
 
 @dataclass
 class _Incoming:
-    peer: "PeerKey"
+    peer: PeerKey
     kind: int
     version: int
     count: int
@@ -84,7 +86,7 @@ class _Incoming:
     request_sent: float | None = None  # loop time of a first-try request, until its first item
 
 
-Delivered = Callable[["PeerKey", int, Any], Any]
+Delivered = Callable[[PeerKey, int, Any], Any]
 """handler(peer, version, payload): payload is list[Assignment] (queue) or Task (intake)."""
 
 
@@ -94,14 +96,14 @@ class ListTransfers:
     window: items requested at a time (≤ 64); retries follow the endpoint's LinkTimings.
     """
 
-    def __init__(self, ep: "Endpoint", *, window: int = 32) -> None:
+    def __init__(self, ep: Endpoint, *, window: int = 32) -> None:
         if not 1 <= window <= MASK_BITS:
             raise ValueError(f"window must be 1..{MASK_BITS}")
         self.ep = ep
         self.window = window
-        self._out: dict[tuple["PeerKey", int], _Outgoing] = {}
-        self._in: dict[tuple["PeerKey", int], _Incoming] = {}
-        self._held: dict[tuple["PeerKey", int], int] = {}
+        self._out: dict[tuple[PeerKey, int], _Outgoing] = {}
+        self._in: dict[tuple[PeerKey, int], _Incoming] = {}
+        self._held: dict[tuple[PeerKey, int], int] = {}
         self._handlers: dict[int, list[Delivered]] = {QUEUE: [], INTAKE: []}
         self._unsubs = [
             ep.subscribe("ACW_LIST_COUNT", self._on_count),
@@ -122,19 +124,19 @@ class ListTransfers:
 
     # ------------------------------------------------------------ sender side
 
-    async def send_queue(self, peer: "PeerKey", version: int, entries: Sequence[Assignment]) -> None:
+    async def send_queue(self, peer: PeerKey, version: int, entries: Sequence[Assignment]) -> None:
         """Transfer `entries` as queue `version` to `peer` (a companion); returns once the
         companion acknowledged it whole. Raises Superseded, TransferFailed or PeerLost."""
         await self.send_items(peer, QUEUE, version, codec.entries_to_items(entries, QUEUE))
 
-    async def send_intake(self, peer: "PeerKey", task: Task, request_id: int | None = None) -> int:
+    async def send_intake(self, peer: PeerKey, task: Task, request_id: int | None = None) -> int:
         """Transfer `task` to the GCS `peer`; returns the request id (its version), which the
         GCS echoes in its ACW_INTAKE_RESULT."""
         rid = request_id if request_id is not None else self.ep.acks.next_seq()
         await self.send_items(peer, INTAKE, rid, codec.task_to_items(task))
         return rid
 
-    async def send_items(self, peer: "PeerKey", kind: int, version: int, items: list[Any]) -> None:
+    async def send_items(self, peer: PeerKey, kind: int, version: int, items: list[Any]) -> None:
         ep = self.ep
         version &= 0xFFFFFFFF
         for it in items:
@@ -165,11 +167,9 @@ class ListTransfers:
                 try:
                     await asyncio.wait_for(asyncio.shield(out.done), next(delays))
                     return out.done.result()
-                except asyncio.TimeoutError:
+                except TimeoutError:
                     pass
                 if ep.silent_for(peer, start) > ep.timings.loss_timeout:
-                    from acw.link.endpoint import PeerLost
-
                     raise PeerLost(f"peer {peer} silent for {ep.timings.loss_timeout:g} s during list transfer")
         finally:
             if self._out.get((peer, kind)) is out:
@@ -197,6 +197,7 @@ class ListTransfers:
         peer = (msg.get_srcSystem(), msg.get_srcComponent())
         inc = self._in.get((peer, msg.list_kind))
         if inc is not None and inc.version == msg.version and msg.result == mavlink.ACW_LIST_RESULT_NOT_SERVING:
+            assert inc.task is not None  # set right after the transfer is registered
             inc.task.cancel()  # the sender dropped this version: receive nothing
             return
         out = self._out.get((peer, msg.list_kind))
@@ -218,11 +219,11 @@ class ListTransfers:
         """`handler(peer, request_id, task)` once per task intake received (GCS side)."""
         self._handlers[INTAKE].append(handler)
 
-    def held_version(self, peer: "PeerKey", kind: int = QUEUE) -> int | None:
+    def held_version(self, peer: PeerKey, kind: int = QUEUE) -> int | None:
         """Version of the last list received whole from `peer` (None = none yet)."""
         return self._held.get((peer, kind))
 
-    def forget(self, peer: "PeerKey", kind: int = QUEUE) -> None:
+    def forget(self, peer: PeerKey, kind: int = QUEUE) -> None:
         """Forget the version last received whole from `peer`, so its next COUNT starts a
         transfer even with that same version (instead of being ACKed as already held).
 
@@ -242,6 +243,7 @@ class ListTransfers:
                 return
             if not newer(msg.version, cur.version):
                 return  # a stale COUNT while a newer transfer runs
+            assert cur.task is not None  # set right after the transfer is registered
             cur.task.cancel()
             del self._in[key]
         elif self._held.get(key) == msg.version:
@@ -295,7 +297,7 @@ class ListTransfers:
                         # The answer to a request comes as one burst: once items flow, a
                         # short pause means the rest were lost, so ask again soon.
                         deadline = min(deadline, loop.time() + self._gap(inc.peer))
-                    except asyncio.TimeoutError:
+                    except TimeoutError:
                         break
                 if got_any or wanted <= inc.items.keys():
                     last_progress = ep.clock.now()
@@ -315,7 +317,7 @@ class ListTransfers:
             if self._in.get(key) is inc:
                 del self._in[key]
 
-    def _gap(self, peer: "PeerKey") -> float:
+    def _gap(self, peer: PeerKey) -> float:
         """How long a pause in a burst of items means the rest were lost (wall s)."""
         t = self.ep.timings
         rto = rtt_of(self.ep, peer).rto(self.ep.clock.wall(t.retry), t.min_wall)
@@ -333,5 +335,5 @@ class ListTransfers:
         self._send_ack(inc.peer, inc.kind, inc.version, mavlink.ACW_LIST_RESULT_ACCEPTED)
         self.ep._notify(self._handlers[inc.kind], inc.peer, inc.version, payload)
 
-    def _send_ack(self, peer: "PeerKey", kind: int, version: int, result: int) -> None:
+    def _send_ack(self, peer: PeerKey, kind: int, version: int, result: int) -> None:
         self.ep.send(mavlink.MAVLink_acw_list_ack_message(peer[0], peer[1], kind, version, result), peer)

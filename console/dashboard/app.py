@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import asyncio
+from collections.abc import Awaitable, Callable
 from pathlib import Path
-from typing import Any, Awaitable, Callable
+from typing import Any
 
 from textual import on, work
 from textual.app import App, ComposeResult
@@ -14,10 +15,10 @@ from textual.reactive import reactive
 from textual.widgets import DataTable, Footer
 
 from acw import paths
-from acw.config import World
+from acw.world import World
 from console.dashboard.actions import ACTIONS
 from console.dashboard.commands import DashboardCommands
-from console.dashboard.model import Answer, Severity, Snapshot
+from console.dashboard.model import Answer, DashboardState, Severity
 from console.dashboard.screens.confirm import Confirm
 from console.dashboard.screens.help import HelpScreen
 from console.dashboard.screens.prompt import MoveHuman, SetBattery
@@ -55,7 +56,7 @@ class DashboardApp(App[None]):
         self.trees_dir = trees_dir
         self.max_monitor_number = max_monitor_number
         self.on_exit_hook = on_exit
-        self.snapshot = Snapshot()
+        self.snapshot = DashboardState()
         self.gcs_connected: bool | None = None
         self.form_draft: dict[str, str] = {}  # survives GCS loss, failed sends and closing the form
         self.cut_links: set[str] = set()
@@ -125,7 +126,7 @@ class DashboardApp(App[None]):
         while True:
             try:
                 snap = await asyncio.wait_for(self.source.status(), self.timeout * 3)
-            except (SourceError, asyncio.TimeoutError, OSError, ConnectionError) as e:
+            except (TimeoutError, SourceError, OSError, ConnectionError) as e:
                 self._set_connected(False, str(e) or type(e).__name__)
             except Exception as e:  # a status document we cannot read: say so, keep going
                 self._bad_status(e)
@@ -157,7 +158,7 @@ class DashboardApp(App[None]):
         self.gcs_status.connected = up
         self.main_screen.set_class(not up, "-gcs-lost")
 
-    def apply(self, snap: Snapshot) -> None:
+    def apply(self, snap: DashboardState) -> None:
         """Show a snapshot in every pane."""
         self.snapshot = snap
         fleet = self.fleet
@@ -192,7 +193,7 @@ class DashboardApp(App[None]):
         """Run an operator action against the GCS, report the answer, never raise."""
         try:
             answer = Answer.parse(await asyncio.wait_for(coro, self.timeout * 3))
-        except (SourceError, asyncio.TimeoutError, OSError) as e:
+        except (TimeoutError, SourceError, OSError) as e:
             answer = Answer("timeout", f"GCS not answering ({e or type(e).__name__})")
         except Exception as e:
             answer = Answer("failed", f"{type(e).__name__}: {e}")
@@ -207,7 +208,7 @@ class DashboardApp(App[None]):
         """The task form's send: the GCS's answer, logged."""
         try:
             answer = Answer.parse(await asyncio.wait_for(self.source.add_task(data), self.timeout * 3))
-        except asyncio.TimeoutError:
+        except TimeoutError:
             raise SourceError("timed out") from None
         except OSError as e:
             raise SourceError(str(e)) from None

@@ -2,22 +2,24 @@
 
 The companion sends node states keyed by the node's depth-first index in the expanded
 tree (SubTree nodes included, like Groot2's UIDs) or by the node's name; `state_of`
-accepts both. Parsing here needs no onboard code: the XML files are the shared truth.
+accepts both. The XML files are the shared truth and `acw.bt_xml` the shared parser: the
+companion's loader numbers its nodes with it too, so the indices agree by construction.
 """
 
 from __future__ import annotations
 
-import xml.etree.ElementTree as ET
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Iterator, Mapping
 
+from acw import bt_xml
+from acw.bt_xml import TreeXmlError as BTParseError
 from console.dashboard.model import NodeState
 
-CONTROL_TAGS = {"Sequence", "ReactiveSequence", "Fallback", "ReactiveFallback", "Parallel", "SequenceWithMemory",
-                "IfThenElse", "WhileDoElse", "Switch2", "Switch3", "Switch4"}
-DECORATOR_TAGS = {"Inverter", "ForceFailure", "ForceSuccess", "ForceRunning", "Repeat", "RetryUntilSuccessful",
-                  "KeepRunningUntilFailure", "Timeout", "Delay", "RunOnce"}
+__all__ = ["BTNode", "BTParseError", "find_tree_file", "parse_tree", "state_of"]
+
+# How the view marks a node: the parser's kinds, leaves by their declared (or spelled) kind.
+_KINDS = {bt_xml.CONTROL: "control", bt_xml.DECORATOR: "decorator", bt_xml.SUBTREE_KIND: "subtree"}
 _MODEL_KINDS = {"Action": "action", "Condition": "condition", "Control": "control", "Decorator": "decorator",
                 "SubTree": "subtree"}
 
@@ -31,9 +33,9 @@ class BTNode:
     kind: str  # control / decorator / condition / action / subtree
     index: int = 0  # depth-first index in the expanded tree
     path: str = ""  # "MainTree/ReactiveFallback[0]/…"
-    children: list["BTNode"] = field(default_factory=list)
+    children: list[BTNode] = field(default_factory=list)
 
-    def walk(self) -> Iterator["BTNode"]:
+    def walk(self) -> Iterator[BTNode]:
         yield self
         for c in self.children:
             yield from c.walk()
@@ -54,77 +56,36 @@ class BTNode:
         return self.name
 
 
-class BTParseError(ValueError):
-    pass
+def _kind(n: bt_xml.Node) -> str:
+    if n.kind in _KINDS:
+        return _KINDS[n.kind]
+    spelled = n.element.tag if n.element.tag in bt_xml.GENERIC_TAGS else n.declared
+    return _MODEL_KINDS.get(spelled or "", "action")
 
 
-def _kinds_from_model(root: ET.Element) -> dict[str, str]:
-    kinds: dict[str, str] = {}
-    for model in root.iter("TreeNodesModel"):
-        for el in model:
-            if el.get("ID"):
-                kinds[el.get("ID", "")] = _MODEL_KINDS.get(el.tag, "action")
-    return kinds
-
-
-def _guess_kind(tag: str) -> str:
-    if tag in CONTROL_TAGS:
-        return "control"
-    if tag in DECORATOR_TAGS:
-        return "decorator"
-    if tag.startswith(("Is", "Has", "Need")) or tag in ("Idle", "MissionOver"):
-        return "condition"
-    return "action"
+def _step(el: bt_xml.Element) -> str:
+    return el.get("name") or el.tag
 
 
 def parse_tree(xml: str | Path, main: str | None = None) -> BTNode:
-    """Parse a BehaviorTree.CPP v4 document (text or file) into its expanded main tree."""
-    text = Path(xml).read_text() if isinstance(xml, Path) else xml
-    try:
-        root = ET.fromstring(text)
-    except ET.ParseError as e:
-        raise BTParseError(f"invalid tree XML: {e}") from None
-    trees = {t.get("ID", ""): t for t in root.iter("BehaviorTree")}
-    if not trees:
-        raise BTParseError("no <BehaviorTree> in the XML")
-    main = main or root.get("main_tree_to_execute") or next(iter(trees))
-    if main not in trees:
-        raise BTParseError(f"main tree {main!r} not found (trees: {', '.join(trees)})")
-    kinds = _kinds_from_model(root)
-    counter = [0]
+    """Parse a BehaviorTree.CPP v4 document (text or file) into its expanded main tree.
 
-    def build(el: ET.Element, path: str, stack: tuple[str, ...]) -> BTNode:
-        tag = el.tag
-        if tag in ("Action", "Condition", "Control", "Decorator") and el.get("ID"):
-            tag_id = el.get("ID", tag)
-            kind = _MODEL_KINDS[tag]
-            tag = tag_id
-        elif tag == "SubTree":
-            kind = "subtree"
+    The top node stands for the BehaviorTree itself (index -1); its child is the root, index 0
+    (the companion's uid 1)."""
+    doc = bt_xml.read_document(xml) if isinstance(xml, Path) else bt_xml.parse_document(xml)
+    main_id = doc.main_tree(main)
+    root = bt_xml.expand(doc, main_id)
+
+    def view(n: bt_xml.Node, path: str) -> BTNode:
+        node = BTNode(tag=n.tag, name=n.name, kind=_kind(n), index=n.uid - 1, path=path)
+        if n.kind == bt_xml.SUBTREE_KIND:
+            node.children = [view(c, f"{path}/{n.subtree}") for c in n.children]
         else:
-            kind = kinds.get(tag) or _guess_kind(tag)
-        name = el.get("name") or (el.get("ID") if el.tag == "SubTree" else None) or tag
-        node = BTNode(tag=tag, name=name, kind=kind, index=counter[0], path=path)
-        counter[0] += 1
-        if el.tag == "SubTree":
-            sub = el.get("ID", "")
-            if sub in stack:
-                raise BTParseError(f"subtree {sub!r} includes itself")
-            if sub not in trees:
-                raise BTParseError(f"unknown subtree {sub!r}")
-            body = list(trees[sub])
-            if body:
-                node.children.append(build(body[0], f"{path}/{sub}", stack + (sub,)))
-        else:
-            for i, child in enumerate(el):
-                node.children.append(build(child, f"{path}/{child.get('name') or child.tag}[{i}]", stack))
+            node.children = [view(c, f"{path}/{_step(c.element)}[{i}]") for i, c in enumerate(n.children)]
         return node
 
-    body = list(trees[main])
-    if not body:
-        raise BTParseError(f"tree {main!r} is empty")
-    top = BTNode(tag="BehaviorTree", name=main, kind="subtree", index=-1, path=main)
-    top.children.append(build(body[0], f"{main}/{body[0].get('name') or body[0].tag}[0]", (main,)))
+    top = BTNode(tag="BehaviorTree", name=main_id, kind="subtree", index=-1, path=main_id)
+    top.children.append(view(root, f"{main_id}/{_step(root.element)}[0]"))
     return top
 
 

@@ -13,7 +13,8 @@ import signal
 from pathlib import Path
 
 from acw.cliutil import add_world_options, die, host_port, load_configs, positive_float
-from acw.config import Fleet, World, with_port_offset
+from acw.config import Fleet, with_port_offset
+from acw.world import World
 from console.dashboard.gcs_child import GcsChild
 
 
@@ -59,7 +60,7 @@ async def run_dashboard_async(world: World, fleet: Fleet | None, *, gcs: tuple[s
                               key_path: Path | None = None, insecure: bool = False, sim: bool = True,
                               sim_host: str = "127.0.0.1",
                               poll: float = 0.5, timeout: float = 2.0,
-                              gcs_child: "GcsChild | None" = None) -> int:
+                              gcs_child: GcsChild | None = None) -> int:
     """Run the dashboard in the current event loop until the operator quits.
 
     `gcs_child`, if given, is a GCS the dashboard owns (started): it is stopped on exit.

@@ -6,21 +6,21 @@ is tagged with its agent and severity so the log's filters work on them too.
 
 from __future__ import annotations
 
-from console.dashboard.model import EventView, Severity, Snapshot
+from console.dashboard.model import DashboardState, EventView, Severity
 
 
 class EventDeriver:
     """Compares each snapshot with the previous one and describes what changed."""
 
     def __init__(self) -> None:
-        self.prev: Snapshot | None = None
+        self.prev: DashboardState | None = None
         self.seq = 1_000_000_000  # far from the GCS's own event numbers
 
     def _ev(self, text: str, agent: str = "", severity: Severity = Severity.INFO, time: float | None = None) -> EventView:
         self.seq += 1
         return EventView(self.seq, text, severity, agent, time)
 
-    def __call__(self, snap: Snapshot) -> list[EventView]:
+    def __call__(self, snap: DashboardState) -> list[EventView]:
         prev, self.prev = self.prev, snap
         if prev is None:
             return []

@@ -5,7 +5,7 @@ from __future__ import annotations
 from rich.text import Text
 
 from acw.geometry import Vec3
-from console.dashboard.model import AgentView, NodeState
+from console.dashboard.model import DashboardAgent, NodeState
 
 STATE_STYLES = {
     "pending": "yellow",
@@ -41,7 +41,7 @@ def position(p: Vec3 | None) -> str:
     return f"{x:5.1f},{y:5.1f},{z:4.1f}"
 
 
-def link(a: AgentView, cut: bool = False) -> Text:
+def link(a: DashboardAgent, cut: bool = False) -> Text:
     if a.connected:
         t = Text(f"● {age(a.since_beacon)}", style="green")
     elif a.since_beacon is None and a.battery is None:
@@ -55,14 +55,14 @@ def link(a: AgentView, cut: bool = False) -> Text:
     return t
 
 
-def battery(a: AgentView) -> Text:
+def battery(a: DashboardAgent) -> Text:
     pct = "–" if a.battery is None else f"{a.battery * 100:3.0f}%"
     enough = {True: " ok", False: " LOW", None: ""}[a.battery_enough]
     style = "bold white on dark_red" if a.low_battery else "green" if a.battery_enough else ""
     return Text(pct + enough, style=style)
 
 
-def flight(a: AgentView) -> str:
+def flight(a: DashboardAgent) -> str:
     parts = [a.flight or "?"]
     if a.mode:
         parts.append(a.mode)

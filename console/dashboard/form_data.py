@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import re
-from typing import Any, Mapping
+from collections.abc import Mapping
+from typing import Any
 
-from acw.config import World
 from acw.tasks import Task, TaskError, task_from_dict
+from acw.world import World
 
 FORM_TYPES = ("inspect", "monitor", "deliver")
 

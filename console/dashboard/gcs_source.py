@@ -8,14 +8,15 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+from collections.abc import Awaitable, Callable
 from dataclasses import replace
 from pathlib import Path
-from typing import Any, Awaitable, Callable
+from typing import Any, cast
 
 from acw.geometry import Vec3
 from console.dashboard.derive import EventDeriver
 from console.dashboard.journal_lines import journal_event
-from console.dashboard.model import Answer, EventView, Snapshot
+from console.dashboard.model import Answer, DashboardState, EventView
 from console.dashboard.source import SourceError
 
 
@@ -75,23 +76,23 @@ class GcsSource:
                 self.last_error = str(e)
                 await self._drop()
                 raise SourceError(self.last_error) from None
-            except (NoAnswer, OSError, asyncio.TimeoutError, ConnectionError) as e:
+            except (TimeoutError, NoAnswer, OSError, ConnectionError) as e:
                 self.last_error = str(e) or type(e).__name__
                 self._reconnected = True
                 self._plan_version = -1
                 await self._drop()
                 raise SourceError(self.last_error) from None
 
-    async def status(self) -> Snapshot:
+    async def status(self) -> DashboardState:
         raw = await self._call(lambda c: c.status())
-        snap = Snapshot.from_status(raw)
+        snap = DashboardState.from_status(raw)
         snap = await self._with_routes(snap)
         events = await self._events()
         if events is None:  # a GCS without the events query: describe the changes ourselves
             events = self.derive(snap)
         return replace(snap, events=snap.events + tuple(events)) if events else snap
 
-    async def _with_routes(self, snap: Snapshot) -> Snapshot:
+    async def _with_routes(self, snap: DashboardState) -> DashboardState:
         """Each inspector's own waypoints, in flying order, from the saved plan (fetched again
         only when the plan version changes)."""
         if snap.plan_version != self._plan_version:
@@ -106,7 +107,9 @@ class GcsSource:
             entry = next((e for e in self._queues.get(a.id, []) if isinstance(e, dict) and e.get("id") == a.current), None)
             wps = entry.get("assigned_waypoints") if entry else None
             if wps and not a.route:
-                a = replace(a, route=tuple(tuple(float(c) for c in w) for w in wps))  # type: ignore[arg-type]
+                # The GCS's plan document: each waypoint is [x, y, z].
+                route = cast(tuple[Vec3, ...], tuple(tuple(float(c) for c in w) for w in wps))
+                a = replace(a, route=route)
             agents.append(a)
         return replace(snap, agents=tuple(agents))
 

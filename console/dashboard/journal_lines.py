@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from typing import Any, Callable, Mapping
+from collections.abc import Callable, Mapping
+from typing import Any
 
 from console.dashboard.model import EventView, Severity
 
@@ -82,7 +83,7 @@ def journal_event(rec: Rec) -> EventView:
     """One journal record as an event line, tagged with its agent and severity."""
     name = str(rec.get("event", "?"))
     seq = int(rec.get("seq", 0) or 0)
-    time = rec.get("sim")
+    time = rec.get("t")  # sim seconds (docs/gcs.md, "Journal")
     if name in FORMATS:
         sev, line, agent_key = FORMATS[name]
         try:

@@ -7,15 +7,15 @@ waypoints of every task, with a small margin (the world's bounds box is mostly e
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
-from typing import Iterable
 
 from rich.style import Style
 from rich.text import Text
 
-from acw.config import World
 from acw.geometry import Vec3
-from console.dashboard.model import Snapshot
+from acw.world import World
+from console.dashboard.model import DashboardState
 
 ASPECT = 2.0  # metres per row / metres per column
 
@@ -73,7 +73,7 @@ def short_id(agent_id: str) -> str:
     return tail if tail.isdigit() else agent_id[-3:]
 
 
-def world_points(world: World, snap: Snapshot) -> list[Vec3]:
+def world_points(world: World, snap: DashboardState) -> list[Vec3]:
     pts: list[Vec3] = [*world.charging_pads.values(), *world.parking_stations.values(), *world.tool_stations.values()]
     pts += [t.position for t in world.towers.values()]
     pts += list(snap.humans.values()) or list(world.humans.values())
@@ -91,7 +91,7 @@ def _line(a: tuple[int, int], b: tuple[int, int]) -> Iterable[tuple[int, int]]:
         yield round(c0 + (c1 - c0) * i / n), round(r0 + (r1 - r0) * i / n)
 
 
-def _task_route(world: World, snap: Snapshot, task_id: str, held_tool: str) -> list[Vec3]:
+def _task_route(world: World, snap: DashboardState, task_id: str, held_tool: str) -> list[Vec3]:
     """Where a task takes its agent: the waypoints, or (tool station →) the human."""
     t = snap.task(task_id)
     if t is None:
@@ -112,7 +112,7 @@ def _task_route(world: World, snap: Snapshot, task_id: str, held_tool: str) -> l
     return route
 
 
-def render_map(world: World, snap: Snapshot, width: int, height: int, selected: str = "") -> Text:
+def render_map(world: World, snap: DashboardState, width: int, height: int, selected: str = "") -> Text:
     """The map as `height` lines of `width` cells."""
     width, height = max(width, 4), max(height, 2)
     proj = fit(world_points(world, snap), width, height)
@@ -150,9 +150,9 @@ def render_map(world: World, snap: Snapshot, width: int, height: int, selected: 
         put(p, "T", STYLES["tool"])
     for t in world.towers.values():
         put(t.position, "#", STYLES["tower"])
-    for t in snap.tasks:
-        if t.state not in ("succeeded", "cancelled", "failed"):
-            for w in t.waypoints:
+    for task in snap.tasks:
+        if task.state not in ("succeeded", "cancelled", "failed"):
+            for w in task.waypoints:
                 put(w, "x", STYLES["waypoint"])
     humans = dict(snap.humans) or dict(world.humans)
     for hid, p in humans.items():

@@ -11,7 +11,7 @@ from __future__ import annotations
 from typing import Any, Protocol, runtime_checkable
 
 from acw.geometry import Vec3
-from console.dashboard.model import Answer, Snapshot
+from console.dashboard.model import Answer, DashboardState
 
 
 class SourceError(Exception):
@@ -28,7 +28,7 @@ class DashboardSource(Protocol):
     async def close(self) -> None:
         """Release sockets and tasks."""
 
-    async def status(self) -> Snapshot:
+    async def status(self) -> DashboardState:
         """A fresh snapshot; raises SourceError if the GCS is silent."""
 
     async def add_task(self, task: dict[str, Any]) -> Answer:

@@ -1,4 +1,4 @@
-"""The High-Level Planner (thesis §4.2, DESIGN §4): a pure function snapshot → plan.
+"""The High-Level Planner (thesis §4.2, docs/design.md §4): a pure function snapshot → plan.
 
     from gcs.planner import AgentState, Snapshot, plan
     p = plan(Snapshot(agents, tasks, world, config), policy="default")
@@ -13,18 +13,16 @@ See docs/planner.md.
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import replace
-from typing import Mapping, Sequence
 
+from acw.config import POLICIES  # defined once, with the planner config that names a policy
 from acw.tasks import Assignment, TaskError, TaskType, validate_task
-
-from gcs.planner.model import AgentState, Plan, Snapshot, Step
+from gcs.planner.model import AgentState, Plan, PlannedStep, Snapshot
 from gcs.planner.objective import objective
 from gcs.planner.sim import Context, make_context, replay, timeline
 
-POLICIES = ("thesis", "default")
-
-__all__ = ["AgentState", "Plan", "Snapshot", "Step", "POLICIES", "plan", "evaluate"]
+__all__ = ["AgentState", "Plan", "Snapshot", "PlannedStep", "POLICIES", "plan", "evaluate"]
 
 
 def plan(snapshot: Snapshot, policy: str = "default") -> Plan:
@@ -95,7 +93,7 @@ def evaluate(snapshot: Snapshot, queues: Mapping[str, Sequence[Assignment]], pol
 
 
 def finish(snapshot: Snapshot, ctx: Context, policy: str, queues: dict[str, tuple[Assignment, ...]],
-           pending: list[tuple[str, str]], notes: list[tuple[str, str]], steps: list[Step] | None = None) -> Plan:
+           pending: list[tuple[str, str]], notes: list[tuple[str, str]], steps: list[PlannedStep] | None = None) -> Plan:
     if steps is None:
         steps = replay(ctx, snapshot, queues)
     total, parts = objective(snapshot, queues, steps)

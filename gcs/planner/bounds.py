@@ -17,11 +17,12 @@ could add.
 from __future__ import annotations
 
 import math
-from typing import Iterable, NamedTuple, Sequence
+from collections.abc import Iterable, Sequence
+from typing import NamedTuple
 
 from acw.energy import EnergyModel
+from acw.geometry import Vec3
 from acw.tasks import Task, TaskType
-
 from gcs.planner.objective import ENERGY_WEIGHT, PENDING_S, WEIGHTS
 from gcs.planner.routes import Tour
 from gcs.planner.sim import Context, Cursor, payload
@@ -34,7 +35,7 @@ class Start(NamedTuple):
     """Where and when one agent can begin its next entry, and with how much battery to spare."""
 
     time: float  # the cursor's time
-    home: tuple | None  # its home pad: where the check after an entry flies (None: the nearest)
+    home: Vec3 | None  # its home pad: where the check after an entry flies (None: the nearest)
     pad: bool  # whether step_with_recharge may plan a recharge at the home pad first
     pad_delay: float  # flight to the pad and the charge there (acw.energy's recharge estimate)
     pad_drain: float  # ... and that flight's drain
@@ -103,7 +104,7 @@ def entry_bound(s: Start, first: float, round_: float, via: float, via_round: fl
     return entry_bounds(s, ((first, round_, via, via_round, fly, still),))[0]
 
 
-def bound_key(cur: Cursor) -> tuple:
+def bound_key(cur: Cursor) -> tuple[Vec3, float, float, str, bool]:
     """What a cursor's bounds depend on (Start's inputs)."""
     return (cur.pos, cur.time, cur.battery, cur.holding, bool(cur.entries) and cur.entries[-1].type is TaskType.RECHARGE)
 
@@ -116,7 +117,7 @@ class Bounds:
     def __init__(self, ctx: Context, work_time: float) -> None:
         self.ctx, self.work = ctx, work_time
         self._starts: dict[tuple[int, bool], tuple[Cursor, Start]] = {}
-        self._ends: dict[tuple[str, int], tuple[Cursor, tuple[list, list]]] = {}
+        self._ends: dict[tuple[str, int], tuple[Cursor, tuple[list[tuple[float, float]], list[tuple[float, float]]]]] = {}
 
     def start(self, cur: Cursor, empty: bool = False) -> Start:
         """`cur` as a Start; `empty`: drains counted with nothing held (a delivery's)."""
@@ -200,7 +201,7 @@ class Bounds:
 
     # -- deliveries and monitoring ---------------------------------------------------------
 
-    def deliver(self, stops: Sequence[tuple], cur: Cursor) -> float:
+    def deliver(self, stops: Sequence[Vec3], cur: Cursor) -> float:
         """The companion's delivery route (`stops`, fixed by what the agent holds): only the first
         flight depends on where it starts; every stop takes work_time; drains counted empty-handed."""
         s = self.start(cur, empty=True)

@@ -26,20 +26,24 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass
-from typing import Iterable
+from enum import Enum
+from typing import Final
 
+from acw.geometry import Vec3, distance
 from acw.tasks import Assignment, Task, TaskType, can_execute
-
 from gcs.planner.bounds import Bounds, bound_key
 from gcs.planner.model import AgentState, Snapshot
-from gcs.planner.objective import INTERRUPT_S, PENDING_S, WEIGHTS, ENERGY_WEIGHT, objective
-from gcs.planner.routes import Tour, balanced_split, chain, dist
+from gcs.planner.objective import ENERGY_WEIGHT, INTERRUPT_S, PENDING_S, WEIGHTS, objective
+from gcs.planner.routes import Tour, balanced_split, chain
 from gcs.planner.sim import Context, Cursor, recharge_task, replay, start_cursor, step, step_with_recharge
 from gcs.planner.slots import best_slots, slot_points
 from gcs.planner.thesis import inspector_count
 
 Choice = tuple[str, ...]  # the agents serving a task, in connection order
+Trial = tuple[dict[str, Cursor], float]  # apply(): the new cursors and the objective's increase
+Picked = tuple[Choice, Trial]  # pick(): the chosen option and its trial
 
 KEEP_MARGIN_ABS = 1.0  # keep the previous choice if at most this much worse (objective units)
 KEEP_MARGIN_REL = 0.02  # ... plus this fraction of the best (per task, and for the whole plan)
@@ -54,7 +58,15 @@ POOL = 4  # greedy: exact trials of the best few agents by a cheap estimate
 PROBES = 8  # ... of an inspection: the flight to the nearest of its first, last and 6 more waypoints
 PAIR_BOUND_TOUR = 12  # tours up to this long: pairs bounded cut by cut (O(n) per agent), longer ones O(1)
 KEEP_SLACK = 1e-6  # pick(): how clearly the kept choice must win when trials were skipped against it
-UNSURE = object()  # pick()'s scan by the kept choice could not decide: scan again without it
+
+
+class _Unsure(Enum):
+    """The type of UNSURE (a one-member enum: a sentinel the type checker can tell apart)."""
+
+    UNSURE = "unsure"
+
+
+UNSURE: Final = _Unsure.UNSURE  # pick()'s scan by the kept choice could not decide: scan again without it
 
 
 def keeps(kept: float, best: float, slack: float = 0.0) -> bool:
@@ -107,15 +119,15 @@ class Builder:
         # Task type -> the agents whose type can execute it (checked for every trial).
         self.capable: dict[TaskType, frozenset[str]] = {
             tt: frozenset(a.id for a in self.agents if can_execute(a.type, tt)) for tt in TaskType}
-        self.tours: dict[str, tuple[Tour, list[int]]] = {}  # inspect task id -> tour()
+        self.tours: dict[str, tuple[Tour, list[int] | None]] = {}  # inspect task id -> tour()
         # (task id, choice, each agent's start) -> entries: rebuilds (coordinate descent, the
         # no-churn plan) retry the same choice from the same cursors; a split costs O(n).
-        self.shares: dict[tuple, list[Assignment]] = {}
+        self.shares: dict[tuple[object, ...], list[Assignment]] = {}
         # (task id, choice, waypoints, formation, slot) -> the entry: an Assignment costs ~2.5 us
         # to build and the searches make the same ones from many cursors (see entry()).
-        self.made: dict[tuple, Assignment] = {}
+        self.made: dict[tuple[str, Choice, tuple[Vec3, ...], str, int], Assignment] = {}
         self.bounds = Bounds(ctx, snap.config.energy.work_time)  # pick()'s lower bounds
-        self.rebuild_bounds: dict[tuple, float] | None = None  # see improve()
+        self.rebuild_bounds: dict[tuple[object, ...], float] | None = None  # see improve()
         self.running: dict[str, Assignment] = {}
         for a in self.agents:
             run = a.running_entry()
@@ -186,8 +198,8 @@ class Builder:
                 return c.time + model.flight_time(c.pos, via[0])
 
             ranked = sorted(able, key=lambda a: (est(a), self.index[a]))
-            opts = [(a,) for a in ranked[:POOL]]
-            spare = [(a,) for a in ranked[POOL:]]
+            opts: list[Choice] = [(a,) for a in ranked[:POOL]]
+            spare: list[Choice] = [(a,) for a in ranked[POOL:]]
         elif task.type is TaskType.INSPECT:
             tour, probes = self.tour(task)
 
@@ -251,7 +263,7 @@ class Builder:
                 tour = self.tour(task)[0]
                 if len(choice) == 1:  # the chained tour, entered from its nearer end
                     pos = cursors[choice[0]].pos
-                    near = dist(pos, tour.points[0]) <= dist(pos, tour.points[-1])
+                    near = distance(pos, tour.points[0]) <= distance(pos, tour.points[-1])
                     shares = [tour.forward if near else tour.backward]
                 else:
                     starts = [(cursors[a].pos, cursors[a].time) for a in choice]
@@ -284,14 +296,14 @@ class Builder:
         if got is None:
             tour = Tour(chain(task.waypoints), self.snap.config.energy)
             wps = task.waypoints
-            probes = None
+            probes: list[int] | None = None
             if len(wps) > PROBES:
-                where = {p: i for i, p in reversed(list(enumerate(tour.points)))}
+                where: dict[tuple[float, ...], int] = {p: i for i, p in reversed(list(enumerate(tour.points)))}
                 probes = [where[tuple(w)] for w in (wps[0], wps[-1], *wps[1:-1][: PROBES - 2])]
             got = self.tours[task.id] = (tour, probes)
         return got
 
-    def entry(self, task: Task, choice: Choice, waypoints: tuple = (), formation: str = "", slot: int = 0) -> Assignment:
+    def entry(self, task: Task, choice: Choice, waypoints: tuple[Vec3, ...] = (), formation: str = "", slot: int = 0) -> Assignment:
         """One Assignment object per distinct entry within a plan() call (entries are
         immutable, and the same object also lets the energy memo, keyed by its id, hit)."""
         key = (task.id, choice, waypoints, formation, slot)
@@ -344,7 +356,7 @@ class Builder:
         notes: list[tuple[str, str]] = []
         choices: dict[str, Choice] = {}
         for task in self.tasks:
-            best = None
+            best: Picked | None = None
             if task.id in forced:
                 got = self.apply(task, forced[task.id], cursors)
                 if got is not None:
@@ -363,7 +375,7 @@ class Builder:
                 notes.append((task.id, f"{len(choice)} of {task.number} requested agents available"))
         return Outcome(self.finish(cursors), pending, notes, choices)
 
-    def pick(self, task: Task, cursors: dict[str, Cursor], options: Iterable[Choice]):
+    def pick(self, task: Task, cursors: dict[str, Cursor], options: Iterable[Choice]) -> Picked | None:
         """The best option by the objective's increase, or the previous choice if it is at most
         a margin worse (no churn); None if no option is feasible.
 
@@ -373,23 +385,31 @@ class Builder:
         the plain scan decides (see _scan)."""
         options = list(options)
         prev = self.prev_choice(task)
-        known: dict[Choice, tuple[dict[str, Cursor], float] | None] = {}
+        known: dict[Choice, Trial | None] = {}
         if prev is not None and prev in options:
             known[prev] = self.apply(task, prev, cursors)
             if known[prev] is not None:
                 got = self._scan(task, cursors, options, prev, known, by_kept=True)
-                if got is not UNSURE:
+                if not isinstance(got, _Unsure):  # i.e. got is not UNSURE
                     return got
-        return self._scan(task, cursors, options, prev, known, by_kept=False)
+        got = self._scan(task, cursors, options, prev, known, by_kept=False)
+        assert not isinstance(got, _Unsure)  # only a scan by the kept choice can be unsure
+        return got
 
     def _scan(self, task: Task, cursors: dict[str, Cursor], options: list[Choice], prev: Choice | None,
-              known: dict, by_kept: bool):
+              known: dict[Choice, Trial | None], by_kept: bool) -> Picked | _Unsure | None:
         """pick()'s scan of `options` in order (`known`: trials already made). A trial whose lower
         bound cannot beat the best so far changes nothing and is skipped. `by_kept`: also skip the
         trials that cannot displace the kept (previous) choice; if one was skipped and the kept
         choice wins by less than KEEP_SLACK, return UNSURE (the caller scans again without)."""
-        best = kept = None
+        best: Picked | None = None
+        kept: Picked | None = None
         cut = False
+        kept_val: float | None = None  # by_kept: the kept choice's increase
+        if by_kept:
+            kept_trial = known[prev] if prev is not None else None
+            assert kept_trial is not None, "by_kept: pick() found the previous choice feasible"
+            kept_val = kept_trial[1]
         for choice in options:
             if choice in known:
                 got = known[choice]
@@ -398,7 +418,7 @@ class Builder:
                     bound = self.lower_bound(task, choice, cursors)
                     if best is not None and bound >= best[1][1]:
                         continue  # it cannot replace the best so far: trying it would change nothing
-                    if by_kept and keeps(known[prev][1], bound):
+                    if kept_val is not None and keeps(kept_val, bound):
                         cut = True
                         continue
                 got = self.apply(task, choice, cursors)
@@ -436,7 +456,7 @@ class Builder:
             tour = self.tour(task)[0]
             if len(choice) == 1:
                 pos, pts = curs[0].pos, tour.points
-                first = 0 if dist(pos, pts[0]) <= dist(pos, pts[-1]) else len(pts) - 1  # as _entries enters it
+                first = 0 if distance(pos, pts[0]) <= distance(pos, pts[-1]) else len(pts) - 1  # as _entries enters it
                 bound = self.bounds.whole_tour(tour, curs[0], first)
             elif len(choice) == 2 and len(tour.points) <= PAIR_BOUND_TOUR:
                 bound = self.bounds.pair(task, tour, *curs)
@@ -456,17 +476,19 @@ class Builder:
                 bound -= WEIGHTS[run.type] * INTERRUPT_S
         return bound - 1e-9 * abs(bound) - 1e-6
 
-    def delivery_stops(self, task: Task, holding: str) -> list:
+    def delivery_stops(self, task: Task, holding: str) -> list[Vec3]:
         """Where acw.energy.estimate's delivery stops, holding `holding`: the foreign tool's
         station, the tool's station (unless held), the human."""
-        stops = []
+        stops: list[Vec3] = []
         if holding and holding != task.tool:
             stops.append(self.ctx.world.tool_position(holding))
         if holding != task.tool:
             stops.append(self.ctx.world.tool_position(task.tool))
         return stops + [self.ctx.humans[task.human]]
 
-    def pick_spare(self, task: Task, cursors: dict[str, Cursor], main: list[Choice], spare: list[Choice]):
+    def pick_spare(
+        self, task: Task, cursors: dict[str, Cursor], main: list[Choice], spare: list[Choice]
+    ) -> Picked | None:
         """The best options had no battery: try the others, one agent at a time."""
         if task.type is TaskType.MONITOR:
             # Replace chosen agents that cannot by spare ones, in rank order.
@@ -527,7 +549,7 @@ class Builder:
         # Rebuilds retry the same trials from cursors equal to earlier ones (other objects), and
         # a bound costs more than a memoised apply: memoise the bounds by cursor content.
         self.rebuild_bounds = {}
-        tried: set[tuple] = set()
+        tried: set[tuple[tuple[str, Choice], ...]] = set()
         improved = True
         while improved and rebuilds > 0:
             improved = False
@@ -555,7 +577,9 @@ class Builder:
         return best
 
 
-def plan_default(snap: Snapshot, ctx: Context):
+def plan_default(
+    snap: Snapshot, ctx: Context
+) -> tuple[dict[str, Cursor], list[tuple[str, str]], list[tuple[str, str]]]:
     b = Builder(snap, ctx)
     if not snap.agents:
         return {}, [(t.id, "no agent connected") for t in snap.tasks], []

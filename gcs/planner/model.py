@@ -1,18 +1,21 @@
 """What the planner reads (a `Snapshot`) and what it returns (a `Plan`).
 
-The planner is a pure function of a snapshot (DESIGN §4): the GCS service copies its
-registry into these frozen objects, calls `gcs.planner.plan`, and sends the queues of
-`Plan.changed_agents(...)`. Nothing here does I/O or reads a clock.
+The planner is a pure function of a snapshot: the GCS service builds a `Snapshot` from
+its registry (`GcsService.snapshot`), calls `gcs.planner.plan` (through
+`gcs.planning.plan_snapshot`), and reads the `Plan` as it is. `PlannedStep` is one entry
+of the plan's estimated timeline. Nothing here does I/O or reads a clock.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Mapping, Sequence
+from typing import Any
 
-from acw.config import PlannerConfig, World
+from acw.config import PlannerConfig
 from acw.geometry import Vec3
 from acw.tasks import AcwType, Assignment, Task, TaskType
+from acw.world import World
 
 
 @dataclass(frozen=True)
@@ -72,7 +75,7 @@ class Snapshot:
 
 
 @dataclass(frozen=True)
-class Step:
+class PlannedStep:
     """One entry of one agent's estimated timeline, in sim seconds from the replan."""
 
     agent: str
@@ -95,7 +98,7 @@ class Plan:
     policy: str
     queues: dict[str, tuple[Assignment, ...]]  # every snapshot agent, in connection order
     pending: tuple[tuple[str, str], ...] = ()  # (task id, reason), in arrival order
-    timeline: tuple[Step, ...] = ()
+    timeline: tuple[PlannedStep, ...] = ()
     objective: float = 0.0  # docs/planner.md: lower is better, same formula for every policy
     breakdown: Mapping[str, float] = field(default_factory=dict)
     warnings: tuple[tuple[str, str], ...] = ()  # (task id, note), e.g. monitoring under-staffed
@@ -108,7 +111,7 @@ class Plan:
         """Agents whose queue differs from `old_queues` (so only those are sent a new one)."""
         return [aid for aid, q in self.queues.items() if tuple(old_queues.get(aid, ())) != q]
 
-    def steps_of(self, agent_id: str) -> list[Step]:
+    def steps_of(self, agent_id: str) -> list[PlannedStep]:
         return [s for s in self.timeline if s.agent == agent_id]
 
     def to_dict(self) -> dict[str, Any]:

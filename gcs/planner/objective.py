@@ -13,11 +13,10 @@ PENDING_S. Weights follow the thesis's priorities (§3.1): Deliver 3, Inspect 2,
 
 from __future__ import annotations
 
-from typing import Mapping, Sequence
+from collections.abc import Mapping, Sequence
 
 from acw.tasks import Assignment, Task, TaskType
-
-from gcs.planner.model import Snapshot, Step
+from gcs.planner.model import PlannedStep, Snapshot
 
 WEIGHTS = {TaskType.DELIVER: 3.0, TaskType.INSPECT: 2.0, TaskType.MONITOR: 1.0, TaskType.RECHARGE: 0.0}
 PENDING_S = 1000.0  # what an unserved task (or empty monitoring slot) counts, in seconds
@@ -55,7 +54,7 @@ def interruption_term(snap: Snapshot, queues: Mapping[str, Sequence[Assignment]]
     return total
 
 
-def objective(snap: Snapshot, queues: Mapping[str, Sequence[Assignment]], steps: Sequence[Step]) -> tuple[float, dict[str, float]]:
+def objective(snap: Snapshot, queues: Mapping[str, Sequence[Assignment]], steps: Sequence[PlannedStep]) -> tuple[float, dict[str, float]]:
     served: dict[str, list[float]] = {}
     parts: dict[str, int] = {}
     energy = 0.0

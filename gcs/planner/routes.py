@@ -3,7 +3,7 @@
 Two splits, one per policy:
 - `round_robin` (thesis §4.4): "assigns, in order, one WP from the list to each selected
   ACW until the list of WPs is exhausted"; each agent flies its share in list order.
-- `balanced_split` (default policy, DESIGN §4): the longest route is short. The waypoints
+- `balanced_split` (default policy, docs/design.md §4): the longest route is short. The waypoints
   are chained into one short open tour, the tour is cut into contiguous pieces, and each
   piece goes to the agent (and in the direction) that finishes it earliest; the cuts are
   chosen so the latest finish is as early as possible.
@@ -14,22 +14,12 @@ from __future__ import annotations
 import functools
 import itertools
 import math
-from typing import Sequence
+from collections.abc import Callable, Iterator, Sequence
 
 from acw.energy import EnergyModel
-from acw.geometry import Vec3
+from acw.geometry import Vec3  # distances: acw.geometry.distance / path_length; the hot loops
 
-
-def dist(a: Vec3, b: Vec3) -> float:
-    return math.dist(a, b)
-
-
-def route_length(start: Vec3, points: Sequence[Vec3]) -> float:
-    total, here = 0.0, start
-    for p in points:
-        total += math.dist(here, p)
-        here = p
-    return total
+# below call math.dist inline (the same arithmetic, one call less per pair)
 
 
 def round_robin(waypoints: Sequence[Vec3], k: int) -> list[tuple[Vec3, ...]]:
@@ -83,7 +73,7 @@ def _two_opt(start: Vec3, route: list[Vec3], passes: int = 4) -> list[Vec3]:
 
 
 def route_time(model: EnergyModel, start: Vec3, points: Sequence[Vec3]) -> float:
-    """Flight plus one image per waypoint (DESIGN §5 InspectTree)."""
+    """Flight plus one image per waypoint (docs/design.md §5 InspectTree)."""
     t, here = 0.0, start
     for p in points:
         t += model.flight_time(here, p) + model.work_time
@@ -174,11 +164,13 @@ def balanced_split(
     k = len(starts)
     wps = list(waypoints)
     if k <= 1 or len(wps) <= 1:
-        out = [order_route(starts[0][0], wps)] if starts else []
+        out: list[tuple[Vec3, ...]] = [order_route(starts[0][0], wps)] if starts else []
         return out + [()] * (k - len(out))
     k_eff = min(k, len(wps))
     if not (isinstance(tour, Tour) and tour.model is model):
-        tour = Tour(chain(wps) if tour is None else tour, model)
+        # A Tour built for another model: reuse its chained points, not the Tour itself.
+        pts = tour.points if isinstance(tour, Tour) else tour
+        tour = Tour(chain(wps) if pts is None else pts, model)
     points = tour.points
     n = len(points)
     work = model.work_time
@@ -213,20 +205,22 @@ def balanced_split(
     for agents in itertools.permutations(range(k), k_eff):
         got: tuple[float, float, tuple[int, ...]] | None
         if k_eff == 2:
+            assert head is not None and tail is not None  # computed above for k_eff == 2
             got = _best2(head[agents[0]], tail[agents[1]], n)
         elif k_eff == 3 and n > EXHAUSTIVE_TOUR:
             got = _polish(_sweep3(agents, n, finish), agents, n, score)
         elif k_eff == 3:
+            assert head is not None and tail is not None  # computed above for a short tour
             mid = agents[1]
             got = _every3(head[agents[0]], (fwd[mid], back[mid], prefix, work), tail[agents[2]], n,
                           best[:2] if best else None)
         else:  # k > 3, which the planner never asks for: every cut
-            got = min((score(agents, b) + (b,) for b in ((0, *c, n) for c in _cut_candidates(n, k_eff))))
+            got = min(score(agents, b) + (b,) for b in ((0, *c, n) for c in _cut_candidates(n, k_eff)))
         if got is not None and (best is None or got[:2] < best[:2]):
             best = (got[0], got[1], agents, got[2])
     assert best is not None
     _, _, agents, bounds = best
-    out: list[tuple[Vec3, ...]] = [()] * k
+    out = [()] * k
     for s_, a in enumerate(agents):
         i, j = bounds[s_], bounds[s_ + 1] - 1
         seg = points[i : j + 1]
@@ -300,7 +294,9 @@ def _every3(first: list[float], middle: tuple[list[float], list[float], list[flo
     return best[0], best[1], cuts
 
 
-def _sweep3(agents: tuple[int, ...], n: int, finish) -> tuple[float, float, tuple[int, ...]]:
+def _sweep3(
+    agents: tuple[int, ...], n: int, finish: Callable[[int, int, int], float]
+) -> tuple[float, float, tuple[int, ...]]:
     """Three pieces 0..a-1, a..b-1, b..n-1: for every a, the b where the middle piece's finish
     crosses the last one's (and the b just before). The crossing b never moves back as a
     grows (the middle piece shrinks), so one pointer serves every a: O(n)."""
@@ -325,7 +321,12 @@ def _sweep3(agents: tuple[int, ...], n: int, finish) -> tuple[float, float, tupl
     return best
 
 
-def _polish(best, agents: tuple[int, ...], n: int, score) -> tuple[float, float, tuple[int, ...]]:
+def _polish(
+    best: tuple[float, float, tuple[int, ...]],
+    agents: tuple[int, ...],
+    n: int,
+    score: Callable[[tuple[int, ...], tuple[int, ...]], tuple[float, float]],
+) -> tuple[float, float, tuple[int, ...]]:
     """Move single cuts by one while (latest, total) improves, at most POLISH_MOVES times."""
     w, t, bounds = best
     for _ in range(POLISH_MOVES):
@@ -358,7 +359,7 @@ def _chain(wps: tuple[Vec3, ...]) -> tuple[Vec3, ...]:
     return (wps[0], *order_route(wps[0], wps[1:]))
 
 
-def _cut_candidates(n: int, k: int):
+def _cut_candidates(n: int, k: int) -> Iterator[tuple[int, ...]]:
     """Every way to cut n tour points into k non-empty contiguous pieces."""
     if k == 1:
         yield ()

@@ -9,20 +9,19 @@ every policy's plan is judged by the same code (gcs.planner.objective).
 from __future__ import annotations
 
 import functools
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Mapping, NamedTuple, Sequence
+from typing import Any, NamedTuple
 
-from acw.config import World
 from acw.energy import EnergyModel, Estimate, estimate
-from acw.geometry import Vec3
+from acw.geometry import Vec3, squared_distance
 from acw.tasks import Assignment, Task, TaskType
-
-from gcs.planner.model import AgentState, Snapshot, Step
-
+from acw.world import World
+from gcs.planner.model import AgentState, PlannedStep, Snapshot
 
 # One entry's timeline numbers, kept as a plain tuple while the searches try entries:
 # (start, served, finish, battery after, energy drained, end position). `timeline` turns
-# them into Step records for the plan returned only (a Step costs ~2 us, a tuple ~0.05 us,
+# them into PlannedStep records for the plan returned only (a PlannedStep costs ~2 us, a tuple ~0.05 us,
 # and a 5 x 10 replan tries ~130 entries to keep ~20).
 Trace = tuple[float, float, float, float, float, Vec3]
 
@@ -42,15 +41,15 @@ class Cursor(NamedTuple):
     monitoring: bool = False  # a Monitor entry is queued: it never ends, nothing can follow
 
 
-def timeline(cur: Cursor) -> list[Step]:
-    """The Step records of `cur`'s entries, in queue order."""
+def timeline(cur: Cursor) -> list[PlannedStep]:
+    """The PlannedStep records of `cur`'s entries, in queue order."""
     return [as_step(cur.agent, e, t) for e, t in zip(cur.entries, cur.trace)]
 
 
-def as_step(agent: str, entry: Assignment, trace: Trace) -> Step:
+def as_step(agent: str, entry: Assignment, trace: Trace) -> PlannedStep:
     start, served, finish, level, drained, end = trace
     task = entry.task
-    return Step(agent, task.id, task.type, start, served, finish, level, drained,  # positional: faster
+    return PlannedStep(agent, task.id, task.type, start, served, finish, level, drained,  # positional: faster
                 task.pad if task.type is TaskType.RECHARGE else "", "", end)
 
 
@@ -69,7 +68,7 @@ class Context:
     # recharge entries step_with_recharge adds. Searches retry the same entry from the same
     # point many times (a long inspection costs one flight per waypoint); the memo holds the
     # entry, so its id cannot be reused by another object while the key exists.
-    memo: dict = field(default_factory=dict, compare=False, repr=False)
+    memo: dict[tuple[object, ...], Any] = field(default_factory=dict, compare=False, repr=False)
 
 
 def make_context(snap: Snapshot) -> Context:
@@ -94,14 +93,10 @@ def home_pads(snap: Snapshot) -> dict[str, str]:
     for a in snap.agents:
         if a.id in out or len(taken) == len(pads):
             continue
-        name = min((p for p in pads if p not in taken), key=lambda p: (_d2(a.position, pads[p]), p))
+        name = min((p for p in pads if p not in taken), key=lambda p: (squared_distance(a.position, pads[p]), p))
         taken.add(name)
         out[a.id] = name
     return out
-
-
-def _d2(a: Vec3, b: Vec3) -> float:
-    return (a[0] - b[0]) ** 2 + (a[1] - b[1]) ** 2 + (a[2] - b[2]) ** 2
 
 
 def start_cursor(agent: AgentState) -> Cursor:
@@ -122,7 +117,7 @@ def payload(ctx: Context, holding: str) -> float:
 def step(ctx: Context, cur: Cursor, entry: Assignment, *, pad_check: str | None = "home") -> Cursor | None:
     """Advance `cur` by one entry. None when the battery cannot do it safely.
 
-    Safe (DESIGN §4) = after the entry the agent still reaches a pad with the reserve left;
+    Safe (docs/design.md §4) = after the entry the agent still reaches a pad with the reserve left;
     a recharge only needs to reach its pad. `pad_check`: "home" (planning: the agent's own
     pad), "nearest" (judging any queue: the nearest pad, like the companion), None (no check).
     """
@@ -180,7 +175,7 @@ def _aux(ctx: Context, cur: Cursor, est: Estimate, task: Task, model: EnergyMode
     if pad_check == "home" and cur.agent in ctx.pad_at:
         pad = ctx.pad_at[cur.agent]
     else:
-        pad = min(ctx.world.charging_pads.values(), key=lambda p: _d2(est.end, p))
+        pad = min(ctx.world.charging_pads.values(), key=lambda p: squared_distance(est.end, p))
     return model.flight(est.end, pad, payload(ctx, est.holding))[0]
 
 
@@ -206,13 +201,13 @@ def step_with_recharge(ctx: Context, cur: Cursor, entry: Assignment) -> Cursor |
     return None if got is None else step(ctx, got, entry)
 
 
-def replay(ctx: Context, snap: Snapshot, queues: Mapping[str, Sequence[Assignment]]) -> list[Step]:
+def replay(ctx: Context, snap: Snapshot, queues: Mapping[str, Sequence[Assignment]]) -> list[PlannedStep]:
     """The timeline of finished queues. An entry the battery cannot do safely (nearest pad,
     reserve) starts the companion's emergency protocol: it and everything after it is
     dropped (thesis §4.3.1), so plans that ignore the battery pay for it in the objective.
     Entries after a monitoring task never start (monitoring ends only when the operator
     says so, §5.1) and are dropped too."""
-    steps: list[Step] = []
+    steps: list[PlannedStep] = []
     for a in snap.agents:
         cur = start_cursor(a)
         dropped = ""
@@ -220,12 +215,12 @@ def replay(ctx: Context, snap: Snapshot, queues: Mapping[str, Sequence[Assignmen
             if not dropped and cur.monitoring:
                 dropped = "queued after a monitoring task, which never ends"
             if dropped:
-                steps.append(Step(a.id, entry.id, entry.type, cur.time, cur.time, cur.time, cur.battery, 0.0, dropped=dropped, end=cur.pos))
+                steps.append(PlannedStep(a.id, entry.id, entry.type, cur.time, cur.time, cur.time, cur.battery, 0.0, dropped=dropped, end=cur.pos))
                 continue
             got = step(ctx, cur, entry, pad_check="nearest")
             if got is None:
                 dropped = "battery not enough for this entry and the trip to a pad (emergency recharge)"
-                steps.append(Step(a.id, entry.id, entry.type, cur.time, cur.time, cur.time, cur.battery, 0.0, dropped=dropped, end=cur.pos))
+                steps.append(PlannedStep(a.id, entry.id, entry.type, cur.time, cur.time, cur.time, cur.battery, 0.0, dropped=dropped, end=cur.pos))
                 continue
             cur = got
             steps.append(as_step(a.id, entry, cur.trace[-1]))

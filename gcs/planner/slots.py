@@ -1,5 +1,5 @@
 """Which monitoring slot each chosen agent takes (thesis §3.1.2: the planner picks the
-formation; DESIGN §4: one slot per agent).
+formation; docs/design.md §4: one slot per agent).
 
 - `greedy_slots` (thesis policy): agents in their selection order each take the nearest
   free slot. Code 4.7 says nothing about slots; this is the plain reading.
@@ -9,7 +9,7 @@ formation; DESIGN §4: one slot per agent).
 
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 from acw.energy import EnergyModel
 from acw.formations import formation_for, slot_position

@@ -7,9 +7,9 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from acw.config import ConfigError, PlannerConfig, World, _Reader
+from acw.config import ConfigError, PlannerConfig, _Reader
 from acw.tasks import AcwType, Assignment, Task, TaskError, task_from_dict
-
+from acw.world import World
 from gcs.planner.model import AgentState, Snapshot
 
 AGENT_KEYS = ["id", "type", "position", "battery", "battery_enough", "queue", "holding", "drain_ratio", "running", "pad"]

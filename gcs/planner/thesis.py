@@ -6,7 +6,7 @@ battery-enough flag is set:
 
     cost = w_type · TYPE[agent][task] + w_distance · travel + w_interruption · INTERRUPT[running][task]
 
-with the tables of DESIGN §4. Fixes of the original code: every selected inspector gets
+with the tables of docs/design.md §4. Fixes of the original code: every selected inspector gets
 its own waypoint subset (round-robin in list order, §4.4) instead of the stored list being
 overwritten; travel starts where the agent's previous queued task ends.
 """
@@ -16,15 +16,14 @@ from __future__ import annotations
 from acw.config import CostWeights
 from acw.geometry import Vec3, path_length
 from acw.tasks import AcwType, Assignment, Task, TaskType, can_execute
-
 from gcs.planner.model import AgentState, Snapshot
 from gcs.planner.routes import round_robin
 from gcs.planner.sim import Context, Cursor, start_cursor, step
 from gcs.planner.slots import greedy_slots, slot_points
 
-M, I, D = TaskType.MONITOR, TaskType.INSPECT, TaskType.DELIVER
+M, I, D = TaskType.MONITOR, TaskType.INSPECT, TaskType.DELIVER  # noqa: E741 (the thesis tables' letters)
 
-# Type mismatch (DESIGN §4, from the original code): row agent type, column task type.
+# Type mismatch (docs/design.md §4, from the original code): row agent type, column task type.
 TYPE_COST = {
     AcwType.PHYSICAL: {M: 1.0, I: 1.0, D: 0.0},
     AcwType.INSPECTION: {M: 0.5, I: 0.0, D: 1.0},

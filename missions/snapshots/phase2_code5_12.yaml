@@ -1,7 +1,7 @@
 # Thesis Code 5.12 (Phase II, §5.2): the five ACWs have just connected, idle on their pads
 # with full batteries; three tasks arrived before them (Code 5.10).
 # `acw plan missions/snapshots/phase2_code5_12.yaml --policy thesis` gives the corrected
-# allocation of issue 3: uav_1 [task_1], uav_2 and uav_3 [task_2, task_3], uav_4 and
+# allocation: uav_1 [task_1], uav_2 and uav_3 [task_2, task_3], uav_4 and
 # uav_5 [task_3] (the thesis printed one inspector only because the original code had
 # shrunk the stored waypoint list while the agents connected one by one).
 agents:

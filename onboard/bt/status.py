@@ -1,18 +1,19 @@
 """BT status: every node's state after a tick, in Groot's four colours (idle, running, success,
 failure), for the GCS (ACW_BT_STATUS, on change) and for the per-run transition log.
 
-Node order is the loader's depth-first order (uid 1 = root, SubTree nodes included), the
-order Groot2 numbers nodes in; `tree_hash` identifies the tree so the GCS can match
-indices to nodes by loading the same XML (`structure_text`).
+Node order is the shared parser's depth-first order (acw.bt_xml: uid 1 = root, SubTree
+nodes included), the order Groot2 numbers nodes in; `tree_hash` identifies the tree so
+the GCS and the dashboard can match indices to nodes by parsing the same XML with the same
+parser (`acw.bt_xml.tree_hash`).
 """
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 from py_trees.common import Status
 
-from acw.link import codec
+from acw import bt_xml
 from onboard.bt.loader import LoadedTree
 from onboard.log import TransitionLog
 
@@ -23,11 +24,12 @@ NAMES = {IDLE: "IDLE", RUNNING: "RUNNING", SUCCESS: "SUCCESS", FAILURE: "FAILURE
 
 def structure_text(tree: LoadedTree) -> str:
     """One line per node, depth-first: `uid tag name` (what tree_hash is computed over)."""
-    return "\n".join(f"{uid} {tag} {name}" for uid, tag, name in tree.structure())
+    return bt_xml.structure_text(tree.structure())
 
 
 def tree_hash(tree: LoadedTree) -> int:
-    return codec.tree_hash(structure_text(tree))
+    """The hash the dashboard computes from the same XML (`acw.bt_xml.tree_hash`)."""
+    return bt_xml.hash_structure(tree.structure())
 
 
 class StatusTracker:

@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!--
-  The Agent Behaviour Manager's behaviour tree (thesis §4.3, DESIGN §5), in BehaviorTree.CPP v4
+  The Agent Behaviour Manager's behaviour tree (thesis §4.3, docs/design.md §5), in BehaviorTree.CPP v4
   format: open it in Groot2 to view or edit it. The companion loads it onto py_trees at start
   (onboard/bt/loader.py); changing the behaviour is editing this file, not Python.
 

@@ -6,12 +6,14 @@ import asyncio
 import json
 import sys
 from pathlib import Path
+from typing import Any
 
 import pytest
 from pymavlink.dialects.v20 import common as mavlink2
 
+from campaign.conditions import check
 from campaign.netem import Relay
-from campaign.observe import Observation, check
+from campaign.observe import Observation
 from campaign.ports import lease, run_ports
 from campaign.processes import Supervisor
 from campaign.report import RunResult, StepResult, write_report
@@ -155,6 +157,58 @@ def test_telemetry_decodes_position_battery_and_state() -> None:
     assert s.battery == 0.42
 
 
+async def test_stub_control_sets_through_the_shared_client() -> None:
+    """The runner's StubControl: signed PARAM_SET from the telemetry socket, confirmed by the
+    PARAM_VALUE echo the telemetry listener hands back; a stray echo of an older value is not
+    the answer, and no answer means "not confirmed"."""
+    from acw.config import load_fleet
+    from acw.link.signing import Verdict, Verifier
+    from campaign.control import BATTERY_MODE, StubControl
+
+    fleet = load_fleet()
+    v = fleet.vehicles[0]
+    key = bytes(range(32))
+    verifier = Verifier(key)
+    parser = mavlink2.MAVLink(None)
+    sent: list[tuple[str, float, tuple[str, int]]] = []
+    answer = {"stray_first": True, "mute": False}
+
+    class Transport:
+        def sendto(self, data: bytes, addr: tuple[str, int]) -> None:
+            msg = parser.parse_buffer(data)[0]
+            assert verifier.check_msg(msg) is Verdict.OK and msg.get_srcComponent() == 190
+            name = msg.param_id
+            sent.append((name, msg.param_value, addr))
+            if answer["mute"]:
+                return
+            loop = asyncio.get_running_loop()
+            if answer["stray_first"]:  # someone else's read of the old value comes first
+                answer["stray_first"] = False
+                loop.call_soon(ctl.on_param_value, msg.target_system, name, -1.0)
+            loop.call_soon(ctl.on_param_value, msg.target_system, name, msg.param_value)
+
+    ctl = StubControl(fleet, Transport, key)
+    assert await ctl.set_many([v.id], "SIM_BAT_MODE", BATTERY_MODE["anywhere"]) == []
+    assert sent[-1] == ("SIM_BAT_MODE", 2.0, ("127.0.0.1", v.stub_gcs_port))
+    answer["mute"] = True
+    assert await ctl.set(v.id, "SIM_BAT_LEVEL", 0.5, attempts=2) is False
+    assert sum(1 for s in sent if s[0] == "SIM_BAT_LEVEL") == 2  # resent once, then gave up
+
+
+def _status(agents: list[dict[str, Any]], tasks: list[dict[str, Any]]) -> dict[str, Any]:
+    """A whole status document (acw.status) with these agents' and tasks' fields over defaults."""
+    agent = {"type": "physical", "connected": False, "sysid": 1, "battery": None, "battery_enough": None,
+             "queue": [], "queue_version": 0, "held_version": 0, "position": None, "landed_state": 0,
+             "armed": False, "mode": None, "telemetry_age": None, "holding": "", "last_beacon_age": None,
+             "drain_ratio": 1.0, "permission_waiting": "", "bt": {}}
+    task = {"agents": [], "arrival": 0, "reason": "", "params": {}, "done_waypoints": 0}
+    return {
+        "gcs": {"policy": "thesis", "plan_version": 0, "mission_over": False, "time": 0.0, "replans": 0, "queues_sent": 0},
+        "agents": [{**agent, **a} for a in agents], "tasks": [{**task, **t} for t in tasks], "pending": [],
+        "humans": {}, "permissions": [], "plan": {"time": None, "objective": None, "timeline": [], "pending": {}},
+    }
+
+
 def _scenario():
     return parse_scenario("""\
 vehicles: [uav_1, uav_2]
@@ -172,9 +226,9 @@ def test_observation_checks_and_invariants(tmp_path: Path) -> None:
     t = [0.0]
     tel = Telemetry(load_world().origin, {1: "uav_1", 2: "uav_2"}, lambda: t[0])
     obs = Observation(sc, tel)
-    obs.on_status(1.0, {"agents": [{"id": "uav_1", "connected": True, "queue": ["task_1"]},
-                                   {"id": "uav_2", "connected": True, "queue": ["recharge_1"]}],
-                        "tasks": [{"id": "task_1", "type": "inspect", "state": "running", "agents": ["uav_1"]}]})
+    obs.on_status(1.0, _status([{"id": "uav_1", "connected": True, "queue": ["task_1"]},
+                                {"id": "uav_2", "connected": True, "queue": ["recharge_1"]}],
+                               [{"id": "task_1", "type": "inspect", "state": "running", "agents": ["uav_1"]}]))
     assert check(sc.steps[1].expect[0], obs)[0]
     obs.on_agent_line(1.0, "uav_1", "[ INFO] [/uav_1/agent]: [GoNearWP] Moving near WP...")
     assert obs.agents["uav_1"].branch == "Inspect"
@@ -190,16 +244,14 @@ def test_observation_checks_and_invariants(tmp_path: Path) -> None:
     assert [v.invariant for v in obs.violations] == ["min_separation"]
     # A status asked for before a task was acknowledged may arrive after it without it.
     obs.acked["task_2"] = 5.0
-    obs.on_status(9.0, {"agents": [], "tasks": [{"id": "task_1", "type": "inspect", "state": "running"}]},
-                  asked=4.0)
+    obs.on_status(9.0, _status([], [{"id": "task_1", "type": "inspect", "state": "running"}]), asked=4.0)
     assert not any(v.invariant == "no_task_lost" for v in obs.violations)
     # Asked during start-up (before the timeline's zero, so a larger number than now).
-    obs.on_status(6.0, {"agents": [], "tasks": [{"id": "task_1", "type": "inspect", "state": "running"}]},
-                  asked=12.0)
+    obs.on_status(6.0, _status([], [{"id": "task_1", "type": "inspect", "state": "running"}]), asked=12.0)
     assert not any(v.invariant == "no_task_lost" for v in obs.violations)
     # An acknowledged task the GCS stops listing is lost.
     obs.acked["task_1"] = 1.0
-    obs.on_status(9.0, {"agents": [], "tasks": []})
+    obs.on_status(9.0, _status([], []))
     assert any(v.invariant == "no_task_lost" for v in obs.violations)
     obs.close(10.0)
     r = RunResult("t", "t.yaml", "", "thesis", 10, 0, 0, "now", verdict="fail",
@@ -226,3 +278,39 @@ def test_port_lease_is_exclusive() -> None:
     finally:
         a.release()
     assert len(run_ports(0, 2)) == 7
+
+
+def test_observation_reads_status_through_the_shared_schema() -> None:
+    """A status document acw.status refuses changes nothing the verdicts are based on."""
+    from acw.config import load_world
+    from acw.status import StatusError
+
+    sc = _scenario()
+    obs = Observation(sc, Telemetry(load_world().origin, {1: "uav_1", 2: "uav_2"}, lambda: 0.0))
+    obs.on_status(1.0, _status([{"id": "uav_1", "connected": True, "queue": ["task_1"]}], []))
+    assert obs.gcs_up and obs.agents["uav_1"].queue == ["task_1"]
+    obs.on_gcs_down()
+    bad = _status([{"id": "uav_1", "connected": "yes"}], [])
+    with pytest.raises(StatusError, match=r"agents\[0\]\.connected"):
+        obs.on_status(2.0, bad)
+    assert not obs.gcs_up and obs.agents["uav_1"].connected
+
+
+def test_vocabulary_registries_match_the_docs() -> None:
+    """Every action and condition key of the registries is documented in docs/scenarios.md,
+    and each entry says what it does."""
+    from acw import paths
+    from campaign.actions import ACTIONS
+    from campaign.conditions import KINDS, SUBJECTS
+
+    text = (paths.ROOT / "docs" / "scenarios.md").read_text()
+    actions = text.split("### Actions", 1)[1].split("###", 1)[0]
+    conditions = text.split("### Conditions", 1)[1].split("###", 1)[0]
+    for name, a in ACTIONS.items():
+        assert f"`{name}`" in actions, name
+        assert a.doc and "\n" not in a.doc
+    for key in SUBJECTS:
+        assert f"{{{key}: " in conditions, key
+    for k in KINDS.values():
+        assert k.key in conditions, k.name
+        assert k.doc and "\n" not in k.doc

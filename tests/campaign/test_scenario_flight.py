@@ -14,10 +14,10 @@ import pytest
 import yaml
 
 from acw import paths
+from acw.config import load_planner
 from campaign.commands import RunFiles
 from campaign.runner import write_planner
 from campaign.scenario import ScenarioError, load_scenario, parse_scenario
-from acw.config import load_planner
 
 TIMELINE = """\
 timeline:

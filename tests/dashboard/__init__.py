@@ -1,1 +1,1 @@
-"""Tests of the operator dashboard (issue 8)."""
+"""Tests of the operator dashboard."""

@@ -45,7 +45,7 @@ class System:
     def start_gcs(self) -> None:
         self._start("gcs", ["gcs", *self.common(), "--db", str(self.db), "--journal", str(self.root / "gcs.jsonl")])
 
-    def start(self) -> "System":
+    def start(self) -> System:
         self._start("stub", ["sitl", *self.common(), "--quiet"])
         self.start_gcs()
         for v in self.fleet.vehicles:

@@ -6,6 +6,8 @@ from __future__ import annotations
 import asyncio
 
 import pytest
+from screen_text import screen_text
+from system import System
 
 from acw.config import load_fleet, load_world, with_port_offset
 from acw.link.keys import load_key
@@ -17,8 +19,6 @@ from console.dashboard.screens.prompt import SetBattery
 from console.dashboard.screens.task_form import TaskForm
 from console.dashboard.sim import StubSimControls
 from console.dashboard.widgets import BTView
-from screen_text import screen_text
-from system import System
 
 pytestmark = pytest.mark.timeout(240)
 
@@ -164,7 +164,7 @@ async def test_sim_battery_and_link(system):
         await until(pilot, lambda: abs((app.snapshot.agent("uav_5").battery or 0) - 0.4) < 0.03, 15,
                     "battery at 40 %")
         # Cut the vehicle's links in the stub (SIM_LINK_CUT, as the campaigns do), then restore them.
-        from sitl_stub.control import get_param
+        from acw.simctl import get_param
 
         v5, key = system.fleet.by_id("uav_5"), load_key(system.key_file)
         await pilot.press("l")

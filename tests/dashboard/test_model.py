@@ -3,15 +3,18 @@ the client's replies, the form's parsing."""
 
 from __future__ import annotations
 
-import pytest
+import json
 
+import pytest
+from fake_source import phase2_status
+
+from acw.status import StatusError
 from acw.tasks import IntakeResult, TaskError
 from console.client import Reply
 from console.dashboard.derive import EventDeriver
 from console.dashboard.form_data import check, parse_waypoints
 from console.dashboard.journal_lines import journal_event
-from console.dashboard.model import Answer, NodeState, Severity, Snapshot
-from fake_source import phase2_status
+from console.dashboard.model import Answer, DashboardState, NodeState, Severity
 
 
 def test_answer_from_the_clients_reply():
@@ -22,15 +25,13 @@ def test_answer_from_the_clients_reply():
 
 def test_status_document_parsing():
     st = phase2_status()
-    st["gcs"] = {"plan_version": 7, "mission_over": False, "time": 12.5}
+    st["gcs"].update(plan_version=7, time=12.5)
     st["agents"][1].update(landed_state=2, permission_waiting="task_2", holding="hammer",
                            bt={"tree_hash": 1, "node_count": 3, "states": [1, 2, 3]})
-    st["agents"][1].pop("flight")
-    st["plan"] = {"timeline": [{"agent": "uav_1", "id": "task_2", "start": 5.0, "finish": 9.0},
-                               {"agent": "uav_2", "id": "task_2", "start": 3.0, "finish": 11.0}]}
-    del st["plan_version"]
+    st["plan"]["timeline"] = [dict(st["plan"]["timeline"][0], agent=a, task_id="task_2", start=s, finish=f)
+                              for a, s, f in (("uav_1", 5.0, 9.0), ("uav_2", 3.0, 11.0))]
     st["link"] = {"unsigned": 2, "bad_signature": 1, "replayed": 0, "frames_in": 100}
-    snap = Snapshot.from_status(st)
+    snap = DashboardState.from_status(json.loads(json.dumps(st)))
     assert snap.dropped_frames == 3
     a = snap.agent("uav_2")
     assert a.flight == "in air" and a.waiting_permission and a.tool == "hammer"
@@ -38,10 +39,18 @@ def test_status_document_parsing():
     assert snap.plan_version == 7 and snap.time == 12.5
     t = snap.task("task_2")
     assert (t.start, t.end) == (3.0, 11.0) and t.priority == 3
+    assert [(b.agent, b.start, b.finish) for b in snap.timeline] == [("uav_1", 5.0, 9.0), ("uav_2", 3.0, 11.0)]
+
+
+def test_a_document_that_is_not_one_names_the_field():
+    st = phase2_status()
+    del st["agents"][2]["id"]
+    with pytest.raises(StatusError, match=r"agents\[2\]\.id: missing"):
+        DashboardState.from_status(st)
 
 
 def test_journal_lines():
-    e = journal_event({"seq": 4, "sim": 2.0, "event": "agent_connected", "id": "uav_3", "type": "safety"})
+    e = journal_event({"seq": 4, "t": 2.0, "event": "agent_connected", "id": "uav_3", "type": "safety"})
     assert e.text == "[beaconCallback] New Agent connected: uav_3" and e.agent == "uav_3" and e.seq == 4
     e = journal_event({"seq": 5, "event": "battery_enough", "id": "uav_1", "enough": False})
     assert e.severity is Severity.WARNING and "NOT enough" in e.text
@@ -54,10 +63,10 @@ def test_journal_lines():
 def test_derived_events_describe_changes():
     d = EventDeriver()
     st = phase2_status()
-    assert d(Snapshot.from_status(st)) == []
+    assert d(DashboardState.from_status(st)) == []
     st["agents"][0]["connected"] = False
     st["tasks"][1]["state"] = "assigned"
-    lines = [e.text for e in d(Snapshot.from_status(st))]
+    lines = [e.text for e in d(DashboardState.from_status(st))]
     assert any("Connection lost with uav_1" in x for x in lines)
     assert any("task_2: pending → assigned" in x for x in lines)
 

@@ -4,22 +4,21 @@ from __future__ import annotations
 
 import asyncio
 
+from fake_source import phase2_status
 from rich.text import Text
+from screen_text import screen_text
 
+from acw import paths
 from acw.config import load_world
 from console.dashboard.actions import ACTIONS
 from console.dashboard.bt_tree import parse_tree
 from console.dashboard.commands import DashboardCommands
 from console.dashboard.map_render import render_map
-from console.dashboard.model import NodeState, Snapshot
+from console.dashboard.model import DashboardState, NodeState
 from console.dashboard.screens.confirm import Confirm
 from console.dashboard.screens.help import HelpScreen
 from console.dashboard.screens.task_form import TaskForm
 from console.dashboard.widgets import BTView, FleetTable, GcsStatus, TasksTable
-from fake_source import phase2_status
-from screen_text import screen_text
-
-from acw import paths
 
 TREE = paths.ROOT / "onboard" / "trees" / "acw.xml"
 
@@ -34,7 +33,7 @@ async def wait_for(pilot, cond, timeout: float = 5.0) -> None:
 
 def test_map_scales_to_any_size():
     world = load_world()
-    snap = Snapshot.from_status(phase2_status())
+    snap = DashboardState.from_status(phase2_status())
     for w, h in [(20, 6), (56, 12), (118, 30)]:
         text = render_map(world, snap, w, h, selected="uav_1")
         lines = text.plain.split("\n")

@@ -6,14 +6,16 @@ from __future__ import annotations
 
 import asyncio
 import time
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 import pytest
 
 from acw.link.keys import load_key
+from acw.status import AgentStatus
 from console.client import GcsClient
 from console.dashboard import fmt
-from console.dashboard.model import Snapshot
+from console.dashboard.model import DashboardAgent
 from sitl_stub.server import Stub, StubConfig
 from tests.gcs.scripted import GcsProcess
 
@@ -46,7 +48,7 @@ async def test_mode_and_telemetry_age_from_the_stub(tmp_path, world, fleet, key_
             async with Stub(StubConfig(world, fleet, key=key, speedup=SPEEDUP, vehicles=2)) as stub:
                 a = await agent_when(client, "uav_1", lambda a: a["mode"] == "Hold")
                 assert 0 <= a["telemetry_age"] < 3  # streams at 1..5 Hz sim
-                view = Snapshot.from_status({"agents": [a]}).agent("uav_1")
+                view = DashboardAgent.of(AgentStatus.from_dict(a))
                 assert view.mode == "Hold" and "Hold" in fmt.flight(view) and " ap " not in fmt.link(view).plain
 
                 sim = stub.vehicle("uav_1")
@@ -60,7 +62,7 @@ async def test_mode_and_telemetry_age_from_the_stub(tmp_path, world, fleet, key_
             # The stub is gone: the last mode stays, its age grows (sim seconds of the GCS).
             a = await agent_when(client, "uav_1", lambda a: a["telemetry_age"] > 5)
             assert a["mode"] == "RTL"
-            view = Snapshot.from_status({"agents": [a]}).agent("uav_1")
+            view = DashboardAgent.of(AgentStatus.from_dict(a))
             assert " ap " in fmt.link(view).plain  # the dashboard flags the silent autopilot
     finally:
         gcs.stop()

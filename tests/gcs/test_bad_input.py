@@ -1,4 +1,4 @@
-"""Bad input (issue 6): every invalid task form through the real CLI gets its reason; fields a
+"""Bad input: every invalid task form through the real CLI gets its reason; fields a
 type does not take and garbled strings at the wire level are refused; 10,000 random,
 mutated and forged frames at the GCS port change nothing and crash nothing."""
 
@@ -140,7 +140,7 @@ def _random_message(rng: random.Random) -> object:
         if ftype == "char":
             args.append(bytes(rng.randrange(256) for _ in range(rng.randrange(n + 1))))
             continue
-        def one():
+        def one(ftype: str = ftype):
             if ftype in ("float", "double"):
                 return rng.choice([rng.uniform(-1e6, 1e6), float("nan"), float("inf"), 0.0])
             bits = int("".join(ch for ch in ftype if ch.isdigit()) or 8)

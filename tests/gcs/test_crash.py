@@ -1,4 +1,4 @@
-"""Crash safety (issue 6): kill -9 the GCS with pending and running tasks, restart it on the
+"""Crash safety: kill -9 the GCS with pending and running tasks, restart it on the
 same database: every acknowledged task is back, agents rejoin, the mission completes."""
 
 from __future__ import annotations

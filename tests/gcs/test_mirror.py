@@ -7,13 +7,11 @@
 
 from __future__ import annotations
 
-from typing import Sequence
-
 import pytest
 
 from acw.energy import DrainEstimator, EnergyModel
 from acw.tasks import AcwType, Assignment, Task, TaskOutcome, TaskType
-from gcs.planning import AgentView, PlanView
+from gcs.planner import Plan, Snapshot
 from gcs.service import GcsService
 from gcs.store import Store
 
@@ -49,14 +47,15 @@ class RechargeFirst:
         self.pad = pad
         self.low: set[str] = set()
 
-    def __call__(self, agents: Sequence[AgentView], tasks, world, humans, config, policy) -> PlanView:
+    def __call__(self, snapshot: Snapshot, policy: str) -> Plan:
+        agents, tasks = snapshot.agents, snapshot.tasks
         queues: dict[str, tuple[Assignment, ...]] = {a.id: () for a in agents}
         work = tuple(Assignment(t, ("uav_1",)) for t in tasks)
         if "uav_1" in queues:
             head = (Assignment(Task("recharge_1", TaskType.RECHARGE, pad=self.pad, target_level=0.95), ("uav_1",)),) \
                 if "uav_1" in self.low else ()
             queues["uav_1"] = head + work
-        return PlanView(queues, {}, 0.0)
+        return Plan(policy, queues)
 
 
 @pytest.fixture
@@ -105,10 +104,10 @@ def hover(s: GcsService, t0: int, seconds: int, level: float) -> float:
 
 def test_faker_drop_in_flight_is_not_learned_as_drain(svc):
     """100 % → 18 % (then back to 100 %) while airborne: a reset, not consumption."""
-    level = hover(svc, 0, 100, 1.0)
+    hover(svc, 0, 100, 1.0)
     svc.clock.t = 100.0
     svc.on_telemetry(1, position=(-10.0, 10.0, 3.0), battery=0.18, landed=2)  # the faker's set level
-    level = hover(svc, 101, 100, 0.18)
+    hover(svc, 101, 100, 0.18)
     svc.clock.t = 201.0
     svc.on_telemetry(1, position=(-10.0, 10.0, 3.0), battery=1.0, landed=2)  # set back, still airborne
     hover(svc, 202, 100, 1.0)

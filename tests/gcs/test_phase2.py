@@ -1,7 +1,7 @@
 """Thesis Phase II end to end (§5.2): `acw gcs --policy thesis` as a process, five scripted
 companions on the real link layer (signed), every step driven through the real CLI.
 
-Allocations checked: Code 5.12 (as corrected by issue 3), 5.14, 5.15, 5.16, 5.18, 5.19,
+Allocations checked: Code 5.12 (as corrected: one waypoint subset per inspector), 5.14, 5.15, 5.16, 5.18, 5.19,
 5.20, 5.21, 5.22, then mission over (5.23) and exit 0. Along the way: replans that
 change nothing send nothing (5.15, Code 4.5's planned halts)."""
 
@@ -129,7 +129,7 @@ async def test_phase2_through_the_cli(tmp_path, fleet, key_file, gcs_planner):
         await gcs.wait_event("gcs_exit", timeout=20)
         assert gcs.proc.wait(10) == 0
         out = gcs.output()
-        # The .tlog of the GCS's traffic (DESIGN §7) reads back with the acw dialect.
+        # The .tlog of the GCS's traffic (docs/design.md §7) reads back with the acw dialect.
         from acw.link.tlog import read_tlog
 
         types = {m.get_type() for _, m in read_tlog(tmp_path / "gcs.tlog")}

@@ -4,18 +4,17 @@ mission over, permissions, persistence across a restart."""
 
 from __future__ import annotations
 
-from typing import Sequence
-
 import pytest
 
 from acw.tasks import AcwType, Assignment, IntakeResult, Task, TaskOutcome, TaskState, TaskType
-from gcs.planning import AgentView, PlanView
+from gcs.planner import Plan, Snapshot
 from gcs.service import GcsService
 from gcs.store import Store
 
 
-def fake_planner(agents: Sequence[AgentView], tasks, world, humans, config, policy) -> PlanView:
+def fake_planner(snapshot: Snapshot, policy: str) -> Plan:
     """Deterministic toy: delivers to the first physical agent, the rest to every agent able."""
+    agents, tasks = snapshot.agents, snapshot.tasks
     queues: dict[str, list[Assignment]] = {a.id: [] for a in agents if a.battery_enough}
     pending = {}
     ok = [a for a in agents if a.battery_enough]
@@ -32,7 +31,7 @@ def fake_planner(agents: Sequence[AgentView], tasks, world, humans, config, poli
                 pending[t.id] = "no agent with battery"
             for a in chosen:
                 queues[a.id].append(Assignment(t, tuple(c.id for c in chosen), waypoints=t.waypoints))
-    return PlanView({k: tuple(v) for k, v in queues.items()}, pending, 0.0)
+    return Plan(policy, {k: tuple(v) for k, v in queues.items()}, tuple(pending.items()), objective=0.0)
 
 
 class Rec:
@@ -287,9 +286,9 @@ def test_an_agent_keeps_the_pad_it_recharges_on_or_stands_on(world, planner_conf
     never moves a charging vehicle to another pad because another came near (`stress`)."""
     seen: list[dict[str, str]] = []
 
-    def recording(agents, *rest):
-        seen.append({a.id: a.home_pad for a in agents})
-        return fake_planner(agents, *rest)
+    def recording(snapshot: Snapshot, policy: str) -> Plan:
+        seen.append({a.id: a.home_pad for a in snapshot.agents})
+        return fake_planner(snapshot, policy)
 
     clock = Clock()
     s = GcsService(world, planner_config, Store(tmp_path / "gcs.db"), planner=recording, outbox=Rec(),

@@ -7,7 +7,7 @@ from acw.tasks import IntakeResult, Task, TaskState, TaskType
 from gcs.store import Store
 
 D = Task("task_1", TaskType.DELIVER, tool="hammer", human="human_target_1")
-I = Task("task_2", TaskType.INSPECT, waypoints=((0.0, 0.0, 2.0), (10.0, 10.0, 2.0)))
+I = Task("task_2", TaskType.INSPECT, waypoints=((0.0, 0.0, 2.0), (10.0, 10.0, 2.0)))  # noqa: E741
 M = Task("task_3", TaskType.MONITOR, human="human_target_1", distance=1.5, number=4)
 
 

@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import asyncio
 import random
-from typing import Any, AsyncIterator, Callable
+from collections.abc import AsyncIterator, Callable
+from typing import Any
 
 import pytest
 
@@ -92,7 +93,7 @@ async def introduce(gcs: Endpoint, agent: Endpoint) -> None:
         try:
             await asyncio.wait_for(heard, 0.05)
             return
-        except asyncio.TimeoutError:
+        except TimeoutError:
             continue
     raise AssertionError("the GCS never heard the agent")
 

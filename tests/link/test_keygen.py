@@ -7,8 +7,8 @@ import stat
 
 import pytest
 
-from acw_cli import main
 from acw.link.keys import add_signing_options, load_key, resolve_signing
+from acw_cli import main
 
 
 def test_keygen_writes_a_private_32_byte_key(tmp_path, capsys):

@@ -8,8 +8,7 @@ import random
 import pytest
 
 from acw.dialect import mavlink
-from acw.link import ListTransfers, Superseded
-from acw.link import codec
+from acw.link import ListTransfers, Superseded, codec
 from acw.tasks import Assignment, Task, TaskType
 
 from .conftest import GCS, beacons, introduce, timings_for

@@ -9,23 +9,24 @@ import json
 import math
 import os
 import signal
-from dataclasses import replace
 import sys
+from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import pytest
 import yaml
+from gcs_standin import GcsStandIn  # tests/onboard is on sys.path (no __init__.py)
 
 from acw.config import fleet_to_dict, parse_planner
 from acw.link.codec import unpack_bt_states
 from acw.link.keys import load_key
+from acw.simctl import set_param
 from onboard.bt.loader import default_tree_path, load_tree
 from onboard.bt.nodes import registry
 from onboard.bt.status import tree_hash
-from sitl_stub.control import set_param
 from sitl_stub.server import Stub, StubConfig
-from gcs_standin import GcsStandIn  # tests/onboard is on sys.path (no __init__.py)
 
 TREE = load_tree(default_tree_path(), registry(None))  # node order of ACW_BT_STATUS
 
@@ -65,7 +66,7 @@ class Rig:
         self.planner = parse_planner(data, self.planner_file)
 
     async def start(self, *, permit: bool | None = True, agent_args: list[str] | None = None,
-                    battery: float | None = None) -> "Rig":
+                    battery: float | None = None) -> Rig:
         self.stub = await Stub(StubConfig(self.world, self.fleet, key=self.key, speedup=self.speedup,
                                           vehicles=1)).start()
         if battery is not None:  # before the companion starts (Code 5.1's initial state)
@@ -95,7 +96,7 @@ class Rig:
             self.proc.send_signal(signal.SIGTERM)
             try:
                 await asyncio.wait_for(self.proc.wait(), 10)
-            except asyncio.TimeoutError:
+            except TimeoutError:
                 self.proc.kill()
                 await self.proc.wait()
         if getattr(self, "_out", None):

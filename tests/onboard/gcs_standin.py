@@ -5,10 +5,10 @@ and records every message the companion sends."""
 from __future__ import annotations
 
 import asyncio
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
-from acw.link import COMPANION_COMPID, GCS_COMPID, GCS_SYSID, Endpoint, LinkTimings, ListTransfers
-from acw.link import codec
+from acw.link import COMPANION_COMPID, GCS_COMPID, GCS_SYSID, Endpoint, LinkTimings, ListTransfers, codec
 from acw.simclock import SimClock
 from acw.tasks import Assignment
 
@@ -32,7 +32,7 @@ class GcsStandIn:
         self.beaconing = True
         self.traffic: list[codec.TrafficEntry] = []  # other vehicles, sent with every beacon (ACW_TRAFFIC)
 
-    async def start(self) -> "GcsStandIn":
+    async def start(self) -> GcsStandIn:
         self.ep = await Endpoint.server(("127.0.0.1", self.port), sysid=GCS_SYSID, compid=GCS_COMPID,
                                         signing_key=self.key, clock=self.clock,
                                         timings=LinkTimings(loss_timeout=self.loss_timeout), name="gcs-standin")

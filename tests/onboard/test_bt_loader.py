@@ -39,7 +39,7 @@ def test_registry_has_every_node_of_the_issue() -> None:
 
 
 def test_main_tree_has_the_design_structure() -> None:
-    """DESIGN §5: the main tree's shape, translated onto py_trees."""
+    """docs/design.md §5: the main tree's shape, translated onto py_trees."""
     tree = load_tree(default_tree_path(), leaves())
     root = tree.root
     assert isinstance(root, py_trees.composites.Selector) and not root.memory  # ReactiveFallback
@@ -144,3 +144,23 @@ def test_explicit_action_spelling_and_includes(tmp_path: Path) -> None:
     )
     tree = load_tree(main, leaves())
     assert [n.name for n in tree.nodes] == ["ForceSuccess", "Sub", "Snap"]
+
+
+def test_loader_builds_every_tag_of_the_shared_tables() -> None:
+    """The loader has a behaviour for each control, decorator and built-in leaf acw.bt_xml knows."""
+    from acw import bt_xml
+    from onboard.bt import loader
+
+    assert set(loader.CONTROLS) == bt_xml.CONTROL_TAGS
+    assert set(loader.DECORATORS) == bt_xml.DECORATOR_TAGS
+    assert set(loader.BUILTIN_LEAVES) == bt_xml.BUILTIN_LEAF_TAGS
+
+
+def test_node_order_and_hash_come_from_the_shared_parser() -> None:
+    from acw import bt_xml
+    from onboard.bt.status import tree_hash
+
+    tree = load_tree(default_tree_path(), leaves())
+    parsed = bt_xml.load(default_tree_path())
+    assert tree.structure() == bt_xml.structure(parsed)
+    assert tree_hash(tree) == bt_xml.tree_hash(parsed)

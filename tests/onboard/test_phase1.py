@@ -249,7 +249,7 @@ async def test_vehicle_failsafe_is_reported_not_fought(rig) -> None:
 
 
 async def test_planner_recharge_task(rig) -> None:
-    """DESIGN §4: a Recharge task made by the planner: fly to its pad, land, charge to its target,
+    """docs/design.md §4: a Recharge task made by the planner: fly to its pad, land, charge to its target,
     report success, go on with the queue. Picking a tool tells the stub the payload."""
     await rig.start()
     await rig.set_param("SIM_BAT_LEVEL", 0.5)

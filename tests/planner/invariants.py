@@ -6,7 +6,6 @@ from collections import Counter
 
 from acw.energy import nearest_pad, trip_to_pad
 from acw.tasks import AcwType, TaskType
-
 from gcs.planner import Plan, Snapshot
 
 

@@ -6,15 +6,14 @@ import math
 import random
 from dataclasses import replace
 
+import gcs.planner as P
 from acw.config import load_planner, load_world
 from acw.energy import EnergyModel
-
 from benchmarks.planner_instances import random_snapshot
-import gcs.planner as P
 from gcs.planner import plan
 from gcs.planner.default import Builder
-from gcs.planner.sim import make_context
 from gcs.planner.routes import route_time
+from gcs.planner.sim import make_context
 from gcs.planning import plan_snapshot
 
 
@@ -231,7 +230,7 @@ def test_short_tour_splits_are_the_exhaustive_optimum():
         starts = [((rng.uniform(-40, 40), rng.uniform(-40, 40), 0.0), rng.uniform(0, 60)) for _ in range(rng.choice((2, 3)))]
         tour = chain(wps)
 
-        def finish(a: int, piece) -> float:
+        def finish(a: int, piece, starts=starts) -> float:
             pos, t0 = starts[a]
             return t0 + min(route_time(model, pos, piece), route_time(model, pos, piece[::-1]))
 

@@ -11,8 +11,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from benchmarks.planner_instances import random_snapshot
-from gcs.planner.default import KEEP_MARGIN_ABS, KEEP_MARGIN_REL
 from gcs.planner import evaluate, plan
+from gcs.planner.default import KEEP_MARGIN_ABS, KEEP_MARGIN_REL
 
 from .invariants import check_plan
 

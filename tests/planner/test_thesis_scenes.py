@@ -2,7 +2,7 @@
 
 Each snapshot in missions/snapshots mirrors one scene of the thesis's logs: who is
 connected, where, with which battery flag, which tasks exist. Code 5.12 is the corrected
-allocation of issue 3 (two inspectors for four waypoints, round-robin split).
+allocation (two inspectors for four waypoints, round-robin split).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Every refusal of issue 3's list, with its reason (acw.tasks.task_from_dict/validate_task),
+"""Every refusal of acw.tasks.validate_task, with its reason (acw.tasks.task_from_dict/validate_task),
 and the update semantics of Code 4.2 (acw.tasks.merge_task)."""
 
 from __future__ import annotations

@@ -9,12 +9,13 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import time
-from typing import AsyncIterator, Callable
+from collections.abc import AsyncIterator, Callable
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from acw.config import Fleet, Vehicle, World
+from acw.config import Fleet, Vehicle
 from acw.link.signing import Signer, Verdict, Verifier
+from acw.world import World
 from sitl_stub.server import Stub, StubConfig
 
 M = mavlink
@@ -42,7 +43,7 @@ class GcsSocket(asyncio.DatagramProtocol):
         self.transport = None
 
     @classmethod
-    async def open(cls, port: int, key: bytes | None, **kw) -> "GcsSocket":
+    async def open(cls, port: int, key: bytes | None, **kw) -> GcsSocket:
         loop = asyncio.get_running_loop()
         _, proto = await loop.create_datagram_endpoint(lambda: cls(key, **kw), local_addr=("127.0.0.1", port))
         return proto

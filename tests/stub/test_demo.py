@@ -5,9 +5,9 @@ from __future__ import annotations
 import asyncio
 
 import pytest
+from stubkit import running_stub
 
 from sitl_stub.demo import fly_demo
-from stubkit import running_stub
 
 pytestmark = pytest.mark.timeout(60)
 

@@ -10,10 +10,10 @@ import time
 
 import pytest
 from pymavlink.dialects.v20 import common as M
-
-from sitl_stub.control import ParamClient
-from sitl_stub.px4 import Mode
 from stubkit import mavsdk_drone, running_stub
+
+from acw.simctl import ParamClient
+from sitl_stub.px4 import Mode
 
 pytestmark = pytest.mark.timeout(90)
 

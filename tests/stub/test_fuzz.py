@@ -14,12 +14,12 @@ import random
 
 import pytest
 from pymavlink.dialects.v20 import common as M
+from stubkit import GcsSocket, mavsdk_drone, running_stub
 
 from acw.link.signing import Signer
+from acw.simctl import ParamClient
 from sitl_stub.commands import HANDLERS
-from sitl_stub.control import ParamClient
 from sitl_stub.params import Params
-from stubkit import GcsSocket, mavsdk_drone, running_stub
 
 pytestmark = pytest.mark.timeout(120)
 

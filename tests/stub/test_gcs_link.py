@@ -8,13 +8,12 @@ import math
 
 import pytest
 from pymavlink.dialects.v20 import common as M
+from stubkit import GcsSocket, running_stub
 
 from acw.link.signing import Signer, Verdict
 from acw.px4 import decode as decode_custom_mode
-from sitl_stub.control import ControlError, ParamClient, set_param
+from acw.simctl import ControlError, ParamClient, set_param
 from sitl_stub.px4 import Mode
-
-from stubkit import GcsSocket, running_stub
 
 pytestmark = pytest.mark.timeout(60)
 

@@ -1,4 +1,4 @@
-"""MAVSDK 4.x flies the stub through the API links of two vehicles at once (DESIGN §2):
+"""MAVSDK 4.x flies the stub through the API links of two vehicles at once (docs/design.md §2):
 health, takeoff altitude, arm, takeoff, goto_location, hold, RTL, land, disarm, offboard,
 with telemetry that agrees with what was commanded."""
 
@@ -10,7 +10,6 @@ import math
 import pytest
 from mavsdk.asyncio.plugins.offboard import PositionNedYaw
 from mavsdk.asyncio.plugins.telemetry import FlightMode, LandedState
-
 from stubkit import mavsdk_drone, running_stub
 
 pytestmark = pytest.mark.timeout(120)

@@ -12,9 +12,9 @@ import sys
 from pathlib import Path
 
 import pytest
+from stubkit import GcsSocket, running_stub
 
 from sitl_stub.params import Params
-from stubkit import GcsSocket, running_stub
 
 pytestmark = pytest.mark.timeout(90)
 ACW = [sys.executable, "-m", "acw_cli"]

@@ -12,7 +12,7 @@ from textual.screen import ModalScreen
 from textual.validation import Function, Number
 from textual.widgets import Button, Input, Label, Select, Static
 
-from acw.config import World
+from acw.world import World
 
 
 def _xyz(text: str) -> tuple[float, float, float] | None:
@@ -72,8 +72,9 @@ class MoveHuman(ModalScreen[tuple[str, tuple[float, float, float]] | None]):
     @on(Button.Pressed, "#ok")
     def _ok(self) -> None:
         text = self.query_one("#position", Input).value
-        if self._valid(text):
-            self.dismiss((str(self.query_one("#human", Select).value), _xyz(text)))
+        pos = _xyz(text)
+        if pos is not None and self._valid(text):
+            self.dismiss((str(self.query_one("#human", Select).value), pos))
 
     @on(Button.Pressed, "#no")
     def _no(self) -> None:

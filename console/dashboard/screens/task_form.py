@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from typing import Any, Callable, Mapping
+from collections.abc import Callable, Mapping
+from typing import Any
 
 from rich.text import Text
 from textual import on, work
@@ -12,7 +13,7 @@ from textual.containers import Horizontal, Vertical, VerticalScroll
 from textual.screen import ModalScreen
 from textual.widgets import Button, Input, Label, Select, Static
 
-from acw.config import World
+from acw.world import World
 from console.dashboard.form_data import FORM_TYPES, check, format_waypoints
 from console.dashboard.model import Answer
 from console.dashboard.source import SourceError
@@ -95,7 +96,11 @@ class TaskForm(ModalScreen[None]):
         out = {"type": str(self.query_one("#type", Select).value)}
         for fid in FIELD_IDS:
             w = self.query_one(f"#{fid}")
-            out[fid] = w.value if isinstance(w, Input) else str(w.value)  # type: ignore[union-attr]
+            if isinstance(w, Input):
+                out[fid] = w.value
+            else:
+                assert isinstance(w, Select)  # every other field of the form is a Select
+                out[fid] = str(w.value)
         return out
 
     def _show_type(self, ttype: str) -> None:

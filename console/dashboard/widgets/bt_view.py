@@ -2,15 +2,16 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Mapping
 
 from rich.text import Text
 from textual.widgets import Tree
+from textual.widgets.tree import TreeNode
 
 from console.dashboard.bt_tree import BTNode, BTParseError, find_tree_file, parse_tree, state_of
 from console.dashboard.fmt import NODE_STYLES
-from console.dashboard.model import AgentView, NodeState
+from console.dashboard.model import DashboardAgent, NodeState
 
 KIND_MARK = {"condition": "◇ ", "action": "■ ", "decorator": "◆ ", "control": "", "subtree": ""}
 
@@ -58,7 +59,7 @@ class BTView(Tree[BTNode]):
             t.append(f"  {st.value}", style="dim")
         return t
 
-    def show(self, agent: AgentView | None) -> None:
+    def show(self, agent: DashboardAgent | None) -> None:
         if agent is None:
             if self._tree_key is not None or self.agent_id:
                 self._tree_key, self.agent_id, self._root = None, "", None
@@ -71,14 +72,14 @@ class BTView(Tree[BTNode]):
             self._root = self._load(agent.bt_tree)
             self.reset(f"{agent.id}: " + (self._root.name if self._root else "no tree loaded"), self._root)
             if self._root:
-                self._add_children(self.root, self._root)
+                self._add_tree_children(self.root, self._root)
                 self.root.expand_all()
         self._offset = self._index_offset()
         self._check_count(agent)
         self._recolour(self.root)
         self._follow_running()
 
-    def _check_count(self, agent: AgentView) -> None:
+    def _check_count(self, agent: DashboardAgent) -> None:
         """Warn when the companion's tree is not the XML we draw (other node count)."""
         subtitle = agent.id
         if self._root and self._states and all(k.isdigit() for k in self._states):
@@ -110,10 +111,11 @@ class BTView(Tree[BTNode]):
             self._followed = deepest
             self.call_after_refresh(self.scroll_to_node, deepest, animate=False)
 
-    def _add_children(self, tnode, bnode: BTNode) -> None:
+    # Not named `_add_children`: that would override textual's DOMNode._add_children (widgets).
+    def _add_tree_children(self, tnode: TreeNode[BTNode], bnode: BTNode) -> None:
         for child in bnode.children:
             if child.children:
-                self._add_children(tnode.add(self._label(child), child, expand=True), child)
+                self._add_tree_children(tnode.add(self._label(child), child, expand=True), child)
             else:
                 tnode.add_leaf(self._label(child), child)
 

@@ -6,10 +6,11 @@ import time
 from dataclasses import replace
 
 from rich.text import Text
+from textual.coordinate import Coordinate
 from textual.widgets import DataTable
 
 from console.dashboard import fmt
-from console.dashboard.model import Snapshot
+from console.dashboard.model import DashboardState
 
 COLUMNS = [("id", "Agent"), ("type", "Type"), ("link", "Link"), ("battery", "Battery"), ("task", "Task"),
            ("queue", "Queue"), ("flight", "Flight"), ("position", "Position")]
@@ -32,10 +33,10 @@ class FleetTable(DataTable):
     def selected_agent(self) -> str:
         if not self.row_count:
             return ""
-        row_key, _ = self.coordinate_to_cell_key((self.cursor_row, 0))
+        row_key, _ = self.coordinate_to_cell_key(Coordinate(self.cursor_row, 0))
         return str(row_key.value or "")
 
-    def show(self, snap: Snapshot, cut: set[str] | frozenset[str] = frozenset()) -> None:
+    def show(self, snap: DashboardState, cut: set[str] | frozenset[str] = frozenset()) -> None:
         """Show a snapshot; `cut` are the vehicles whose links the operator cut (simulation)."""
         ids = [a.id for a in snap.agents]
         present = {str(k.value) for k in self.rows}

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 from rich.text import Text
+from textual.coordinate import Coordinate
+from textual.widget import Widget
 from textual.widgets import DataTable
 
 from console.dashboard import fmt
-from console.dashboard.model import Snapshot
+from console.dashboard.model import DashboardState
 
 COLUMNS = [("id", "Task"), ("type", "Type"), ("state", "State"), ("agents", "Agents"), ("eta", "Timeline"),
            ("prio", "Pri"), ("params", "Parameters"), ("why", "Why")]
@@ -29,10 +31,10 @@ class TasksTable(DataTable):
     def selected_task(self) -> str:
         if not self.row_count:
             return ""
-        row_key, _ = self.coordinate_to_cell_key((self.cursor_row, 0))
+        row_key, _ = self.coordinate_to_cell_key(Coordinate(self.cursor_row, 0))
         return str(row_key.value or "")
 
-    def show(self, snap: Snapshot) -> None:
+    def show(self, snap: DashboardState) -> None:
         tasks = sorted(snap.tasks, key=lambda t: (_ORDER.get(t.state, 9), -(t.priority or 0)))
         rows = []
         for t in tasks:
@@ -58,5 +60,5 @@ class TasksTable(DataTable):
         if selected and selected in {k for k, _ in rows}:
             self.move_cursor(row=self.get_row_index(selected))
         open_ = sum(t.state in ("pending", "assigned", "running") for t in tasks)
-        if self.parent is not None:
+        if isinstance(self.parent, Widget):  # the bordered container around the table
             self.parent.border_subtitle = f"{open_} open / {len(tasks)}"

@@ -6,7 +6,7 @@ from rich.style import Style
 from rich.text import Text
 from textual.widget import Widget
 
-from console.dashboard.model import Snapshot, Step
+from console.dashboard.model import DashboardState, TimelineBar
 
 TYPE_STYLES = {
     "deliver": Style(color="black", bgcolor="magenta"),
@@ -17,7 +17,7 @@ TYPE_STYLES = {
 MAX_SPAN = 600.0  # sim seconds shown at most (monitoring is budgeted to a horizon)
 
 
-def render_timeline(snap: Snapshot, width: int) -> Text:
+def render_timeline(snap: DashboardState, width: int) -> Text:
     """`uav_1 ▕task_1····recharge▏` lines, a time scale on the last one."""
     agents = [a.id for a in snap.agents]
     label_w = max((len(a) for a in agents), default=5) + 1
@@ -34,7 +34,7 @@ def render_timeline(snap: Snapshot, width: int) -> Text:
     return text
 
 
-def _bar(steps: list[Step], span: float, width: int) -> Text:
+def _bar(steps: list[TimelineBar], span: float, width: int) -> Text:
     cells: list[tuple[str, Style]] = [("·", Style(color="grey37"))] * width
     for s in steps:
         c0 = int(min(s.start, span) / span * width)
@@ -57,9 +57,9 @@ class Timeline(Widget):
 
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
-        self.snapshot = Snapshot()
+        self.snapshot = DashboardState()
 
-    def show(self, snap: Snapshot) -> None:
+    def show(self, snap: DashboardState) -> None:
         resize = len(snap.agents) != len(self.snapshot.agents)
         self.snapshot = snap
         self.refresh(layout=resize)

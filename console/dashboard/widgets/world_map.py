@@ -6,9 +6,9 @@ from rich.text import Text
 from textual.reactive import reactive
 from textual.widget import Widget
 
-from acw.config import World
+from acw.world import World
 from console.dashboard.map_render import render_map
-from console.dashboard.model import Snapshot
+from console.dashboard.model import DashboardState
 
 
 class WorldMap(Widget):
@@ -20,9 +20,9 @@ class WorldMap(Widget):
     def __init__(self, world: World, **kwargs) -> None:
         super().__init__(**kwargs)
         self.world = world
-        self.snapshot = Snapshot()
+        self.snapshot = DashboardState()
 
-    def show(self, snap: Snapshot) -> None:
+    def show(self, snap: DashboardState) -> None:
         self.snapshot = snap
         self.refresh()
 

@@ -1,7 +1,8 @@
-"""The leaf nodes the trees may use, by BehaviorTree.CPP registration ID (DESIGN §5)."""
+"""The leaf nodes the trees may use, by BehaviorTree.CPP registration ID (docs/design.md §5)."""
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import TYPE_CHECKING
 
 from onboard.bt.loader import LeafFactory
@@ -25,9 +26,15 @@ ACTIONS = [
 NODE_CLASSES: dict[str, type[ConditionNode] | type[AsyncAction]] = {c.__name__: c for c in CONDITIONS + ACTIONS}
 
 
-def registry(ctx: "AgentContext") -> dict[str, tuple[str, LeafFactory]]:
+def registry(ctx: AgentContext) -> dict[str, tuple[str, LeafFactory]]:
     """ID → (kind, factory) for onboard.bt.loader.load_tree, every node bound to `ctx`."""
-    return {
-        node_id: (cls.KIND, (lambda name, attrs, cls=cls: cls(name, ctx, attrs)))
-        for node_id, cls in NODE_CLASSES.items()
-    }
+    return {node_id: (cls.KIND, _factory(cls, ctx)) for node_id, cls in NODE_CLASSES.items()}
+
+
+def _factory(cls: type[ConditionNode] | type[AsyncAction], ctx: AgentContext) -> LeafFactory:
+    """Builds `cls` leaves bound to `ctx` (a function per class: each closes over its own)."""
+
+    def make(name: str, attrs: Mapping[str, str]) -> ConditionNode | AsyncAction:
+        return cls(name, ctx, attrs)
+
+    return make

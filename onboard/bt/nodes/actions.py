@@ -10,10 +10,12 @@ from __future__ import annotations
 
 import asyncio
 
+from acw.geometry import Vec3
 from acw.tasks import TaskOutcome, TaskType
 from onboard.bt.nodes.base import AsyncAction
 from onboard.context import FULL_LEVEL
-from onboard.flight import FlightError, command, ensure_airborne, fly_to, land_here, wait_until
+from onboard.flight import command, ensure_airborne, fly_to, land_here, wait_until
+from onboard.ports import FlightError
 
 
 def _controller_time(ctx) -> float:
@@ -38,7 +40,12 @@ class GoNearHuman(AsyncAction):
     async def run(self) -> bool:
         if self.ctx.human_target() is None:
             return False
-        target = lambda: self.ctx.human_target() or self.ctx.position  # noqa: E731
+
+        def target() -> Vec3:
+            got = self.ctx.human_target() or self.ctx.position
+            assert got is not None  # flying: the autopilot reports a position
+            return got
+
         await fly_to(self.ctx, self.tag, target, self.ctx.planner.thresholds.near_human_extra / 2,
                      "Moving near HT...")
         return True

@@ -9,12 +9,13 @@ Flight errors become FAILURE (and a journal entry), never an exception out of th
 from __future__ import annotations
 
 import asyncio
-from typing import TYPE_CHECKING, Mapping
+from collections.abc import Mapping
+from typing import TYPE_CHECKING
 
 import py_trees
 from py_trees.common import Status
 
-from onboard.flight import FlightError
+from onboard.ports import FlightError
 
 if TYPE_CHECKING:
     from onboard.context import AgentContext
@@ -23,7 +24,7 @@ if TYPE_CHECKING:
 class ConditionNode(py_trees.behaviour.Behaviour):
     KIND = "Condition"
 
-    def __init__(self, name: str, ctx: "AgentContext", attrs: Mapping[str, str] | None = None) -> None:
+    def __init__(self, name: str, ctx: AgentContext, attrs: Mapping[str, str] | None = None) -> None:
         super().__init__(name)
         self.ctx = ctx
         self.attrs = dict(attrs or {})
@@ -44,7 +45,7 @@ class AsyncAction(py_trees.behaviour.Behaviour):
     # Whether starting this node means working on the head task (for HALTED reports).
     TASK_NODE = True
 
-    def __init__(self, name: str, ctx: "AgentContext", attrs: Mapping[str, str] | None = None) -> None:
+    def __init__(self, name: str, ctx: AgentContext, attrs: Mapping[str, str] | None = None) -> None:
         super().__init__(name)
         self.ctx = ctx
         self.attrs = dict(attrs or {})

@@ -1,0 +1,125 @@
+"""The checked form of a scenario file: what the loader produces and the runner plays.
+
+A leaf module (dataclasses only) so that the loader, the vocabulary registries, the
+observation and the runner can all share these types without importing one another.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from acw.config import Fleet, PlannerConfig
+from acw.world import World
+
+# The subject "every vehicle of the fleet" (agent: all, vehicle: all, process: all, task: all).
+ALL = "all"
+
+
+class ScenarioError(ValueError):
+    """A scenario file was refused: file, line and reason."""
+
+    def __init__(self, file: str | Path, line: int, reason: str) -> None:
+        self.file, self.line, self.reason = str(file), line, reason
+        super().__init__(f"{self.file}:{line}: {reason}" if line else f"{self.file}: {reason}")
+
+
+@dataclass(frozen=True)
+class Condition:
+    """Something the runner can check at any moment against what it observes.
+
+    kind is a name of the condition registry (campaign/conditions.py); `subject` the agent /
+    vehicle / task / process it is about (or "all"); `value` the expected value; `opts` any
+    extra options.
+    """
+
+    kind: str
+    subject: str = ""
+    value: Any = None
+    opts: dict[str, Any] = field(default_factory=dict)
+    children: tuple[Condition, ...] = ()
+    line: int = 0
+
+    def describe(self) -> str:
+        if self.kind in ("all_of", "any_of"):
+            joiner = " and " if self.kind == "all_of" else " or "
+            return "(" + joiner.join(c.describe() for c in self.children) + ")"
+        if self.kind == "queue":
+            return "queues " + ", ".join(f"{a}={q}" for a, q in self.value.items())
+        extra = "".join(f" {k}={v}" for k, v in self.opts.items())
+        return f"{self.subject} {self.kind} {self.value!r}{extra}".strip()
+
+
+@dataclass(frozen=True)
+class ScenarioStep:
+    """One step of a scenario's timeline: a trigger, then an action, an expect or nothing."""
+
+    index: int
+    line: int
+    name: str = ""
+    at: float | None = None  # absolute sim seconds since the run started
+    after: float | None = None  # sim seconds after the previous step ended
+    wait_until: Condition | None = None
+    timeout: float = 120.0  # for wait_until
+    action: str | None = None
+    args: Any = None
+    expect: tuple[Condition, ...] = ()
+    within: float = 30.0  # an expectation may take this long to become true
+    note: str = ""
+
+    def describe(self) -> str:
+        if self.name:
+            return self.name
+        if self.action:
+            return f"{self.action} {_short(self.args)}"
+        if self.expect:
+            return "expect " + "; ".join(c.describe() for c in self.expect)
+        if self.wait_until:
+            return "wait until " + self.wait_until.describe()
+        return "wait"
+
+
+def _short(v: Any) -> str:
+    text = str(v) if not isinstance(v, dict) else ", ".join(f"{k}={x}" for k, x in v.items())
+    return text if len(text) <= 70 else text[:67] + "..."
+
+
+@dataclass(frozen=True)
+class Invariants:
+    """Checked throughout a run."""
+
+    no_empty_battery: bool = True
+    min_separation: float | None = 0.5  # metres between airborne vehicles, away from pads
+    pad_radius: float = 2.0  # near a pad or station vehicles may be closer
+    no_task_lost: bool = True
+    clean_exit: bool = True
+
+
+@dataclass
+class Scenario:
+    name: str
+    path: Path
+    description: str
+    world: World
+    fleet: Fleet  # without a port offset; the runner adds one
+    world_path: Path
+    planner_path: Path
+    planner: PlannerConfig
+    policy: str
+    speedup: float
+    seed: int
+    time_limit: float
+    agents_start_at: float
+    auto_permit_after: float | None
+    invariants: Invariants
+    steps: list[ScenarioStep]
+    agents: list[str]  # the fleet's vehicle ids, in order
+    tasks: list[str]  # every task id the timeline adds (for "no acknowledged task lost")
+    stub_options: dict[str, Any] = field(default_factory=dict)
+    key: str = ""  # "" = a fresh key for the run
+    # The header's `flight:` (keys of FlightLayers) and the planner config file's data with
+    # it merged over the file's flight: section, which the runner writes to the run's
+    # planner.yaml for every process. None: no `flight:`, the processes read planner_path.
+    flight_override: dict[str, Any] | None = None
+    planner_data: dict[str, Any] | None = None
