@@ -9,9 +9,15 @@ import signal
 import sys
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from acw import paths
 from acw.cliutil import positive_float
+
+if TYPE_CHECKING:
+    from campaign.model import Scenario
+    from campaign.report import RunResult
+    from campaign.runner import Runner
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -103,12 +109,12 @@ def campaign_main(args: argparse.Namespace) -> int:
     return asyncio.run(_campaign(scenarios, args, report))
 
 
-async def _campaign(scenarios, args: argparse.Namespace, report: Path) -> int:
+async def _campaign(scenarios: list[Scenario], args: argparse.Namespace, report: Path) -> int:
     from campaign.runner import RunOptions, run_scenario
 
     _install_sigterm()
     report.mkdir(parents=True, exist_ok=True)
-    results = []
+    results: list[RunResult] = []
     progress = None if args.quiet else (lambda s: print(s, flush=True))
     for i, sc in enumerate(scenarios):
         print(f"== [{i + 1}/{len(scenarios)}] {sc.name}: {sc.path}", flush=True)
@@ -133,8 +139,8 @@ async def _campaign(scenarios, args: argparse.Namespace, report: Path) -> int:
     return 0 if ok else 1
 
 
-def _summary(report: Path, results) -> None:
-    rows = [{"scenario": r.scenario, "verdict": r.verdict, "steps": len(r.steps), "passed": r.passed_steps,
+def _summary(report: Path, results: list[RunResult]) -> None:
+    rows: list[dict[str, Any]] = [{"scenario": r.scenario, "verdict": r.verdict, "steps": len(r.steps), "passed": r.passed_steps,
              "violations": len(r.violations), "wall_s": r.wall_seconds, "sim_s": r.sim_seconds,
              "speedup": r.speedup, "error": r.error} for r in results]
     (report / "summary.json").write_text(json.dumps(rows, indent=2))
@@ -163,7 +169,7 @@ def demo_main(args: argparse.Namespace) -> int:
     return asyncio.run(_demo(sc, args, report, dashboard))
 
 
-async def _demo(sc, args: argparse.Namespace, report: Path, dashboard: bool) -> int:
+async def _demo(sc: Scenario, args: argparse.Namespace, report: Path, dashboard: bool) -> int:
     from campaign.runner import Runner, RunOptions
 
     _install_sigterm()
@@ -224,9 +230,9 @@ async def _demo(sc, args: argparse.Namespace, report: Path, dashboard: bool) -> 
     return 1 if result.error else 0
 
 
-async def _dashboard(runner) -> None:
+async def _dashboard(runner: Runner) -> None:
     """Open `acw dashboard` on this terminal once the GCS answers; close it when the run ends."""
-    while runner.gcs is None or not (runner.obs and runner.obs.gcs_up):
+    while not runner.gcs_up():
         await asyncio.sleep(0.2)
     argv = [sys.executable, "-m", "acw_cli", "dashboard", "--gcs", f"127.0.0.1:{runner.fleet.gcs_port}",
             "--key", str(runner.files.key)]

@@ -179,8 +179,8 @@ def _plots(out: Path, sc: Scenario, obs: Any) -> list[Path]:
     for name, p in w.humans.items():
         ax.plot(p[0], p[1], "*", ms=14, color="red")
         ax.annotate(name, (p[0], p[1]), textcoords="offset points", xytext=(6, 4), fontsize=7, color="red")
-    for t in w.towers.values():
-        ax.plot(t.position[0], t.position[1], "X", ms=12, color="black")
+    for tower in w.towers.values():
+        ax.plot(tower.position[0], tower.position[1], "X", ms=12, color="black")
     wps = []
     for step in sc.steps:
         if step.action in ("add_task", "change_task"):

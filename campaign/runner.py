@@ -57,6 +57,22 @@ class RunOptions:
     console: Callable[[str, str], None] | None = None  # (process, line) for live logs (demo)
 
 
+@dataclass
+class Rig:
+    """What start-up builds for the run and everything after it uses: the runner's clock, its
+    telemetry listener, the observation, the relay, the two GCS clients and the stub's SIM_*
+    control. Built (not yet started) in one go, so teardown knows it exists as a whole; each
+    part's close copes with a part that was never started."""
+
+    clock: SimClock
+    telemetry: Telemetry
+    stub: StubControl
+    obs: Observation
+    relay: Relay
+    gcs: GcsControl  # the operator's client, used by the timeline's actions
+    poller: GcsControl  # the status poller's own client
+
+
 class Runner:
     def __init__(self, scenario: Scenario, opts: RunOptions) -> None:
         self.sc = scenario
@@ -65,7 +81,6 @@ class Runner:
         self.out = Path(opts.report_dir)
         self.files = commands.RunFiles(self.out)
         self.lease: PortLease | None = None
-        self.clock: SimClock | None = None
         self.fleet = scenario.fleet
         self.result = RunResult(
             scenario=scenario.name, file=str(scenario.path), description=scenario.description,
@@ -73,23 +88,35 @@ class Runner:
             started=time.strftime("%Y-%m-%dT%H:%M:%S%z"),
         )
         self.sup = Supervisor(self.files.logs)
-        self.relay: Relay | None = None
-        self.telemetry: Telemetry | None = None
-        self.obs: Observation | None = None
-        self.gcs: GcsControl | None = None
-        self.poller: GcsControl | None = None
-        self.stub: StubControl | None = None
-        self.key: bytes | None = None
+        self._rig: Rig | None = None  # None until start-up has built it (see `rig`)
         self.context: RunContext | None = None  # what the timeline's actions act on, once started
         self._bg: list[asyncio.Task] = []
-        self._tails: list[tuple[str, Tail]] = []
+        # The processes' console logs and journals, read as they grow (missing files read as empty).
+        agents = scenario.agents
+        self._tails: list[tuple[str, Tail]] = [("gcs", Tail(self.files.log("gcs")))] + [
+            (a, Tail(self.files.log(a))) for a in agents]
+        self._agent_journals = [(a, JsonTail(self.files.journal(a))) for a in agents]
+        self._gcs_journal = JsonTail(self.files.journal("gcs"))
+        self._stub_journal = JsonTail(self.files.journal("stub"))
         self._t0_wall = 0.0
         self._t0 = 0.0  # the runner clock's reading at the timeline's 0
 
     # ------------------------------------------------------------------ helpers
+    @property
+    def rig(self) -> Rig:
+        """The run's rig, for the code that runs once start-up has built it (background tasks,
+        steps); only teardown, which may follow a start-up that failed early, reads `_rig`."""
+        if self._rig is None:
+            raise RuntimeError("the rig is used before start-up built it")
+        return self._rig
+
     def now(self) -> float:
         """Sim seconds since the timeline's 0 (negative during start-up)."""
-        return self.clock.now() - self._t0 if self.clock else 0.0
+        return self._rig.clock.now() - self._t0 if self._rig else 0.0
+
+    def gcs_up(self) -> bool:
+        """Whether the GCS has answered a status request yet (the demo's dashboard waits for it)."""
+        return self._rig is not None and self._rig.obs.gcs_up
 
     def say(self, text: str) -> None:
         if self.opts.progress:
@@ -100,7 +127,7 @@ class Runner:
         passed = sum(1 for s in r.steps if s.verdict == "pass")
         failed = sum(1 for s in r.steps if s.verdict in ("fail", "error"))
         mark = {"pass": "ok  ", "fail": "FAIL", "error": "ERR ", "skipped": "skip"}[res.verdict]
-        viol = len(self.obs.violations) if self.obs else 0
+        viol = len(self._rig.obs.violations) if self._rig else 0
         text = (f"[{self.sc.name} {self.now():7.1f} s] {res.index + 1:>3}/{len(self.sc.steps)} {mark} "
                 f"{res.description}  (pass {passed}, fail {failed}, invariants {'ok' if not viol else viol})")
         if res.verdict != "pass" and res.detail:
@@ -147,34 +174,22 @@ class Runner:
         from acw.link.keys import ensure_key, load_key
 
         ensure_key(self.files.key)
-        self.key = load_key(self.files.key)
+        key = load_key(self.files.key)
         # The runner's clock starts now; processes are started within a few wall seconds.
-        self.clock = SimClock(self.speedup)
-        sysids = {v.sysid: v.id for v in self.fleet.vehicles}
-        self.telemetry = Telemetry(self.sc.world.origin, sysids, self.now)
-        tport = await self.telemetry.start()
-        self.stub = StubControl(self.fleet, lambda: self.telemetry.transport, self.key)
-        self.telemetry.on_param = self.stub.on_param_value
-        self.obs = Observation(self.sc, self.telemetry)
-        self.relay = Relay(("127.0.0.1", self.fleet.gcs_port), seed=self.sc.seed)
-        relay_ports = {a: await self.relay.add(a) for a in self.sc.agents}
+        rig = self._rig = self._build_rig(key)
+        tport = await rig.telemetry.start()
+        relay_ports = {a: await rig.relay.add(a) for a in self.sc.agents}
         sc, k = self.sc, self.speedup
         env = {"ACW_KEY": str(self.files.key), "PYTHONUNBUFFERED": "1"}
         self.sup.add("stub", commands.stub_argv(self.files, sc.world_path, planner, k, [f"127.0.0.1:{tport}"]), env)
         self.sup.add("gcs", commands.gcs_argv(self.files, sc.world_path, planner, k, sc.policy, sc.auto_permit_after), env)
         for a in sc.agents:
             self.sup.add(a, commands.agent_argv(self.files, a, sc.world_path, planner, k, relay_ports[a]), env)
-        self._tails = [("gcs", Tail(self.files.log("gcs")))] + [(a, Tail(self.files.log(a))) for a in sc.agents]
-        self._agent_journals = [(a, JsonTail(self.files.journal(a))) for a in sc.agents]
-        self._gcs_journal = JsonTail(self.files.journal("gcs"))
-        self._stub_journal = JsonTail(self.files.journal("stub"))
-        self.gcs = GcsControl("127.0.0.1", self.fleet.gcs_port, self.key, timeout=5.0)
-        self.poller = GcsControl("127.0.0.1", self.fleet.gcs_port, self.key, timeout=2.0)
 
         self.say(f"[{sc.name}] port offset {off}, speedup {k:g}x, report in {self.out}")
         await self.sup.start("stub")
         self._bg.append(asyncio.create_task(self._watch_exits(), name="exits"))
-        await self._wait_wall(lambda: self.telemetry.all_reporting(), STARTUP_WALL, "telemetry from every vehicle of the stub")
+        await self._wait_wall(rig.telemetry.all_reporting, STARTUP_WALL, "telemetry from every vehicle of the stub")
         await self.sup.start("gcs")
         await self.wait_gcs_up()
         self._bg += [
@@ -182,23 +197,37 @@ class Runner:
             asyncio.create_task(self._follow_files(), name="files"),
             asyncio.create_task(self._check_invariants(), name="invariants"),
         ]
-        for key, value in self.sc.stub_options.items():
-            if key == "battery_mode":
-                await self.stub.set_many(self.sc.agents, "SIM_BAT_MODE", BATTERY_MODE[value])
-            elif key == "packet_loss":
-                await self.stub.set_many(self.sc.agents, "SIM_PKT_LOSS", float(value))
+        for option, value in self.sc.stub_options.items():
+            if option == "battery_mode":
+                await rig.stub.set_many(self.sc.agents, "SIM_BAT_MODE", BATTERY_MODE[value])
+            elif option == "packet_loss":
+                await rig.stub.set_many(self.sc.agents, "SIM_PKT_LOSS", float(value))
         for a in sc.agents:
             await self.sup.start(a)
         self._bg.append(asyncio.create_task(self._open_gate(), name="gate"))
         # Sim time 0 of the timeline: everything is started. What was recorded before keeps
         # its (negative) times, so plots and events stay in order.
-        self._t0 = self.clock.now()
-        self.obs.shift(self._t0)
+        self._t0 = rig.clock.now()
+        rig.obs.shift(self._t0)
         self._t0_wall = time.monotonic()
         self.context = RunContext(
-            scenario=sc, obs=self.obs, gcs=self.gcs, stub=self.stub, relay=self.relay, processes=self.sup,
+            scenario=sc, obs=rig.obs, gcs=rig.gcs, stub=rig.stub, relay=rig.relay, processes=self.sup,
             gcs_port=self.fleet.gcs_port, speedup=self.speedup, now=self.now, say=self.say,
             refresh=self._read_files, reconnect_gcs=self._reconnect_gcs)
+
+    def _build_rig(self, key: bytes) -> Rig:
+        """The rig's parts, built but none started: nothing is opened or bound yet."""
+        clock = SimClock(self.speedup)
+        telemetry = Telemetry(self.sc.world.origin, {v.sysid: v.id for v in self.fleet.vehicles}, self.now)
+        # SIM_* parameters go out through the telemetry listener's socket, once it is bound.
+        stub = StubControl(self.fleet, lambda: telemetry.transport, key)
+        telemetry.on_param = stub.on_param_value
+        gcs_port = self.fleet.gcs_port
+        return Rig(
+            clock=clock, telemetry=telemetry, stub=stub, obs=Observation(self.sc, telemetry),
+            relay=Relay(("127.0.0.1", gcs_port), seed=self.sc.seed),
+            gcs=GcsControl("127.0.0.1", gcs_port, key, timeout=5.0),
+            poller=GcsControl("127.0.0.1", gcs_port, key, timeout=2.0))
 
     async def _wait_wall(self, pred: Callable[[], bool], timeout: float, what: str) -> None:
         deadline = time.monotonic() + timeout
@@ -219,30 +248,31 @@ class Runner:
             self._fail_if_dead("gcs")
             try:
                 asked = self.now()
-                st = await self.poller.call("status")
-                self.obs.on_status(self.now(), st, asked=asked)
+                st = await self.rig.poller.call("status")
+                self.rig.obs.on_status(self.now(), st, asked=asked)
                 return
             except Exception:
-                await self.poller.reset()
+                await self.rig.poller.reset()
                 if time.monotonic() > deadline:
                     raise Aborted(f"the GCS did not answer within {timeout:g} s wall (see {self.files.log('gcs')})") from None
                 await asyncio.sleep(0.2)
 
     async def _reconnect_gcs(self) -> None:
         """After a GCS restart: reopen both clients and wait until it answers."""
-        await self.gcs.reset()
-        await self.poller.reset()
+        await self.rig.gcs.reset()
+        await self.rig.poller.reset()
         await self.wait_gcs_up()
 
     async def _open_gate(self) -> None:
-        silent = await self.relay.wait_spoken(self.sc.agents, STARTUP_WALL)
+        rig = self.rig
+        silent = await rig.relay.wait_spoken(self.sc.agents, STARTUP_WALL)
         if silent:
             self.say(f"[{self.sc.name}] companions not heard within {STARTUP_WALL:g} s: {', '.join(silent)}")
         wait = self.sc.agents_start_at - self.now()
         if wait > 0:
-            await self.clock.sleep(wait)
-        self.relay.open_gate()
-        self.obs.note(self.now(), "gcs", "agents join")
+            await rig.clock.sleep(wait)
+        rig.relay.open_gate()
+        rig.obs.note(self.now(), "gcs", "agents join")
 
     # ------------------------------------------------------------------ background
     async def _poll_status(self) -> None:
@@ -250,16 +280,16 @@ class Runner:
         while True:
             try:
                 asked = self.now()
-                st = await self.poller.call("status")
-                self.obs.on_status(self.now(), st, asked=asked)
+                st = await self.rig.poller.call("status")
+                self.rig.obs.on_status(self.now(), st, asked=asked)
                 fails = 0
             except asyncio.CancelledError:
                 raise
             except Exception:
                 fails += 1
                 if fails >= 2:
-                    self.obs.on_gcs_down()
-                await self.poller.reset()
+                    self.rig.obs.on_gcs_down()
+                await self.rig.poller.reset()
             await asyncio.sleep(self.opts.status_period)
 
     async def _follow_files(self) -> None:
@@ -268,33 +298,33 @@ class Runner:
             await asyncio.sleep(0.1)
 
     def _read_files(self) -> None:
-        t = self.now()
+        t, obs = self.now(), self.rig.obs
         for name, tail in self._tails:
             for line in tail.lines():
                 if line.startswith("====="):
                     continue
                 if name == "gcs":
-                    self.obs.on_gcs_line(t, line)
+                    obs.on_gcs_line(t, line)
                 else:
-                    self.obs.on_agent_line(t, name, line)
+                    obs.on_agent_line(t, name, line)
                 if self.opts.console:
                     self.opts.console(name, line)
         for rec in self._gcs_journal.records():
-            self.obs.on_gcs_event(t, rec)
+            obs.on_gcs_event(t, rec)
         for a, tail in self._agent_journals:
             for rec in tail.records():
-                self.obs.on_agent_event(t, a, rec)
+                obs.on_agent_event(t, a, rec)
         for rec in self._stub_journal.records():
             ev = rec.get("event", "")
             vid = rec.get("vehicle", "stub")
             if ev == "battery_dead" and self.sc.invariants.no_empty_battery:
-                self.obs.violate(t, "no_empty_battery", f"{vid} battery dead (stub journal: {rec})")
+                obs.violate(t, "no_empty_battery", f"{vid} battery dead (stub journal: {rec})")
             elif ev in ("battery_critical", "battery_low", "link_cut", "link_restored", "revived"):
-                self.obs.note(t, vid, ev)
+                obs.note(t, vid, ev)
 
     async def _check_invariants(self) -> None:
         while True:
-            self.obs.check_vehicles(self.now())
+            self.rig.obs.check_vehicles(self.now())
             await asyncio.sleep(0.1)
 
     async def _watch_exits(self) -> None:
@@ -306,10 +336,10 @@ class Runner:
                 continue
             if life.returncode == 0 and m.must_exit_zero:
                 self.say(f"[{self.sc.name} {t:7.1f} s] {name} finished cleanly (exit 0)")
-                self.obs.note(t, name, "exit 0")
+                self.rig.obs.note(t, name, "exit 0")
                 continue
             if self.sc.invariants.clean_exit:
-                self.obs.violate(t, "clean_exit", f"{name} exited unexpectedly with code {life.returncode} (log {m.log_path})")
+                self.rig.obs.violate(t, "clean_exit", f"{name} exited unexpectedly with code {life.returncode} (log {m.log_path})")
             self.say(f"[{self.sc.name} {t:7.1f} s] {name} exited unexpectedly with code {life.returncode}")
 
     # ------------------------------------------------------------------ timeline
@@ -334,13 +364,13 @@ class Runner:
     async def _sleep_until(self, t: float) -> None:
         left = t - self.now()
         if left > 0:
-            await self.clock.sleep(left)
+            await self.rig.clock.sleep(left)
 
     async def _step(self, step: ScenarioStep, res: StepResult) -> None:
         if step.at is not None:
             await self._sleep_until(step.at)
         elif step.after is not None:
-            await self.clock.sleep(step.after)
+            await self.rig.clock.sleep(step.after)
         res.start = round(self.now(), 2)
         res.verdict = "pass"
         if step.wait_until is not None:
@@ -372,7 +402,7 @@ class Runner:
         deadline = self.now() + within
         while True:
             self._read_files()
-            ok, detail = check(cond, self.obs, self.sup)
+            ok, detail = check(cond, self.rig.obs, self.sup)
             if ok or self.now() >= deadline:
                 return ok, CheckResult(cond.describe(), "pass" if ok else "fail", detail, round(self.now(), 2), cond.line)
             if self.now() > self.sc.time_limit:
@@ -391,9 +421,11 @@ class Runner:
         for n in names:
             m = self.sup.procs[n]
             if m.running and self.sc.invariants.clean_exit:
-                self.obs.violate(self.now(), "clean_exit", f"{n} still running {EXIT_GRACE:g} s after mission over")
+                self.rig.obs.violate(self.now(), "clean_exit", f"{n} still running {EXIT_GRACE:g} s after mission over")
 
     async def _teardown(self, wall0: float) -> None:
+        """Stop whatever start-up got to start (it may have failed half-way), then report."""
+        rig = self._rig
         for t in self._bg:
             t.cancel()
         for t in self._bg:
@@ -409,33 +441,31 @@ class Runner:
             self.sup.kill_all_now()
             raise
         finally:
-            for c in (self.gcs, self.poller):
-                if c is not None:
+            if rig is not None:
+                for c in (rig.gcs, rig.poller):
                     try:
                         await c.close()
                     except Exception:
                         pass
-            if self.relay:
-                self.result.stats["relay"] = self.relay.stats()
-                self.relay.close()
-            if self.telemetry:
-                self.result.stats["telemetry_frames"] = self.telemetry.frames
-                self.telemetry.close()
+                self.result.stats["relay"] = rig.relay.stats()
+                rig.relay.close()
+                self.result.stats["telemetry_frames"] = rig.telemetry.frames
+                rig.telemetry.close()
             if self.lease:
                 self.lease.release()
-        if self.obs is not None:
+        if rig is not None:
             self._read_files()
-            self.obs.close(self.now())
+            rig.obs.close(self.now())
             # A process the runner stopped must have stopped cleanly.
             for name, m in self.sup.procs.items():
                 for life in m.lives:
                     if life.stopped and life.returncode not in CLEAN_STOP and self.sc.invariants.clean_exit:
-                        self.obs.violate(self.now(), "clean_exit", f"{name} did not stop cleanly when asked (code {life.returncode})")
+                        rig.obs.violate(self.now(), "clean_exit", f"{name} did not stop cleanly when asked (code {life.returncode})")
         self._verdict(wall0)
-        if self.obs is not None:
-            if self.obs.gcs_status:  # the GCS's last word, for post-mortems (drain ratios, reasons)
-                (self.out / "gcs-status-last.json").write_text(json.dumps(self.obs.gcs_status, indent=1, default=str))
-            write_report(self.out, self.result, self.sc, self.obs)
+        if rig is not None:
+            if rig.obs.gcs_status:  # the GCS's last word, for post-mortems (drain ratios, reasons)
+                (self.out / "gcs-status-last.json").write_text(json.dumps(rig.obs.gcs_status, indent=1, default=str))
+            write_report(self.out, self.result, self.sc, rig.obs)
 
     def _verdict(self, wall0: float) -> None:
         r = self.result
@@ -448,8 +478,8 @@ class Runner:
                                           "action" if step.action else ("expect" if step.expect else "wait"),
                                           verdict="skipped", note=step.note))
         r.steps.sort(key=lambda s: s.index)
-        if self.obs is not None:
-            r.violations = [vars(v) for v in self.obs.violations]
+        if self._rig is not None:
+            r.violations = [vars(v) for v in self._rig.obs.violations]
         r.processes = [
             {"name": n, "starts": len(m.lives), "log": str(m.log_path.relative_to(self.out)) if m.log_path.is_relative_to(self.out) else str(m.log_path),
              "exits": [("killed -9" if life.killed else ("stopped " if life.stopped else "") + str(life.returncode))

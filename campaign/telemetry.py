@@ -67,7 +67,7 @@ class Telemetry:
     texts: list[tuple[float, str, str]] = field(default_factory=list)  # STATUSTEXT (t, vid, text)
     frames: int = 0
     _last_sample: dict[str, float] = field(default_factory=dict)
-    _parsers: dict[tuple[str, int], object] = field(default_factory=dict)
+    _parsers: dict[tuple[str, int], mavlink2.MAVLink] = field(default_factory=dict)  # one per sender
     transport: asyncio.DatagramTransport | None = None
     port: int = 0
     on_param: Callable[[int, str, float], None] | None = None
