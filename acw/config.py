@@ -362,6 +362,9 @@ class Thresholds:
     near_waypoint: float = 2.0
     near_human_extra: float = 1.0
     near_pad: float = 0.5
+    # The pad's charging area (radius, m): a vehicle that touched down within it is on the pad,
+    # however far the autopilot drifted while descending (docs/companion.md, "Landing on a pad").
+    pad_radius: float = 1.0
     takeoff_altitude: float = 3.0
 
 

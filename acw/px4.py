@@ -13,6 +13,11 @@ MAIN_RATTITUDE = 8
 SUB_READY, SUB_TAKEOFF, SUB_LOITER, SUB_MISSION, SUB_RTL, SUB_LAND = 1, 2, 3, 4, 5, 6
 SUB_FOLLOW_TARGET, SUB_PRECLAND = 8, 9
 
+# MAV_RESULT_COMMAND_UNSUPPORTED_MAV_FRAME (newer than pymavlink's common.xml): current PX4
+# answers it to a COMMAND_INT whose frame the command does not take (DO_REPOSITION: only
+# MAV_FRAME_GLOBAL_INT).
+RESULT_UNSUPPORTED_MAV_FRAME = 9
+
 # Names as the GCS reports them (QGroundControl's, but "Hold" and "RTL" as PX4's docs say).
 MAIN_NAMES = {
     MAIN_MANUAL: "Manual", MAIN_ALTCTL: "Altitude", MAIN_POSCTL: "Position", MAIN_ACRO: "Acro",

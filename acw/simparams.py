@@ -45,6 +45,13 @@ BAT_MODE_NAMES: dict[int, str] = {BAT_STATIC: "static", BAT_ON_PAD: "pad", BAT_A
 
 # The run-time controls the tools use by name.
 SIM_BAT_LEVEL, SIM_BAT_MODE, SIM_LINK_CUT = "SIM_BAT_LEVEL", "SIM_BAT_MODE", "SIM_LINK_CUT"
+SIM_CMD_FAULT = "SIM_CMD_FAULT"
+# SIM_CMD_FAULT values: flight commands answered normally, refused (MAV_RESULT_DENIED), never answered.
+CMD_FAULT_NONE, CMD_FAULT_DENY, CMD_FAULT_SILENT = 0, 1, 2
+# The flight commands SIM_CMD_FAULT applies to (MAV_CMD numbers: arm/disarm 400, take-off 22,
+# land 21, RTL 20, loiter 17, reposition 192, set mode 176, change speed 178). Message
+# requests and intervals stay answered, so a client still connects.
+FLIGHT_COMMANDS = frozenset({400, 22, 21, 20, 17, 192, 176, 178})
 
 
 def specs(energy: EnergyModel) -> list[ParamSpec]:
@@ -81,12 +88,15 @@ def specs(energy: EnergyModel) -> list[ParamSpec]:
         ParamSpec("SIM_BAT_CHARGE", e.charge_per_s, 0.0, 1.0, "charge gained per second when charging (fraction/s)"),
         ParamSpec("SIM_BAT_PAD_R", 0.5, 0.0, 10.0, "a vehicle within this horizontal distance of a pad is on it, m"),
         ParamSpec("SIM_PAYLOAD_KG", 0.0, 0.0, 20.0, "payload carried (a tool), kg"),
+        ParamSpec("SIM_LAND_DRIFT", 0.0, 0.0, 10.0, "horizontal drift (east) during a LAND descent, m in all by touch-down"),
         # --- fault injection (links of this vehicle)
         ParamSpec("SIM_LINK_CUT", 0, 0, 1, "1 cuts this vehicle's links both ways, 0 restores", True),
         ParamSpec("SIM_CUT_FOR", 0.0, 0.0, 86400.0, "cut the links for this many sim seconds, then restore"),
         ParamSpec("SIM_LINK_MASK", 3, 1, 3, "links the faults apply to: 1 GCS link, 2 API link, 3 both", True),
         ParamSpec("SIM_PKT_LOSS", 0.0, 0.0, 100.0, "datagrams dropped at random, % (each direction)"),
         ParamSpec("SIM_LATENCY_MS", 0.0, 0.0, 10000.0, "added one-way delay, sim ms"),
+        ParamSpec("SIM_CMD_FAULT", CMD_FAULT_NONE, 0, 2, "flight commands (arm, take-off, land, RTL, reposition, "
+                  "mode, speed): 0 answered, 1 refused with MAV_RESULT_DENIED, 2 never answered", True),
     ]
 
 

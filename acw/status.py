@@ -18,6 +18,8 @@ Types:
   (endpoint counters, only in the document the server sends; None otherwise);
   `pending` (`PendingTask`) is derived from `tasks`.
 - `AgentStatus.bt` is a `BtStatus` (the companion's last ACW_BT_STATUS) or None (`{}`).
+- `AgentStatus.autopilot_link` is one of `AUTOPILOT_LINK_STATES` (the companion's beacon);
+  a document without it (an older GCS) reads as "ok".
 - `PlanSummary.timeline` holds `TimelineStep`s: the planner's estimate, sim seconds
   after `PlanSummary.time`.
 """
@@ -32,6 +34,13 @@ from acw.geometry import Vec3
 from acw.tasks import AcwType, TaskState, TaskType
 
 STATUS_VERSION = 1
+
+# The companion's link to its own autopilot, as its beacon tells (ACW_AUTOPILOT_LINK):
+# "ok"; "lost" (MAVSDK sees no heartbeat); "telemetry_frozen" (the companion's watchdog: the
+# vehicle is seen but sends no position, the link is failed until positions return);
+# "failed" (otherwise unusable: a stuck MAVSDK call). Anything but "ok" is an operator warning.
+AUTOPILOT_LINK_OK = "ok"
+AUTOPILOT_LINK_STATES = (AUTOPILOT_LINK_OK, "lost", "telemetry_frozen", "failed")
 
 T = TypeVar("T")
 
@@ -192,6 +201,11 @@ class AgentStatus:
     drain_ratio: float
     permission_waiting: str  # task id waiting for the operator's permission, ""
     bt: BtStatus | None = None
+    autopilot_link: str = AUTOPILOT_LINK_OK  # one of AUTOPILOT_LINK_STATES; "ok" when not connected
+
+    @property
+    def autopilot_link_ok(self) -> bool:
+        return self.autopilot_link == AUTOPILOT_LINK_OK
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -203,6 +217,7 @@ class AgentStatus:
             "telemetry_age": self.telemetry_age, "holding": self.holding,
             "last_beacon_age": self.last_beacon_age, "drain_ratio": self.drain_ratio,
             "permission_waiting": self.permission_waiting, "bt": self.bt.to_dict() if self.bt else {},
+            "autopilot_link": self.autopilot_link,
         }
 
     @classmethod
@@ -229,7 +244,15 @@ class AgentStatus:
             drain_ratio=_get(d, "drain_ratio", path, _float),
             permission_waiting=_get(d, "permission_waiting", path, _str),
             bt=BtStatus.from_dict(_field(d, "bt", path), _join(path, "bt")),
+            autopilot_link=_autopilot_link(d.get("autopilot_link", AUTOPILOT_LINK_OK), _join(path, "autopilot_link")),
         )
+
+
+def _autopilot_link(v: Any, path: str) -> str:
+    state = _str(v, path)
+    if state not in AUTOPILOT_LINK_STATES:
+        raise StatusError(f"{path}: unknown value {v!r}, expected one of {', '.join(AUTOPILOT_LINK_STATES)}")
+    return state
 
 
 @dataclass(frozen=True)

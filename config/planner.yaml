@@ -27,6 +27,7 @@ thresholds:
   near_waypoint: 2.0
   near_human_extra: 1.0
   near_pad: 0.5
+  pad_radius: 1.0   # the pad's charging area: touching down within it is landing on the pad
   takeoff_altitude: 3.0
 
 max_monitor_number: 8

@@ -268,6 +268,8 @@ def format_status(st: Mapping[str, Any]) -> str:
         enough = "" if a.battery_enough in (True, None) else " (battery not enough)"
         q = " ".join(a.queue) or "-"
         lines.append(f"  {a.id:<10} {a.type.value:<11} {link:<10} {bat}{enough}  queue: {q}")
+        if a.connected and not a.autopilot_link_ok:  # the companion cannot fly its vehicle
+            lines.append(f"  {'':<10} WARNING: autopilot link {a.autopilot_link.replace('_', ' ')}")
     lines += ["", "Tasks:"]
     live = [t for t in doc.tasks if not t.state.final]
     for t in live:

@@ -88,6 +88,9 @@ class Agent:
     session: int | None = None  # random per companion start (beacon): a change = a restart
     current_task: str = ""  # what the companion says it is doing (beacon)
     state: int = 0  # ACW_AGENT_STATE from the beacon
+    # The companion's link to its autopilot (beacon; acw.status.AUTOPILOT_LINK_STATES): "ok", or
+    # why the companion cannot fly its vehicle ("lost", "telemetry_frozen", "failed").
+    autopilot_link: str = "ok"
 
 
 class Registry:
@@ -121,6 +124,16 @@ class Registry:
         a.current_task = current_task
         a.state = state
         return a, False
+
+    @staticmethod
+    def autopilot_link(agent: Agent, state: str) -> str | None:
+        """Record the beacon's autopilot-link state; the previous state if it changed, else None
+        (so the caller journals changes, not every beacon)."""
+        was = agent.autopilot_link
+        if state == was:
+            return None
+        agent.autopilot_link = state
+        return was
 
     def timed_out(self, now: float, timeout: float) -> list[Agent]:
         """Code 4.6: remove (and return) every agent silent for longer than `timeout`."""

@@ -266,10 +266,26 @@ class GcsServer:
         atype = codec.acw_type_from_wire(msg.acw_type)
         if atype is None:
             return
-        self.svc.on_beacon(codec.text(msg, "agent_id"), atype, sysid, compid,
-                           battery_enough=bool(msg.battery_enough), held_version=msg.queue_version,
-                           holding=codec.text(msg, "tool"), session=msg.session,
-                           current_task=codec.text(msg, "current_task"), state=msg.state)
+        agent = self.svc.on_beacon(codec.text(msg, "agent_id"), atype, sysid, compid,
+                                   battery_enough=bool(msg.battery_enough), held_version=msg.queue_version,
+                                   holding=codec.text(msg, "tool"), session=msg.session,
+                                   current_task=codec.text(msg, "current_task"), state=msg.state)
+        if agent is not None:
+            self._autopilot_link(agent, codec.autopilot_link_from_wire(getattr(msg, "autopilot_link", 0)))
+
+    def _autopilot_link(self, agent: Agent, state: str) -> None:
+        """The beacon's autopilot-link state: kept in the registry, journaled when it changes."""
+        assert self.svc
+        was = self.svc.registry.autopilot_link(agent, state)
+        if was is None:
+            return
+        if state == "ok":
+            self.svc.log("INFO", f"[beaconCallback] {agent.id}: autopilot link ok again (was {was})")
+            self.svc.journal.event("autopilot_link_recovered", id=agent.id, was=was)
+        else:
+            self.svc.log("WARN", f"[beaconCallback] {agent.id}: autopilot link {state.replace('_', ' ')}: "
+                                 "the companion cannot fly its vehicle")
+            self.svc.journal.event("autopilot_link_failed", id=agent.id, state=state, was=was)
 
     def _on_task_result(self, msg: Any) -> None:
         if self.svc is None:
@@ -352,7 +368,7 @@ class GcsServer:
             return
         agent = codec.text(msg, "agent_id")
         if msg.granted:
-            answer = self.svc.permit(agent)
+            answer = self.svc.permit(agent, codec.text(msg, "task_id"))
         else:
             answer = Answer(IntakeResult.REJECTED, "refusing permission is not supported: the companion returns "
                                                    "the tool when its permission time-out expires")

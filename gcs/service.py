@@ -532,32 +532,44 @@ class GcsService:
         if self.permissions.get(agent_id, ("", 0.0))[0] == task_id:
             return  # a retry
         if (agent_id, task_id) in self.granted:
-            # The operator granted it ahead of the request: answer at once.
+            # Already granted (the companion asks again: the grant was lost, or it restarted): answer at once.
             self.outbox.send_permission(self.registry.agents[agent_id], task_id)
-            self.journal.event("permission_granted", agent=agent_id, id=task_id, auto=False, ahead=True)
+            self.journal.event("permission_granted", agent=agent_id, id=task_id, auto=False, again=True)
             return
         self.permissions[agent_id] = (task_id, self.now())
         self.log("INFO", f"[deliverTool] ({agent_id}) {task_id} is waiting for the operator's permission "
                          f"(acw permit {agent_id})")
         self.journal.event("permission_requested", agent=agent_id, id=task_id)
 
-    def permit(self, agent_id: str, *, auto: bool = False) -> Answer:
+    def permit(self, agent_id: str, task_id: str = "", *, auto: bool = False) -> Answer:
+        """The operator's grant (or the auto-permit): only for a hand-over the agent asked for.
+
+        A grant nobody asked for is refused with the reason and journaled
+        (`permission_refused`), and changes nothing: a companion asks when it reaches the
+        human, and `acw status` lists who is waiting. `task_id` (optional) must be the
+        delivery the agent waits for."""
         agent = self.registry.agents.get(agent_id)
         if agent is None:
-            return Answer(IntakeResult.REJECTED, f"agent {agent_id!r} is not connected")
-        req = self.permissions.pop(agent_id, None)
+            return self._refuse_permit(agent_id, task_id, f"agent {agent_id!r} is not connected")
+        req = self.permissions.get(agent_id)
         if req is None:
-            front = (agent.queue or ())[:1]
-            if not front or front[0].type is not TaskType.DELIVER:
-                return Answer(IntakeResult.REJECTED, f"{agent_id} has no tool delivery waiting for permission")
-            task_id = front[0].id  # granted ahead of the request
-        else:
-            task_id = req[0]
+            return self._refuse_permit(agent_id, task_id, f"{agent_id} has not asked for permission: "
+                                                          "no tool hand-over is waiting")
+        if task_id and task_id != req[0]:
+            return self._refuse_permit(agent_id, task_id, f"{agent_id} is waiting for permission for {req[0]}, "
+                                                          f"not {task_id}")
+        del self.permissions[agent_id]
+        task_id = req[0]
         self.outbox.send_permission(agent, task_id)
         self.granted.add((agent_id, task_id))
         self.log("INFO", f"[deliverTool] ({agent_id}) permission granted for {task_id}{' (auto)' if auto else ''}")
         self.journal.event("permission_granted", agent=agent_id, id=task_id, auto=auto)
         return Answer(IntakeResult.ACCEPTED, f"permission sent to {agent_id} for {task_id}")
+
+    def _refuse_permit(self, agent_id: str, task_id: str, reason: str) -> Answer:
+        self.log("WARN", f"[deliverTool] permission for {agent_id} refused: {reason}")
+        self.journal.event("permission_refused", agent=agent_id, id=task_id, reason=reason)
+        return Answer(IntakeResult.REJECTED, reason)
 
     def check_permissions(self) -> None:
         if self.auto_permit_after is None:
@@ -714,6 +726,7 @@ class GcsService:
                 drain_ratio=round(t.drain_ratio, 3) if t else 1.0,
                 permission_waiting=self.permissions.get(aid, ("",))[0] if a else "",
                 bt=a.bt if a else None,
+                autopilot_link=a.autopilot_link if a else "ok",
             ))
         tasks_out = tuple(
             TaskStatus(st.id, st.task.type, st.state, tuple(st.agents), st.arrival, st.reason, st.task.to_dict(),

@@ -15,6 +15,8 @@ from __future__ import annotations
 import asyncio
 import signal
 import time
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -48,6 +50,17 @@ BT_STATUS_REPEAT_WALL = 0.5
 MISSION_OVER_LIMIT = 90.0
 # Exit status when even that landing fails: the vehicle is left in the air, the reason logged.
 EXIT_CANNOT_LAND = 3
+# Sim seconds the land-in-place may take in all (descent, touch-down, disarm), whoever lands.
+LAND_IN_PLACE_LIMIT = 150.0
+# Wall seconds the shutdown gives the vehicle's hold command (SIGTERM/SIGINT while airborne).
+HOLD_ON_EXIT_TIMEOUT = 3.0
+# Adapter events that are also console lines: (level, text made from the event's fields).
+CONSOLE_EVENTS: dict[str, tuple[str, Callable[[dict[str, Any]], str]]] = {
+    "autopilot_link_failed": ("warn", lambda f: f"Autopilot link failed: {f.get('reason')}; no more commands"),
+    "autopilot_link_recovered": ("info", lambda f: f"Autopilot link usable again (was: {f.get('was')})"),
+    "param_unavailable": ("warn", lambda f: f"Parameter {f.get('name')} unavailable ({f.get('error')}): "
+                                            f"{f.get('consequence', 'ignored')}"),
+}
 
 
 @dataclass
@@ -101,7 +114,7 @@ class Agent:
         self.clock = SimClock(opts.speedup)
         self.log = AgentLog(opts.agent_id, self.clock.now, journal=opts.journal)
         self.autopilot = autopilot or MavsdkAutopilot(opts.autopilot_address(), opts.world.origin,
-                                                      on_event=lambda name, f: self.log.event(name, **f))
+                                                      on_event=self._autopilot_event)
         self.ctx = AgentContext(
             agent_id=opts.agent_id, acw_type=opts.acw_type or vehicle.type, world=opts.world, planner=opts.planner,
             clock=self.clock, autopilot=self.autopilot, log=self.log,
@@ -113,6 +126,14 @@ class Agent:
         self.link: GcsLink | None = None
         self._stop = asyncio.Event()
         self.exit_code = 0
+
+    def _autopilot_event(self, name: str, fields: dict[str, Any]) -> None:
+        """The adapter's events: journaled; link failures and missing parameters also on the console."""
+        self.log.event(name, **fields)
+        shown = CONSOLE_EVENTS.get(name)
+        if shown is not None:
+            level, text = shown
+            (self.log.warn if level == "warn" else self.log.info)("Autopilot", text(fields))
 
     def request_stop(self, code: int = 143) -> None:
         self.exit_code = code
@@ -140,7 +161,7 @@ class Agent:
         ap = self.autopilot
         if isinstance(ap, MavsdkAutopilot):
             log.info("AgentNode", f"Connecting to the autopilot on {opts.autopilot_address()}")
-            connect = asyncio.ensure_future(ap.connect(opts.connect_timeout, log=lambda s: log.info("AgentNode", s)))
+            connect = asyncio.ensure_future(self._connect_autopilot(ap))
             stop = asyncio.ensure_future(self._stop.wait())
             done, _ = await asyncio.wait({connect, stop}, return_when=asyncio.FIRST_COMPLETED)
             if connect not in done:
@@ -149,7 +170,6 @@ class Agent:
             stop.cancel()
             try:
                 connect.result()
-                await ap.wait_ready()
             except FlightError as e:
                 log.error("AgentNode", str(e))
                 log.event("autopilot_error", error=str(e))
@@ -160,6 +180,11 @@ class Agent:
         await self.link.start()
         self.ctx.uplink = self.link
         return True
+
+    async def _connect_autopilot(self, ap: MavsdkAutopilot) -> None:
+        log = self.log
+        await ap.connect(self.opts.connect_timeout, log=lambda s: log.info("AgentNode", s))
+        await ap.wait_ready()
 
     async def _loop(self, tracker: StatusTracker) -> None:
         ctx, root = self.ctx, self.tree.root
@@ -202,29 +227,64 @@ class Agent:
                 pass
 
     async def _land_where_it_is(self) -> None:
-        """Mission over took too long: stop the tree and land here; exit 3 if that fails too."""
+        """Mission over took too long: stop the tree and land here; exit 3 if that fails too.
+        Bounded (LAND_IN_PLACE_LIMIT sim s) and ended at once by SIGTERM/SIGINT."""
         ctx, log = self.ctx, self.log
         self.tree.root.stop(Status.INVALID)
         ap = ctx.autopilot
         log.warn("AgentNode", f"Mission over: not parked after {MISSION_OVER_LIMIT:.0f} s, landing where the vehicle is")
+        if ap.in_air and ctx.vehicle_failsafe():
+            # The vehicle's own failsafe (or a lost autopilot) owns it: wait, never fight it.
+            landing = wait_until_landed(ctx, LAND_IN_PLACE_LIMIT)
+        else:
+            landing = land_here(ctx, "AgentNode")
+        work = asyncio.ensure_future(asyncio.wait_for(landing, self.clock.wall(LAND_IN_PLACE_LIMIT)))
+        stop = asyncio.ensure_future(self._stop.wait())
         try:
-            if ap.in_air and ap.failsafe:
-                await wait_until_landed(ctx, 90.0)  # PX4's own failsafe is landing it: not fought
-            else:
-                await land_here(ctx, "AgentNode")
-        except FlightError as e:
-            log.error("AgentNode", f"Mission over: cannot land ({e}); leaving the vehicle as it is")
-            log.event("mission_over_done", reached_station=False, reason=f"cannot land: {e}",
+            await asyncio.wait({work, stop}, return_when=asyncio.FIRST_COMPLETED)
+        finally:
+            stop.cancel()
+        if not work.done():
+            work.cancel()
+            log.warn("AgentNode", "Mission over: stopped while landing where the vehicle is")
+            log.event("mission_over_done", reached_station=False, reason="stopped while landing",
+                      position=list(ctx.position or ()))
+            return
+        error = work.exception()
+        if isinstance(error, TimeoutError):
+            error = FlightError(f"landing not done within {LAND_IN_PLACE_LIMIT:.0f} s")
+        if error is not None:
+            reason = str(error) if isinstance(error, FlightError) else f"{type(error).__name__}: {error}"
+            log.error("AgentNode", f"Mission over: cannot land ({reason}); leaving the vehicle as it is")
+            log.event("mission_over_done", reached_station=False, reason=f"cannot land: {reason}",
                       position=list(ctx.position or ()))
             self.exit_code = EXIT_CANNOT_LAND
             return
         log.event("mission_over_done", reached_station=False, reason="landed where it was",
                   position=list(ctx.position or ()))
 
+    async def _hold_on_exit(self) -> None:
+        """Stopped by a signal while airborne: ask the vehicle to hold where it is (bounded; not
+        during its own failsafe, a landing or with a failed link — nothing waits on a stuck call)."""
+        ap = self.autopilot
+        if not isinstance(ap, MavsdkAutopilot) or not ap.in_air or not ap.connected or ap.failsafe:
+            return
+        if ap.flight_mode == "LAND":
+            return  # landing: let it land
+        try:
+            await asyncio.wait_for(ap.hold(timeout=HOLD_ON_EXIT_TIMEOUT), HOLD_ON_EXIT_TIMEOUT + 0.5)
+            self.log.info("AgentNode", "Stopping: the vehicle holds where it is")
+            self.log.event("hold_on_exit", ok=True)
+        except (FlightError, TimeoutError) as e:
+            self.log.warn("AgentNode", f"Stopping: the vehicle did not take the hold ({e or 'timed out'})")
+            self.log.event("hold_on_exit", ok=False, error=str(e) or "timed out")
+
     async def _shutdown(self, tracker: StatusTracker, transitions: TransitionLog) -> None:
         root = self.tree.root
         root.stop(Status.INVALID)  # halts whatever still runs (Code 5.9's halt lines)
         tracker.update()
+        if self._stop.is_set():
+            await self._hold_on_exit()
         if self.link is not None:
             try:
                 self.link.send_bt_status(tracker.states, tracker.hash)
@@ -249,6 +309,14 @@ async def wait_until_landed(ctx: AgentContext, timeout: float) -> None:
         await asyncio.sleep(max(0.01, ctx.clock.wall(0.5)))
 
 
+class UnjoinedExecutor(ThreadPoolExecutor):
+    """A thread pool whose shutdown never waits for its threads (onboard.cli's exit watchdog
+    bounds the interpreter's own join at exit)."""
+
+    def shutdown(self, wait: bool = True, *, cancel_futures: bool = False) -> None:
+        super().shutdown(wait=False, cancel_futures=True)
+
+
 def agent_command(agent_id: str, *, python: str | None = None, **options: Any) -> list[str]:
     """argv to start a companion as its own process (campaign runner), e.g.
     ``agent_command("uav_1", speedup=20, key="k.key", journal="runs/uav_1.jsonl", port_offset=100)``.
@@ -269,6 +337,9 @@ async def run_agent(opts: AgentOptions, *, autopilot: AutopilotPort | None = Non
     """Run one companion until mission over (exit 0) or a signal; for `acw agent` and tests."""
     agent = Agent(opts, autopilot=autopilot)
     loop = asyncio.get_running_loop()
+    # MAVSDK's asyncio wrappers run blocking calls on the loop's default executor; one stuck in a
+    # silent vehicle must not hold the loop's shutdown (asyncio.run joins that executor).
+    loop.set_default_executor(UnjoinedExecutor(thread_name_prefix="mavsdk"))
     for sig, code in ((signal.SIGTERM, 143), (signal.SIGINT, 130)):
         try:
             loop.add_signal_handler(sig, agent.request_stop, code)

@@ -79,7 +79,7 @@ def main(args: argparse.Namespace) -> int:
 
 
 # Wall seconds the interpreter gets to exit once the agent is done.
-EXIT_GRACE = 10.0
+EXIT_GRACE = 5.0
 
 
 def exit_watchdog(code: int) -> None:

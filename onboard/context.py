@@ -33,6 +33,8 @@ FULL_LEVEL = 0.99
 MAX_FLIGHT_FAILURES = 3
 # Sim seconds between a failed flight and the next attempt (no command storm on a refusing vehicle).
 FLIGHT_RETRY_DELAY = 5.0
+# Touch-downs off the pad's charging area before Recharge gives up (a BT failure, no more climbs back).
+MAX_PAD_LANDINGS = 3
 # Relayed traffic older than this (sim seconds) is not trusted: the GCS sends it every second.
 TRAFFIC_STALE = 3.0
 
@@ -69,6 +71,15 @@ class AgentContext:
     traffic: dict[int, tuple[float, Vec3, Vec3 | None]] = field(default_factory=dict)
     setpoint: Vec3 | None = None
     holding: bool = False
+    # Landing on a pad (Recharge): the pad whose landing is under way (its nearness is judged
+    # where the vehicle touches down, not during the descent), and the pad given up after
+    # MAX_PAD_LANDINGS touch-downs off it (no more climbs back until a new queue or another pad).
+    pad_landing: str = ""
+    pad_given_up: str = ""
+    # The pad a touch-down was judged on, until the vehicle takes off again: a real autopilot's
+    # position estimate keeps drifting on the ground (PX4 SIH: 0.7 → 1.1 m off in 5 s), while
+    # the vehicle itself does not move.
+    landed_on_pad: str = ""
     _started: tuple[str, str] | None = None  # (id, type) of the head task once a node worked on it
     _flight_failures: int = 0
     _background: set = field(default_factory=set)
@@ -208,6 +219,17 @@ class AgentContext:
             return h.task.pad, self.world.charging_pads[h.task.pad]
         return self.home_pad, self.world.charging_pads[self.home_pad]
 
+    def off_pad(self, pad: Vec3) -> float | None:
+        """How far (horizontally, m) the vehicle is from `pad`; None without a position."""
+        pos = self.position
+        return None if pos is None else horizontal_distance(pos, pad)
+
+    def vehicle_failsafe(self) -> str:
+        """Why the vehicle's own failsafe owns it ("" if not): the autopilot's failsafe mode, or
+        what the emergency protocol found (critical or empty battery, a lost autopilot). While
+        it is set no node commands anything — running coroutines included."""
+        return self.autopilot.failsafe or self.failsafe_reported
+
     def parking_station(self) -> tuple[str, Vec3]:
         return self.parking, self.world.parking_stations[self.parking]
 
@@ -278,6 +300,7 @@ class AgentContext:
                 del self.visited[key]
         self.queue = list(entries)
         self.queue_version = version
+        self.pad_given_up = ""  # a new plan: the pad may be tried again
         self.log.info("newTaskList", f"Received a NewTaskList ({len(entries)} tasks, version {version})")
         self.log.event("queue", version=version, tasks=[e.to_dict() for e in entries])
         if entries:

@@ -49,7 +49,10 @@ def check_battery(ctx: AgentContext) -> None:
                       task=head.id if head else "")
         ctx.uplink.battery_enough(False, head.id if head else "", b, required)
         ctx.empty_queue("battery")
-    elif b >= ctx.planner.recharge_target:
+    elif b >= ctx.planner.recharge_target and not ctx.autopilot.in_air:
+        # Back only once on the ground (charged on the pad): a flag restored in the air, with
+        # the battery just at the target, let the GCS resend a task this check refuses again
+        # at once — a queue storm seen on PX4 SIH. Landed, the next refusal is a recharge away.
         ctx.battery_enough = True
         ctx.log.warn("isBatteryEnough", "Advertising that battery_enough_ = true")
         ctx.log.event("battery_enough", enough=True, battery=round(b, 4), required=0.0, task="")
@@ -82,20 +85,33 @@ def planner_heard(ctx: AgentContext) -> None:
             ctx.log.event("planner_rejoined")
 
 
-def check_failsafe(ctx: AgentContext) -> bool:
-    """True while the vehicle's own failsafe (or a lost autopilot) rules: do not tick the tree."""
-    ap = ctx.autopilot
-    reason = ap.failsafe
-    if not reason and ap.battery is not None and ap.battery <= 0.0:
+def failsafe_reason(ap: object) -> str:
+    """Why the vehicle is not the companion's to command now ("" if it is). Stable texts (no
+    battery percentage), so one episode reads as one reason."""
+    reason = str(getattr(ap, "failsafe", "") or "")
+    battery = getattr(ap, "battery", None)
+    if not reason and battery is not None and battery <= 0.0:
         reason = "battery empty"
     critical = getattr(ap, "critical_level", 0.0)
-    if not reason and ap.battery is not None and ap.battery <= critical:
+    if not reason and battery is not None and battery <= critical:
         # PX4 lands on critical battery: commanding anything now would fight it.
-        reason = f"battery critical ({ap.battery:.0%} <= {critical:.0%})"
-    if not reason and not ap.connected:
+        reason = f"battery critical (at or below {critical:.0%})"
+    link_failed = str(getattr(ap, "link_failed", "") or "")
+    if not reason and link_failed:
+        reason = f"autopilot link failed: {link_failed}"
+    if not reason and not getattr(ap, "connected", False):
         reason = "autopilot lost"
+    return reason
+
+
+def check_failsafe(ctx: AgentContext) -> bool:
+    """True while the vehicle's own failsafe (or a lost autopilot) rules: do not tick the tree.
+    Reported once per episode (the first reason; a reason that changes within the episode —
+    critical battery, then PX4's LAND mode — is the same episode), the queue emptied once."""
+    ap = ctx.autopilot
+    reason = failsafe_reason(ap)
     if reason:
-        if ctx.failsafe_reported != reason:
+        if not ctx.failsafe_reported:
             ctx.failsafe_reported = reason
             ctx.log.warn("Failsafe", f"The vehicle's own failsafe took over ({reason}): not fighting it")
             ctx.log.event("failsafe", reason=reason, battery=ap.battery, in_air=ap.in_air,

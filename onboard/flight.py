@@ -35,13 +35,22 @@ async def wait_until(
     deadline = ctx.clock.now() + timeout
     while not cond():
         ap = ctx.autopilot
-        if ap.failsafe:
-            raise FlightError(f"{what}: vehicle failsafe ({ap.failsafe})")
+        if ctx.vehicle_failsafe():
+            raise FlightError(f"{what}: vehicle failsafe ({ctx.vehicle_failsafe()})")
         if not ap.connected:
             raise FlightError(f"{what}: autopilot lost")
         if ctx.clock.now() > deadline:
             raise FlightError(f"{what}: timed out after {timeout:.0f} s")
         await asyncio.sleep(max(0.01, ctx.clock.wall(poll)))
+
+
+def not_in_failsafe(ctx: AgentContext, what: str) -> None:
+    """Before every command: while the vehicle's own failsafe owns it (PX4 landing it on a
+    critical battery, RTL…) nothing is sent — no land, disarm, hold or goto — even by a node
+    the tree no longer ticks; FlightError instead."""
+    reason = ctx.vehicle_failsafe()
+    if reason:
+        raise FlightError(f"{what}: vehicle failsafe ({reason}), not fighting it")
 
 
 async def retry_pause(ctx: AgentContext) -> None:
@@ -75,6 +84,7 @@ def announce(ctx: AgentContext, point: Vec3) -> None:
 
 async def command(ctx: AgentContext, point: Vec3) -> None:
     """Send a set-point and announce it."""
+    not_in_failsafe(ctx, "goto")
     await ctx.autopilot.goto(point)
     announce(ctx, point)
 
@@ -144,8 +154,7 @@ async def hold_until_clear(ctx: AgentContext, tag: str, legs: list[Vec3]) -> tup
             await command(ctx, ap.position)
         while other is not None:
             await asyncio.sleep(max(0.01, ctx.clock.wall(0.2)))
-            if ap.failsafe:
-                raise FlightError(f"vehicle failsafe ({ap.failsafe})")
+            not_in_failsafe(ctx, "separation hold")
             if not ap.connected:
                 raise FlightError("autopilot lost")
             if ctx.clock.now() - start > f.max_hold:
@@ -180,8 +189,10 @@ async def ensure_airborne(ctx: AgentContext, tag: str) -> None:
         return
     await retry_pause(ctx)
     ctx.log.info(tag, "Calling take_off")
+    ctx.landed_on_pad = ""  # leaving the pad: nearness is judged from the position again
     alt = ctx.planner.thresholds.takeoff_altitude
     ground = ap.position[2] if ap.position else 0.0
+    not_in_failsafe(ctx, "take-off")
     if ap.position is not None:
         announce(ctx, (ap.position[0], ap.position[1], ground + alt))
     await ap.takeoff(alt)
@@ -230,8 +241,7 @@ async def fly_to(
         pos = ap.position
         if pos is not None and measure(pos, goal) <= tolerance:
             return
-        if ap.failsafe:
-            raise FlightError(f"vehicle failsafe ({ap.failsafe})")
+        not_in_failsafe(ctx, "flight")
         if not ap.connected:
             raise FlightError("autopilot lost")
         if ctx.clock.now() > deadline:
@@ -259,15 +269,20 @@ async def fly_to(
 
 
 async def land_here(ctx: AgentContext, tag: str) -> None:
-    """Land where the vehicle is and disarm (the stub charges only landed and disarmed)."""
+    """Land where the vehicle is and disarm (the stub charges only landed and disarmed).
+
+    Neither the land nor the disarm is sent while the vehicle's own failsafe owns it: a
+    failsafe that begins during the descent ends this with FlightError, not a disarm."""
     ap = ctx.autopilot
     if ap.in_air:
+        not_in_failsafe(ctx, "land")
         ctx.log.info(tag, "Calling land")
         if ap.position is not None:
             announce(ctx, (ap.position[0], ap.position[1], 0.0))
         await ap.land()
         await wait_until(ctx, lambda: not ap.in_air, 90.0, "landing")
     if ap.armed:
+        not_in_failsafe(ctx, "disarm")
         try:
             await ap.disarm()
         except FlightError:

@@ -2,7 +2,7 @@
 
 A client endpoint (acw.link) to the GCS port, sysid = the vehicle's sysid, compid 191.
 Inbound callbacks only write the blackboard (thesis §4.3.1); outbound messages are the
-agent beacon (1 Hz), BT status, and the acknowledged task results, battery-enough changes
+agent beacon (1 Hz, with the state of the autopilot link: `autopilot_link_state`), BT status, and the acknowledged task results, battery-enough changes
 and permission requests — retried by the link layer, never blocking the tree.
 """
 
@@ -30,6 +30,16 @@ AGENT_STATES = {
     "emergency": mavlink.ACW_AGENT_STATE_EMERGENCY,
     "mission_over": mavlink.ACW_AGENT_STATE_MISSION_OVER,
 }
+
+
+def autopilot_link_state(ap: Any) -> str:
+    """What the beacon says of the companion's own autopilot link (acw.status.AUTOPILOT_LINK_STATES),
+    read from the adapter: its `link_failed` reason (the telemetry watchdog's starts with
+    "telemetry frozen", onboard/autopilot.py) or else its `connected`."""
+    failed = str(getattr(ap, "link_failed", "") or "")
+    if failed:
+        return "telemetry_frozen" if failed.startswith("telemetry frozen") else "failed"
+    return "ok" if getattr(ap, "connected", False) else "lost"
 
 
 class GcsLink:
@@ -144,7 +154,8 @@ class GcsLink:
             "ACW_AGENT_BEACON", agent_id=ctx.agent_id, acw_type=codec.acw_type_to_wire(ctx.acw_type),
             state=AGENT_STATES[ctx.state_name()], queue_version=ctx.queue_version & 0xFFFFFFFF,
             battery_enough=int(ctx.battery_enough), tool=ctx.held_tool, current_task=head.id if head else "",
-            session=self.session, time_usec=int(self.clock.now() * 1e6)))
+            session=self.session, time_usec=int(self.clock.now() * 1e6),
+            autopilot_link=codec.autopilot_link_to_wire(autopilot_link_state(ctx.autopilot))))
         self.intent(ctx.setpoint, ctx.holding)
 
     def intent(self, goal: Any, holding: bool) -> None:

@@ -10,17 +10,20 @@ from __future__ import annotations
 import logging
 import math
 import struct
+import time
 from collections.abc import Callable
 
 from pymavlink.dialects.v20 import common as mavlink
 
 from acw.geometry import GeoOrigin
+from acw.simparams import CMD_FAULT_DENY, CMD_FAULT_NONE, CMD_FAULT_SILENT, FLIGHT_COMMANDS, SIM_CMD_FAULT
 from acw.world import World
 from sitl_stub import commands
 from sitl_stub import telemetry as tm
+from sitl_stub import telemetry_extra as tx
 from sitl_stub.link import Addr, Link, LinkFault
 from sitl_stub.params import ParamError
-from sitl_stub.streams import Streams
+from sitl_stub.streams import Streams, default_intervals
 from sitl_stub.vehicle import Setpoint, SimVehicle
 
 log = logging.getLogger("acw.sitl")
@@ -38,7 +41,7 @@ def _text(x) -> str:
 
 class Autopilot:
     def __init__(self, vehicle: SimVehicle, world: World, now: Callable[[], float], instance: int,
-                 speedup: float = 1.0) -> None:
+                 speedup: float = 1.0, rates: str = "light") -> None:
         self.vehicle = vehicle
         self.speedup = speedup
         self.world = world
@@ -46,7 +49,9 @@ class Autopilot:
         self.now = now
         self.links: dict[str, Link] = {}
         phase = (instance * 0.137) % 1.0
-        self.streams = {"gcs": Streams(now(), phase), "api": Streams(now(), phase)}
+        hz = vehicle.profile.status_hz
+        self.streams = {name: Streams(now(), phase, default_intervals(rates, name, hz)) for name in ("gcs", "api")}
+        self._text_id = 0  # STATUSTEXT id of the last chunked text
         self.cut_until: float | None = None
         self.on_event: Callable[[dict], None] = lambda e: None
         self._cache: dict[int, object] = {}
@@ -58,7 +63,7 @@ class Autopilot:
     # ------------------------------------------------------------------ output
 
     def say(self, severity: int, text: str) -> None:
-        self.vehicle.texts.append((severity, text[:50]))
+        self.vehicle.texts.append((severity, text))
 
     def broadcast(self, msg) -> None:
         for link in self.links.values():
@@ -92,6 +97,39 @@ class Autopilot:
             return tm.gps_global_origin(self.origin, usec)
         if mid == M.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
             return tm.autopilot_version(v)
+        return self._build_extra(mid, v, boot_ms, usec)
+
+    def _build_extra(self, mid: int, v: SimVehicle, boot_ms: int, usec: int):
+        """The further PX4 onboard streams (`--rates px4`, or switched on by a client)."""
+        o = self.origin
+        if mid == M.MAVLINK_MSG_ID_ATTITUDE_QUATERNION:
+            return tx.attitude_quaternion(v, boot_ms)
+        if mid == M.MAVLINK_MSG_ID_HIGHRES_IMU:
+            return tx.highres_imu(v, usec, o)
+        if mid == M.MAVLINK_MSG_ID_ODOMETRY:
+            return tx.odometry(v, usec)
+        if mid == M.MAVLINK_MSG_ID_ALTITUDE:
+            return tx.altitude(v, usec, o)
+        if mid == M.MAVLINK_MSG_ID_ATTITUDE_TARGET:
+            return tx.attitude_target(v, boot_ms)
+        if mid == M.MAVLINK_MSG_ID_NAV_CONTROLLER_OUTPUT:
+            return tx.nav_controller_output(v)
+        if mid == M.MAVLINK_MSG_ID_POSITION_TARGET_GLOBAL_INT:
+            return tx.position_target_global_int(v, o, boot_ms)
+        if mid == M.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED:
+            return tx.position_target_local_ned(v, boot_ms)
+        if mid == M.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW:
+            return tx.servo_output_raw(v, usec)
+        if mid == M.MAVLINK_MSG_ID_ESTIMATOR_STATUS:
+            return tx.estimator_status(usec)
+        if mid == M.MAVLINK_MSG_ID_SYSTEM_TIME:
+            return tx.system_time(boot_ms, int(time.time() * 1e6))
+        if mid == M.MAVLINK_MSG_ID_UTM_GLOBAL_POSITION:
+            return tx.utm_global_position(v, o, int(time.time() * 1e6))
+        if mid == M.MAVLINK_MSG_ID_VIBRATION:
+            return tx.vibration(usec)
+        if mid == M.MAVLINK_MSG_ID_WIND_COV:
+            return tx.wind_cov(v, usec, o)
         return None
 
     def position_due(self, now: float) -> bool:
@@ -123,6 +161,9 @@ class Autopilot:
         while v.events:
             self._event(v.events.pop(0))
         self._cache.clear()
+        if v.home_changed:  # PX4 publishes a new home at once (it resets at every arming)
+            v.home_changed = False
+            self.broadcast(tm.home_position(v, self.origin, int(now * 1e6)))
         for name, link in self.links.items():
             for mid in self.streams[name].due(now):
                 msg = self._cache.get(mid)
@@ -166,7 +207,11 @@ class Autopilot:
         if not self._for_me(msg.target_system, msg.target_component):
             return
         c = commands.from_int(msg) if msg.get_type() == "COMMAND_INT" else commands.from_long(msg)
-        result = commands.execute(self, c, link, addr)
+        # Fault injection (SIM_CMD_FAULT): refuse, or never answer, every flight command.
+        fault = int(self.vehicle.params[SIM_CMD_FAULT]) if c.command in FLIGHT_COMMANDS else CMD_FAULT_NONE
+        if fault == CMD_FAULT_SILENT:
+            return
+        result = mavlink.MAV_RESULT_DENIED if fault == CMD_FAULT_DENY else commands.execute(self, c, link, addr)
         link.send(tm.command_ack(c.command, result, msg.get_srcSystem(), msg.get_srcComponent()), reply_to=addr)
         self._flush_texts()
 
@@ -174,13 +219,17 @@ class Autopilot:
         v = self.vehicle
         while v.texts:
             sev, text = v.texts.pop(0)
-            self.broadcast(tm.statustext(sev, text))
+            if len(text) > tm.STATUSTEXT_CHUNK:
+                self._text_id = self._text_id % 0xFFFF + 1
+            for chunk in tm.statustext(sev, text, self._text_id):
+                self.broadcast(chunk)
 
     # parameters ------------------------------------------------------------
 
     def _param_value(self, name: str, link: Link, addr: Addr, bypass: bool, to_all: bool = False) -> None:
         p = self.vehicle.params
-        msg = tm.param_value(name, p[name], len(p), p.index_of(name))
+        bytewise = self.vehicle.profile.int_params_bytewise and p.spec(name).integer and not name.startswith("SIM_")
+        msg = tm.param_value(name, p[name], len(p), p.index_of(name), bytewise)
         if name.startswith("SIM_"):
             # The control channel: the requester always gets its answer, even through a
             # cut this very PARAM_SET just made (acw sitl-ctl waits for this echo).

@@ -74,6 +74,16 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--api-host", default="127.0.0.1", metavar="HOST",
                    help="host where the companions listen for the API link (default: %(default)s)")
     p.add_argument("-q", "--quiet", action="store_true", help="no event lines on stderr")
+    p.add_argument("--px4-profile", choices=["current", "v1.15"], default="current",
+                   help="which PX4 the vehicles answer as (command results, SYS_STATUS bits, capabilities, "
+                        "parameter encoding; default: %(default)s = upstream PX4 main)")
+    p.add_argument("--rates", choices=["light", "px4"], default="light",
+                   help="stream rates: light (what acw needs) or px4 (the API link streams as PX4's onboard "
+                        "instance, ~440 frames/s a vehicle; see docs/bench/stub.md for the CPU cost)")
+    p.add_argument("--boot-uninit", type=float, default=3.0, metavar="S",
+                   help="sim seconds of HEARTBEAT UNINIT after start (default: %(default)s, as PX4)")
+    p.add_argument("--boot-ready", type=float, default=10.0, metavar="S",
+                   help="sim seconds before arming is allowed, as PX4's boot-time health checks (default: %(default)s)")
     p.add_argument("--demo", action="store_true",
                    help="let every vehicle fly small rounds by itself (a first demo without GCS or companions)")
     p.set_defaults(func=run_sitl)
@@ -118,11 +128,13 @@ def run_sitl(args: argparse.Namespace) -> int:
                             format="%(asctime)s.%(msecs)03d sitl %(message)s", datefmt="%H:%M:%S")
     cfg = StubConfig(world, fleet, planner.energy if planner else EnergyModel(),
                      speedup=args.speedup, key=key, vehicles=args.vehicles, outs=list(args.out),
-                     journal=args.journal, status_every=status, bind_host=args.bind, api_host=args.api_host)
+                     journal=args.journal, status_every=status, bind_host=args.bind, api_host=args.api_host,
+                     px4_profile=args.px4_profile, rates=args.rates, boot_uninit=args.boot_uninit,
+                     boot_ready=args.boot_ready)
 
     async def main() -> int:
-        stub = Stub(cfg)
         try:
+            stub = Stub(cfg)
             await stub.start()
         except OSError as e:
             die(f"cannot bind the stub's ports: {e} (another stub running? try --port-offset)")

@@ -17,6 +17,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from sitl_stub.command_target import CommandTarget
 from sitl_stub.link import Addr, Link
+from sitl_stub.profile import AMSL, RELATIVE
 from sitl_stub.px4 import FORCE_MAGIC, Mode
 from sitl_stub.vehicle import ACCEPTED, DENIED, FAILED
 
@@ -102,11 +103,14 @@ def _loiter(ap: CommandTarget, c: Command, link: Link, addr: Addr) -> int:
 
 def _reposition(ap: CommandTarget, c: Command, link: Link, addr: Addr) -> int:
     v = ap.vehicle
-    if c.is_int and c.frame not in AMSL_FRAMES | RELATIVE_FRAMES:
-        return UNSUPPORTED
+    # COMMAND_INT: the frames the PX4 profile takes (current PX4: MAV_FRAME_GLOBAL_INT only,
+    # anything else COMMAND_UNSUPPORTED_MAV_FRAME); COMMAND_LONG's altitude is AMSL.
+    ref = v.profile.reposition_frames.get(c.frame if c.frame is not None else -1) if c.is_int else AMSL
+    if ref is None:
+        return v.profile.bad_frame_result
     lat, lon, alt = c.p[4], c.p[5], c.p[6]
     cur_lat, cur_lon, cur_alt = ap.origin.to_geodetic((v.pos[0], v.pos[1], v.pos[2]))
-    if _finite(alt) and c.is_int and c.frame in RELATIVE_FRAMES:
+    if _finite(alt) and ref == RELATIVE:
         alt = ap.origin.to_geodetic(v.home)[2] + alt
     has_xy = _finite(lat) and _finite(lon)
     if has_xy and not (-90 <= lat <= 90 and -180 <= lon <= 180):

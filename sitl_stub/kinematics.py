@@ -29,7 +29,7 @@ def approach_xy(
     """Move (x, y) toward target along the straight line, within speed and acceleration limits."""
     dx, dy = target[0] - pos[0], target[1] - pos[1]
     dist = math.hypot(dx, dy)
-    if dist < 1e-9 and math.hypot(*vel) < 1e-9:
+    if dist <= 1e-9 and math.hypot(*vel) < 1e-9:
         return target, (0.0, 0.0)
     speed = min(vmax, math.sqrt(2.0 * acc * dist))
     vdx, vdy = (dx / dist * speed, dy / dist * speed) if dist > 1e-9 else (0.0, 0.0)

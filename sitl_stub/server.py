@@ -29,6 +29,8 @@ from sitl_stub.autopilot import Autopilot
 from sitl_stub.console import table
 from sitl_stub.journal import Journal
 from sitl_stub.link import Addr, Link
+from sitl_stub.profile import profile
+from sitl_stub.streams import default_intervals
 from sitl_stub.telemetry import prefill_geodetic
 from sitl_stub.vehicle import SimVehicle
 
@@ -38,6 +40,8 @@ DT = 0.02  # sim seconds per physics step (50 Hz)
 MAX_CATCHUP = 50  # steps per wake-up before yielding to I/O
 MIN_SLEEP = 0.002  # wall seconds: do several steps per wake-up at high speedups
 IDLE_EVERY = 10  # idle vehicles are stepped every 10th step (5 Hz of sim time)
+BOOT_UNINIT = 3.0  # sim s: PX4 SITL's HEARTBEAT says UNINIT this long after boot
+BOOT_READY = 10.0  # sim s: PX4 SITL refuses arming ("Resolve system health failures first") this long
 OFFBOARD_WALL_ALLOWANCE = 0.5  # wall seconds of setpoint silence always tolerated (see SimVehicle)
 
 
@@ -55,6 +59,10 @@ class StubConfig:
     bind_host: str = "0.0.0.0"
     api_host: str = "127.0.0.1"  # where the companions listen (udpin)
     dt: float = DT
+    px4_profile: str = "current"  # which PX4's answers (sitl_stub.profile: current, v1.15)
+    rates: str = "light"  # stream rate set (sitl_stub.streams: light, px4)
+    boot_uninit: float = BOOT_UNINIT  # sim s of HEARTBEAT UNINIT after start, as PX4
+    boot_ready: float = BOOT_READY  # sim s before arming is allowed (PX4's health checks)
 
 
 # MAVLink system ids are one byte; acw's tools use 250 and the GCS 255 (acw.link.endpoint).
@@ -89,6 +97,10 @@ class Stub:
         self.sim_time = 0.0
         self.journal = Journal(cfg.journal)
         self.specs = fleet_vehicles(cfg.world, cfg.fleet, cfg.vehicles)
+        self.profile = profile(cfg.px4_profile)
+        default_intervals(cfg.rates)  # ValueError now for an unknown rate set
+        if not (0 <= cfg.boot_uninit <= 3600 and 0 <= cfg.boot_ready <= 3600):
+            raise ValueError("boot delays must be between 0 and 3600 sim seconds")
         self.autopilots: list[Autopilot] = []
         self._by_id: dict[str, Autopilot] = {}
         self._task: asyncio.Task | None = None
@@ -106,9 +118,10 @@ class Stub:
         gcs = (cfg.fleet.gcs_host, cfg.fleet.gcs_port)
         try:
             for spec in self.specs:
-                v = SimVehicle(spec.id, spec.sysid, spec.start, cfg.world, cfg.energy)
+                v = SimVehicle(spec.id, spec.sysid, spec.start, cfg.world, cfg.energy, self.profile,
+                               uninit_until=cfg.boot_uninit, ready_at=cfg.boot_ready)
                 v.min_loss_time = OFFBOARD_WALL_ALLOWANCE * cfg.speedup
-                ap = Autopilot(v, cfg.world, self.now, spec.instance, cfg.speedup)
+                ap = Autopilot(v, cfg.world, self.now, spec.instance, cfg.speedup, cfg.rates)
                 ap.on_event = self._on_event
                 for name, port, dest, key, outs in (
                     ("gcs", spec.stub_gcs_port, gcs, cfg.key, list(cfg.outs)),

@@ -8,6 +8,7 @@ so that what MAVSDK reports and what goto_location asks for agree exactly.
 from __future__ import annotations
 
 import math
+import struct
 
 import numpy as np
 import pymap3d
@@ -76,14 +77,15 @@ def heartbeat(v: SimVehicle) -> mavlink.MAVLink_heartbeat_message:
 
 
 def sys_status(v: SimVehicle, drop_rate: int = 0) -> mavlink.MAVLink_sys_status_message:
-    health = px4.SENSORS
+    # The bits of the vehicle's PX4 profile; PREARM_CHECK healthy only when armable (so
+    # MAVSDK's is_armable is false during the boot-time checks), battery unhealthy when critical.
+    present, enabled, health = v.profile.sys_status
     if v.level < v.params["BAT_CRIT_THR"] or v.dead:
         health &= ~px4.BATTERY_BIT
-    if v.armable():
-        health |= px4.PREARM
-    present = px4.SENSORS | px4.PREARM
+    if not v.armable():
+        health &= ~px4.PREARM
     return _enc.sys_status_encode(
-        present, present, health, 250, _u(voltage(v.level) * 1000), _i(v.current_a * 100, 16),
+        present, enabled, health, 250, _u(voltage(v.level) * 1000), _i(v.current_a * 100, 16),
         _i(v.level * 100, 8), min(drop_rate, 10000), 0, 0, 0, 0, 0,
     )
 
@@ -176,18 +178,36 @@ def vfr_hud(v: SimVehicle, origin: GeoOrigin) -> mavlink.MAVLink_vfr_hud_message
 
 def autopilot_version(v: SimVehicle) -> mavlink.MAVLink_autopilot_version_message:
     return _enc.autopilot_version_encode(
-        px4.CAPABILITIES, px4.FLIGHT_SW_VERSION, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0x26AC, 0x0011,
+        v.profile.capabilities, v.profile.flight_sw_version, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0x26AC, 0x0011,
         0x4143570000000000 + v.sysid,
     )
 
 
-def statustext(severity: int, text: str) -> mavlink.MAVLink_statustext_message:
-    return _enc.statustext_encode(severity, text.encode("ascii", "replace")[:50])
+STATUSTEXT_CHUNK = 50  # characters per STATUSTEXT frame
+
+
+def statustext(severity: int, text: str, text_id: int = 0) -> list[mavlink.MAVLink_statustext_message]:
+    """One STATUSTEXT, or for a text longer than one frame the MAVLink 2 chunks: the same
+    `id` (text_id, non-zero) and chunk_seq 0, 1, ...; a text filling its last chunk exactly
+    gets an empty closing chunk, so receivers know it ended."""
+    raw = text.encode("ascii", "replace")
+    if len(raw) <= STATUSTEXT_CHUNK:
+        return [_enc.statustext_encode(severity, raw, 0, 0)]
+    parts = [raw[i:i + STATUSTEXT_CHUNK] for i in range(0, len(raw), STATUSTEXT_CHUNK)]
+    if len(parts[-1]) == STATUSTEXT_CHUNK:
+        parts.append(b"")
+    return [_enc.statustext_encode(severity, part, text_id & 0xFFFF or 1, seq & 0xFF) for seq, part in enumerate(parts)]
 
 
 def command_ack(command: int, result: int, target_system: int, target_component: int) -> mavlink.MAVLink_command_ack_message:
     return _enc.command_ack_encode(command & 0xFFFF, result, 0, 0, target_system, target_component)
 
 
-def param_value(name: str, value: float, count: int, index: int) -> mavlink.MAVLink_param_value_message:
+def param_value(name: str, value: float, count: int, index: int,
+                bytewise_int: bool = False) -> mavlink.MAVLink_param_value_message:
+    """PARAM_VALUE; bytewise_int: an integer parameter as PX4 sends it, MAV_PARAM_TYPE_INT32
+    with the int32's bytes in the float field (PARAM_ENCODE_BYTEWISE)."""
+    if bytewise_int:
+        as_float = struct.unpack("<f", struct.pack("<i", int(value)))[0]
+        return _enc.param_value_encode(name.encode("ascii"), as_float, mavlink.MAV_PARAM_TYPE_INT32, count, index)
     return _enc.param_value_encode(name.encode("ascii"), value, mavlink.MAV_PARAM_TYPE_REAL32, count, index)

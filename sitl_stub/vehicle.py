@@ -19,6 +19,7 @@ from acw.world import World
 from sitl_stub import kinematics
 from sitl_stub.battery import step_battery
 from sitl_stub.params import BAT_MODE_NAMES, Params
+from sitl_stub.profile import CURRENT, Px4Profile
 from sitl_stub.px4 import Mode
 
 ACCEPTED = mavlink.MAV_RESULT_ACCEPTED
@@ -52,6 +53,11 @@ class SimVehicle:
     start: Vec3
     world: World = field(repr=False)
     energy: EnergyModel = field(default_factory=EnergyModel, repr=False)
+    profile: Px4Profile = field(default=CURRENT, repr=False)  # which PX4's answers (sitl_stub.profile)
+    # Boot as PX4 (sim seconds from start; the server sets PX4's 3 s and 10 s): HEARTBEAT says
+    # UNINIT until uninit_until, and arming is refused until ready_at (health checks pending).
+    uninit_until: float = 0.0
+    ready_at: float = 0.0
     params: Params = field(init=False, repr=False)
     pos: list[float] = field(init=False)
     vel: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
@@ -73,6 +79,7 @@ class SimVehicle:
     stepped_at: float = 0.0  # sim time of the last step (the server steps idle vehicles less often)
     events: list[dict[str, Any]] = field(default_factory=list, repr=False)
     texts: list[tuple[int, str]] = field(default_factory=list, repr=False)
+    home_changed: bool = False  # HOME_POSITION is sent at once when home moves (arming, DO_SET_HOME)
     geo_cache: dict[tuple[float, ...], tuple[float, float, float]] = field(default_factory=dict, repr=False)  # telemetry's geodetic positions
     _rtl_phase: str = ""
     _landed_at: float | None = None
@@ -81,6 +88,7 @@ class SimVehicle:
     _low_warned: bool = False
     _crit_latched: bool = False
     _metres: float = 0.0
+    _land_from: tuple[float, float, float] | None = None  # where the current LAND descent began
 
     def __post_init__(self) -> None:
         self.params = Params(self.energy)
@@ -108,14 +116,18 @@ class SimVehicle:
     def loss_time(self) -> float:
         return max(self.params["COM_OF_LOSS_T"], self.min_loss_time)
 
+    def ready(self, now: float | None = None) -> bool:
+        """Past PX4's boot-time health checks (arming is refused before)."""
+        return (self.stepped_at if now is None else now) >= self.ready_at
+
     def armable(self) -> bool:
-        return not self.dead and self.level >= self.params["BAT_CRIT_THR"]
+        return not self.dead and self.level >= self.params["BAT_CRIT_THR"] and self.ready()
 
     def _event(self, kind: str, **details: Any) -> None:
         self.events.append({"event": kind, "vehicle": self.id, **details})
 
     def _say(self, severity: int, text: str) -> None:
-        self.texts.append((severity, text[:50]))
+        self.texts.append((severity, text))  # long texts leave in chunks (telemetry.statustext)
 
     # ------------------------------------------------------------------ commands
 
@@ -133,9 +145,13 @@ class SimVehicle:
             return DENIED
         if self.in_air:
             return DENIED
+        if not force and not self.ready(now):
+            self._say(mavlink.MAV_SEVERITY_CRITICAL, "Arming denied: Resolve system health failures first")
+            return REJECTED
         self.armed = True
         self._armed_at, self._took_off = now, False
-        self.home = (self.pos[0], self.pos[1], self.pos[2])  # PX4 sets home on arming
+        self.home = (self.pos[0], self.pos[1], self.pos[2])  # PX4 resets home at every arming
+        self.home_changed = True
         self._event("armed", pos=self._pos())
         self._say(mavlink.MAV_SEVERITY_INFO, "Armed by external command")
         return ACCEPTED
@@ -152,13 +168,17 @@ class SimVehicle:
     def _disarm(self, why: str) -> None:
         self.armed = False
         self._armed_at = None
+        if self.profile.hold_after_landing and not self.in_air and self.mode in (Mode.LAND, Mode.RTL):
+            self.target = None
+            self._set_mode(Mode.HOLD)  # current PX4 shows Hold again once landed and disarmed
         self._event("disarmed", why=why, pos=self._pos())
         self._say(mavlink.MAV_SEVERITY_INFO, f"Disarmed ({why})")
 
     def takeoff(self, alt_rel: float | None = None) -> int:
         """Take off to alt_rel m above ground (None: MIS_TAKEOFF_ALT)."""
-        if self.dead or not self.armed:
+        if self.dead or (not self.armed and (self.in_air or not self.profile.takeoff_disarmed)):
             return DENIED
+        # Current PX4 takes a takeoff while disarmed: mode Takeoff, which flies once armed.
         if self.in_air and self.mode is not Mode.TAKEOFF:
             return ACCEPTED  # PX4 ignores a takeoff in the air; a resend must not fail
         h = self.params["MIS_TAKEOFF_ALT"] if alt_rel is None or not math.isfinite(alt_rel) else alt_rel
@@ -212,8 +232,15 @@ class SimVehicle:
 
     def reposition(self, target: tuple[float | None, float | None, float | None], speed: float | None) -> int:
         """DO_REPOSITION to an ENU target (None axes keep the current value)."""
-        if self.dead or not self.armed or not self.in_air:
+        if self.dead:
             return DENIED
+        if not (self.armed and self.in_air):
+            if not self.profile.reposition_on_ground or self.in_air:
+                return DENIED
+            # Current PX4 accepts it on the ground, even disarmed: mode Hold, nothing moves.
+            self.target = None
+            self._set_mode(Mode.HOLD)
+            return ACCEPTED
         base = self.target if (self.mode is Mode.HOLD and self.target) else self.pos
         t = [b if c is None else float(c) for b, c in zip(base, target)]
         t[2] = max(0.5, t[2])  # never a reposition into the ground
@@ -235,6 +262,7 @@ class SimVehicle:
         if not all(math.isfinite(c) and abs(c) <= MAX_RANGE for c in p):
             return DENIED
         self.home = (float(p[0]), float(p[1]), float(p[2]))
+        self.home_changed = True
         return ACCEPTED
 
     def offboard_setpoint(self, sp: Setpoint) -> bool:
@@ -311,6 +339,8 @@ class SimVehicle:
 
     def _fly(self, dt: float, now: float) -> None:
         m = self.mode
+        if m is not Mode.LAND:
+            self._land_from = None
         if m is Mode.TAKEOFF and self.target:
             if self.landed_state == ON_GROUND:
                 self.landed_state = TAKING_OFF
@@ -327,7 +357,7 @@ class SimVehicle:
         elif m is Mode.LAND:
             if self.in_air:
                 self.landed_state = LANDING
-                self._move_to((self.pos[0], self.pos[1], -1.0), dt)
+                self._move_to(self._land_target(), dt)
         elif m is Mode.RTL:
             self._fly_rtl(dt)
         elif m is Mode.OFFBOARD:
@@ -336,6 +366,18 @@ class SimVehicle:
         # Offboard, Hold (a reposition) or RTL before MIS_TAKEOFF_ALT is simply in the air.
         if self.landed_state == TAKING_OFF and self.mode is not Mode.TAKEOFF and self.pos[2] >= AIRBORNE_Z:
             self.landed_state = IN_AIR
+
+    def _land_target(self) -> tuple[float, float, float]:
+        """Straight down; with SIM_LAND_DRIFT d the descent drifts east, d metres in all by
+        touch-down (in proportion to the height lost), as a real vehicle drifts in wind."""
+        drift = self.params["SIM_LAND_DRIFT"]
+        if drift <= 0.0:
+            return (self.pos[0], self.pos[1], -1.0)
+        if self._land_from is None:
+            self._land_from = (self.pos[0], self.pos[1], max(self.pos[2], 1e-3))
+        x0, y0, z0 = self._land_from
+        done = min(1.0, max(0.0, (z0 - self.pos[2]) / z0))
+        return (x0 + drift * min(1.0, done + 0.1), y0, -1.0)
 
     def _fly_rtl(self, dt: float) -> None:
         if not self.in_air:
@@ -411,6 +453,7 @@ class SimVehicle:
             self.vel[:] = (0.0, 0.0, 0.0)
             self._landed_at = now
             self._rtl_phase = ""
+            self._land_from = None
             self._event("landed", pos=self._pos(), pad=self.on_pad(), crashed=self.dead)
             self._say(mavlink.MAV_SEVERITY_INFO, "Landing detected")
 
@@ -477,6 +520,8 @@ class SimVehicle:
     def system_status(self) -> int:
         if self.dead:
             return mavlink.MAV_STATE_EMERGENCY
+        if self.stepped_at < self.uninit_until:
+            return mavlink.MAV_STATE_UNINIT  # PX4 boots UNINIT, then STANDBY
         if self._crit_latched:
             return mavlink.MAV_STATE_CRITICAL
         return mavlink.MAV_STATE_ACTIVE if self.armed else mavlink.MAV_STATE_STANDBY

@@ -36,6 +36,13 @@
       <entry value="3" name="ACW_AGENT_STATE_EMERGENCY"><description>Emergency protocol (battery or planner lost).</description></entry>
       <entry value="4" name="ACW_AGENT_STATE_MISSION_OVER"><description>Mission over: back to station.</description></entry>
     </enum>
+    <enum name="ACW_AUTOPILOT_LINK">
+      <description>The companion's link to its own autopilot (MAVSDK), as told in its beacon.</description>
+      <entry value="0" name="ACW_AUTOPILOT_LINK_OK"><description>Usable: the companion hears the autopilot and flies it (also what a beacon without the field means).</description></entry>
+      <entry value="1" name="ACW_AUTOPILOT_LINK_LOST"><description>MAVSDK does not see the vehicle (no heartbeat).</description></entry>
+      <entry value="2" name="ACW_AUTOPILOT_LINK_TELEMETRY_FROZEN"><description>Telemetry frozen: the vehicle is seen, but no position came for the watchdog's time; the link is failed until positions return.</description></entry>
+      <entry value="3" name="ACW_AUTOPILOT_LINK_FAILED"><description>Failed otherwise (a stuck MAVSDK call): no more commands until it recovers.</description></entry>
+    </enum>
     <enum name="ACW_TASK_OUTCOME">
       <description>How a task ended on the companion (acw.tasks.TaskOutcome).</description>
       <entry value="0" name="ACW_TASK_OUTCOME_SUCCESS"><description>Done.</description></entry>
@@ -88,6 +95,8 @@
       <field type="char[24]" name="current_task">Id of the task being performed, empty if none.</field>
       <field type="uint32_t" name="session">Random per companion start: a change means the agent restarted.</field>
       <field type="uint64_t" name="time_usec" units="us">Companion's sim time.</field>
+      <extensions/>
+      <field type="uint8_t" name="autopilot_link" enum="ACW_AUTOPILOT_LINK">MAVLink 2 extension: the companion's link to its autopilot (0 OK when absent).</field>
     </message>
     <message id="46001" name="ACW_PLANNER_BEACON">
       <description>GCS to each companion, 1 Hz: the planner is alive; plan version and mission-over flag (thesis "Planner Beacon").</description>

@@ -10,7 +10,8 @@
 - `pack_bt_states` / `unpack_bt_states`: behaviour-tree node states, 2 bits a node.
 - `split_text` / `join_text`: long UTF-8 documents (query replies) in 200-byte parts.
 - `pack_traffic` / `unpack_traffic`: other vehicles' positions and set-points (separation).
-- Enum conversions between acw.tasks and the dialect.
+- Enum conversions between acw.tasks and the dialect, and the agent beacon's
+  `autopilot_link` (a MAVLink 2 extension) ⇄ the status document's words (acw.status).
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from collections.abc import Iterable, Sequence
 from typing import Any
 
 from acw.dialect import mavlink
+from acw.status import AUTOPILOT_LINK_OK
 from acw.tasks import AcwType, Assignment, IntakeResult, Task, TaskOutcome, TaskType
 
 Message = Any  # a pymavlink MAVLink_message of the acw dialect
@@ -55,6 +57,27 @@ def outcome_from_wire(v: int) -> TaskOutcome:
 
 def intake_result_from_wire(v: int) -> IntakeResult:
     return IntakeResult(v)
+
+
+AUTOPILOT_LINK_TO_WIRE = {AUTOPILOT_LINK_OK: mavlink.ACW_AUTOPILOT_LINK_OK, "lost": mavlink.ACW_AUTOPILOT_LINK_LOST,
+                          "telemetry_frozen": mavlink.ACW_AUTOPILOT_LINK_TELEMETRY_FROZEN,
+                          "failed": mavlink.ACW_AUTOPILOT_LINK_FAILED}
+AUTOPILOT_LINK_FROM_WIRE = {v: k for k, v in AUTOPILOT_LINK_TO_WIRE.items()}
+
+
+def autopilot_link_to_wire(state: str) -> int:
+    """ACW_AGENT_BEACON.autopilot_link for an acw.status.AUTOPILOT_LINK_STATES word."""
+    v = AUTOPILOT_LINK_TO_WIRE.get(state)
+    if v is None:
+        raise CodecError(f"unknown autopilot link state {state!r}")
+    return v
+
+
+def autopilot_link_from_wire(v: int) -> str:
+    """The word for a beacon's autopilot_link. A beacon without the extension (an older
+    companion) carries 0: "ok". A value this build does not know is "failed": whatever a newer
+    companion means by it, the link is not the plain usable one."""
+    return AUTOPILOT_LINK_FROM_WIRE.get(int(v), "failed")
 
 
 # ---------------------------------------------------------------- generic messages

@@ -53,6 +53,12 @@ FORMATS: dict[str, tuple[Severity, Callable[[Rec], str], str]] = {
                                                          f"hand over {r.get('id')} (press g)", "agent"),
     "permission_granted": (Severity.INFO, lambda r: f"[DeliverTool] permission granted to {r.get('agent')} for "
                                                     f"{r.get('id')}{' (auto)' if r.get('auto') else ''}", "agent"),
+    "permission_refused": (Severity.WARNING, lambda r: f"[DeliverTool] permission for {r.get('agent')} refused: "
+                           f"{r.get('reason', '')}", "agent"),
+    "autopilot_link_failed": (Severity.ERROR, lambda r: f"[beaconCallback] {r.get('id')}: autopilot link "
+                              f"{r.get('state')}", "id"),
+    "autopilot_link_recovered": (Severity.INFO, lambda r: f"[beaconCallback] {r.get('id')}: autopilot link ok "
+                                 f"again (was {r.get('was')})", "id"),
     "human_moved": (Severity.INFO, lambda r: f"[humanTracker] {r.get('id')} moved to "
                                              f"{', '.join(f'{c:g}' for c in r.get('position', []))}", ""),
     "energy_infeasible": (Severity.WARNING, lambda r: f"[energy] {r.get('id')} drains {r.get('drain_ratio')}× the "

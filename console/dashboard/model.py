@@ -93,6 +93,14 @@ class DashboardAgent:
     bt: Mapping[str, NodeState] = field(default_factory=dict)  # node key (depth-first index) → state
     bt_tree: str = ""  # tree file or id the companion loaded ("": the trees directory's)
     route: tuple[Vec3, ...] = ()  # where its current task takes it
+    autopilot_link: str = "ok"  # the companion's link to its autopilot (acw.status.AUTOPILOT_LINK_STATES)
+
+    @property
+    def autopilot_warning(self) -> str:
+        """Why the companion cannot fly its vehicle ("" when it can, or is not connected)."""
+        if not self.connected or self.autopilot_link == "ok":
+            return ""
+        return {"telemetry_frozen": "AP FROZEN", "lost": "AP LOST"}.get(self.autopilot_link, "AP FAILED")
 
     @property
     def low_battery(self) -> bool:
@@ -118,6 +126,7 @@ class DashboardAgent:
             tool=a.holding,
             waiting_permission=bool(a.permission_waiting),
             bt={str(i): NodeState.parse(v) for i, v in enumerate(states)},
+            autopilot_link=a.autopilot_link,
         )
 
 

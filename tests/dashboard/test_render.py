@@ -295,3 +295,22 @@ async def test_form_fits_80x24(fake, make_app):
             for wid in ("#send", "#check", "#id"):
                 r = form.query_one(wid).region
                 assert r.width > 0 and 0 <= r.y and r.y + r.height <= 24, (ttype, wid, r)
+
+
+async def test_fleet_warns_of_a_companion_that_cannot_fly_its_autopilot(make_app):
+    """The beacon's autopilot link (status document `autopilot_link`) in the fleet's Link cell."""
+    from fake_source import FakeSource
+
+    status = phase2_status()
+    by_id = {a["id"]: a for a in status["agents"]}
+    by_id["uav_1"]["autopilot_link"] = "telemetry_frozen"
+    by_id["uav_2"]["autopilot_link"] = "lost"
+    by_id["uav_4"]["autopilot_link"] = "failed"  # not connected: its last word is not news
+    app = make_app(FakeSource(status))
+    async with app.run_test(size=(120, 40)) as pilot:
+        await wait_for(pilot, lambda: app.query_one(FleetTable).row_count == 5)
+        fleet = app.query_one(FleetTable)
+        assert "⚠ AP FROZEN" in fleet.get_row("uav_1")[2].plain
+        assert "⚠ AP LOST" in fleet.get_row("uav_2")[2].plain
+        assert "⚠" not in fleet.get_row("uav_3")[2].plain and "⚠" not in fleet.get_row("uav_4")[2].plain
+        assert "red" in str(fleet.get_row("uav_1")[0].style)

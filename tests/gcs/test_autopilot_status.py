@@ -52,6 +52,7 @@ async def test_mode_and_telemetry_age_from_the_stub(tmp_path, world, fleet, key_
                 assert view.mode == "Hold" and "Hold" in fmt.flight(view) and " ap " not in fmt.link(view).plain
 
                 sim = stub.vehicle("uav_1")
+                await stub.wait_until(sim.ready)  # PX4's boot-time health checks refuse arming until then
                 assert sim.arm(stub.sim_time) == 0 and sim.takeoff(40.0) == 0
                 await agent_when(client, "uav_1", lambda a: a["mode"] == "Takeoff")
                 await agent_when(client, "uav_1", lambda a: a["mode"] == "Hold" and a["landed_state"] == 2)

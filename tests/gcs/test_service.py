@@ -210,11 +210,17 @@ def test_permission_manual_and_auto(svc):
     assert len(svc.out.perms) == 2
 
 
-def test_permission_granted_ahead_of_the_request(svc):
+def test_permission_nobody_asked_for_is_refused(svc):
     svc.intake(DELIVER)
     connect(svc, 1)
-    assert svc.permit("uav_1").ok  # it is flying to the human: its front task is the delivery
+    answer = svc.permit("uav_1")  # flying to the human, its front task the delivery: it has not asked yet
+    assert not answer.ok and "has not asked for permission" in answer.reason
+    assert svc.out.perms == [] and not svc.permissions and not svc.granted
     svc.on_permission_request("uav_1", "task_1")
+    wrong = svc.permit("uav_1", "task_9")
+    assert not wrong.ok and "task_1, not task_9" in wrong.reason and svc.permissions  # still waiting
+    assert svc.permit("uav_1", "task_1").ok and svc.out.perms == [("uav_1", "task_1")]
+    svc.on_permission_request("uav_1", "task_1")  # asked again after the grant: answered at once
     assert svc.out.perms == [("uav_1", "task_1"), ("uav_1", "task_1")] and not svc.permissions
 
 

@@ -19,7 +19,7 @@ MONITOR = {"id": "task_3", "type": "monitor", "human": "human_target_1", "distan
 
 AGENT_KEYS = ["id", "type", "connected", "sysid", "battery", "battery_enough", "queue", "queue_version",
               "held_version", "position", "landed_state", "armed", "mode", "telemetry_age", "holding",
-              "last_beacon_age", "drain_ratio", "permission_waiting", "bt"]
+              "last_beacon_age", "drain_ratio", "permission_waiting", "bt", "autopilot_link"]
 TASK_KEYS = ["id", "type", "state", "agents", "arrival", "reason", "params", "done_waypoints"]
 
 
@@ -47,6 +47,7 @@ def busy(world, planner_config, fleet, tmp_path) -> GcsService:
     s.flush()
     s.on_bt_status("uav_2", BtStatus(7, 3, (1, 2, 3), 11.5))
     s.on_permission_request("uav_1", "task_1")
+    s.registry.autopilot_link(s.registry.agents["uav_3"], "telemetry_frozen")  # as its beacon said
     clock.t = 13.0
     return s
 
@@ -59,6 +60,8 @@ def test_the_services_document_parses_back_equal(busy):
     assert doc.version == STATUS_VERSION and raw["version"] == STATUS_VERSION
     assert doc.plan.timeline and doc.plan.time == 12.25 and doc.gcs.time == 13.0
     assert doc.agent("uav_2").bt == BtStatus(7, 3, (1, 2, 3), 11.5)
+    assert doc.agent("uav_3").autopilot_link == "telemetry_frozen" and not doc.agent("uav_3").autopilot_link_ok
+    assert doc.agent("uav_1").autopilot_link == "ok" and doc.agent("uav_1").autopilot_link_ok
     assert [p.to_dict() for p in doc.pending] == raw["pending"]
     assert doc.task("task_1").state is TaskState.PENDING and doc.pending[0].id == "task_1"
     assert doc.plan.pending["task_1"] == doc.pending[0].reason
@@ -75,6 +78,7 @@ def test_the_documented_shape(busy):
     assert (off["connected"], off["battery"], off["bt"], off["queue"], off["mode"]) == (False, None, {}, [], None)
     assert raw["agents"][1]["bt"] == {"tree_hash": 7, "node_count": 3, "states": [1, 2, 3], "time": 11.5}
     assert raw["agents"][0]["position"] == [1.0, 2.5, 0.0]
+    assert [a["autopilot_link"] for a in raw["agents"]] == ["ok", "ok", "telemetry_frozen", "ok", "ok"]
     assert raw["permissions"] == [{"agent": "uav_1", "task": "task_1"}]
     assert list(raw["plan"]) == ["time", "objective", "timeline", "pending"]
     assert {"agent", "task_id", "start", "served", "finish"} <= set(raw["plan"]["timeline"][0])
@@ -97,6 +101,16 @@ def test_link_counters_and_a_document_without_version(busy):
     assert StatusDocument.from_dict(raw) == doc
 
 
+def test_a_document_without_autopilot_link_reads_ok(busy):
+    """An older GCS's document (no `autopilot_link`) still parses: every link reads "ok"."""
+    raw = json.loads(json.dumps(busy.status()))
+    for a in raw["agents"]:
+        del a["autopilot_link"]
+    doc = StatusDocument.from_dict(raw)
+    assert all(a.autopilot_link == "ok" for a in doc.agents)
+    assert doc.agent("uav_2") == replace(busy.status_document().agent("uav_2"), autopilot_link="ok")
+
+
 @pytest.mark.parametrize("edit, field", [
     (lambda d: d["agents"][1].pop("battery"), "agents[1].battery: missing"),
     (lambda d: d["agents"][0].update(queue_version="3"), "agents[0].queue_version: expected an integer"),
@@ -107,6 +121,8 @@ def test_link_counters_and_a_document_without_version(busy):
     (lambda d: d["humans"].update(human_target_1=[1, 2]), "humans.human_target_1: expected [x, y, z]"),
     (lambda d: d.pop("plan"), "plan: missing"),
     (lambda d: d.update(version=2), "version: this reader knows status version 1"),
+    (lambda d: d["agents"][2].update(autopilot_link="meh"), "agents[2].autopilot_link: unknown value"),
+    (lambda d: d["agents"][2].update(autopilot_link=True), "agents[2].autopilot_link: expected a string"),
 ])
 def test_bad_documents_name_the_field(busy, edit, field):
     raw = json.loads(json.dumps(busy.status()))

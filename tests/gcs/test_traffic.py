@@ -34,6 +34,7 @@ async def test_relays_airborne_vehicles_with_their_set_points(tmp_path, world, f
             # Both on the ground: nobody is traffic.
             await stub.run_for(3)
             assert uav_1.traffic == {} and uav_2.traffic == {}
+            await stub.wait_until(flyer.ready)  # PX4's boot-time health checks refuse arming until then
             assert flyer.arm(stub.now()) == 0 and flyer.takeoff(4.0) == 0
             goal = (5.0, 5.0, 4.0)
             uav_2.intent(goal)

@@ -162,6 +162,45 @@ def test_enum_conversions():
     assert codec.acw_type_from_wire(mavlink.ACW_TYPE_UNKNOWN) is None
 
 
+@pytest.mark.parametrize("state", ["ok", "lost", "telemetry_frozen", "failed"])
+def test_beacon_autopilot_link_round_trips(state):
+    msg = codec.make("ACW_AGENT_BEACON", agent_id="uav_1", acw_type=mavlink.ACW_TYPE_SAFETY, session=7,
+                     time_usec=123, autopilot_link=codec.autopilot_link_to_wire(state))
+    back = wire(msg)
+    assert codec.autopilot_link_from_wire(back.autopilot_link) == state
+    assert (codec.text(back, "agent_id"), back.session, back.time_usec) == ("uav_1", 7, 123)
+
+
+def test_beacon_autopilot_link_is_a_backward_compatible_extension():
+    """An older companion's beacon (no extension byte) still validates and reads "ok"; an
+    unknown value reads "failed"; an unknown word is refused."""
+    from pymavlink.generator.mavcrc import x25crc
+
+    cls = codec.message_class("ACW_AGENT_BEACON")
+    assert cls.ordered_fieldnames[-1] == "autopilot_link"  # extensions travel last, after the base fields
+    crc = x25crc()
+    crc.accumulate_str("ACW_AGENT_BEACON ")
+    types = dict(zip(cls.fieldnames, cls.fieldtypes))
+    for name, n in zip(cls.ordered_fieldnames[:-1], cls.array_lengths):
+        crc.accumulate_str(f"{types[name]} {name} ")
+        if n:
+            crc.accumulate([n])
+    assert cls.crc_extra == (crc.crc & 0xFF) ^ (crc.crc >> 8)  # the extension does not change it
+    tx = mavlink.MAVLink(None, srcSystem=3, srcComponent=191)
+    full = "x" * 24  # the base layout's last field, filled: MAVLink 2 cuts only trailing zeros
+    old = codec.make("ACW_AGENT_BEACON", agent_id="uav_3", current_task=full, autopilot_link=0).pack(tx)
+    formats = cls.native_format.decode()[1:]  # one struct code per ordered field, after "<"
+    base = sum(struct.calcsize(f"<{c}") * max(1, n) for c, n in zip(formats[:-1], cls.array_lengths[:-1]))
+    assert old[1] == base  # the payload of the old layout: no extension byte
+    new = codec.make("ACW_AGENT_BEACON", agent_id="uav_3", current_task=full, autopilot_link=2).pack(tx)
+    assert new[1] == base + 1
+    back = mavlink.MAVLink(None).parse_buffer(old)[0]
+    assert codec.autopilot_link_from_wire(back.autopilot_link) == "ok"
+    assert codec.autopilot_link_from_wire(200) == "failed"
+    with pytest.raises(codec.CodecError, match="unknown autopilot link state"):
+        codec.autopilot_link_to_wire("meh")
+
+
 def test_random_item_sequences_decode_or_raise_codec_error():
     """Whatever items arrive, decoding gives entries or a CodecError, never anything else."""
     for seed in range(300):

@@ -66,11 +66,13 @@ class Rig:
         self.planner = parse_planner(data, self.planner_file)
 
     async def start(self, *, permit: bool | None = True, agent_args: list[str] | None = None,
-                    battery: float | None = None) -> Rig:
+                    battery: float | None = None, params: dict[str, float] | None = None) -> Rig:
         self.stub = await Stub(StubConfig(self.world, self.fleet, key=self.key, speedup=self.speedup,
                                           vehicles=1)).start()
         if battery is not None:  # before the companion starts (Code 5.1's initial state)
             self.sim.set_param("SIM_BAT_LEVEL", battery)
+        for name, value in (params or {}).items():  # SIM_* knobs the vehicle has from the start
+            self.sim.set_param(name, value)
         self.gcs = await self.start_gcs(permit)
         await self.start_agent(agent_args or [])
         await self.gcs.wait_agent(self.vehicle.sysid, timeout=30)

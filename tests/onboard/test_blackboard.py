@@ -120,6 +120,10 @@ def test_battery_emergency_and_recovery(ctx) -> None:
     check_battery(ctx)
     assert not ctx.battery_enough  # below the planner's recharge target
     ctx.autopilot.battery = PlannerConfig().recharge_target
+    ctx.autopilot.in_air = True
+    check_battery(ctx)
+    assert not ctx.battery_enough  # at the target but still flying: restored only once landed
+    ctx.autopilot.in_air = False
     check_battery(ctx)
     assert ctx.battery_enough and ctx.uplink.sent[-1][:2] == ("battery_enough", True)
 

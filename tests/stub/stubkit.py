@@ -152,8 +152,10 @@ async def mavsdk_drone(vehicle: Vehicle, timeout: float = 15.0) -> AsyncIterator
         system = await m.first_autopilot(timeout_s=timeout)
         assert system is not None, f"MAVSDK saw no autopilot on {vehicle.api_port}"
         drone = Drone(m, system)
-        yield drone
-        for plugin in (drone.telemetry, drone.action, drone.offboard, drone.param):
-            destroy = getattr(plugin, "destroy", None)
-            if destroy:
-                destroy()
+        try:
+            yield drone
+        finally:  # plugins first, also after a failure: Mavsdk's own destroy hangs otherwise
+            for plugin in (drone.telemetry, drone.action, drone.offboard, drone.param):
+                destroy = getattr(plugin, "destroy", None)
+                if destroy:
+                    destroy()

@@ -89,6 +89,7 @@ async def test_offboard_loss_fails_over_to_hold(world, fleet, key, gcs):
     async with running_stub(world, fleet, key=key, vehicles=1) as stub:
         v = fleet.vehicles[0]
         sim = stub.vehicle(v.id)
+        await stub.wait_until(sim.ready, 30)  # PX4 refuses to arm during its boot-time checks
         assert await gcs.command(v, 400, 1) == 0
         assert await gcs.command(v, 22, *[float("nan")] * 7) == 0
         await stub.wait_until(lambda: sim.mode is Mode.HOLD and sim.in_air, 10)

@@ -123,6 +123,9 @@ async def test_fuzz_every_port_while_mavsdk_flies(world, fleet, key, gcs):
         v1, v2 = fleet.vehicles[0], fleet.vehicles[1]
         async with mavsdk_drone(v1) as d:
             await d.first(d.telemetry.subscribe_health_all_ok)
+            # PX4 reports its boot-time arming checks through events, which the stub does not
+            # send: wait for them here as a client would retry a TEMPORARILY_REJECTED arming.
+            await stub.wait_until(stub.vehicle(v1.id).ready, 30)
             await d.action.arm()
             await d.action.takeoff()
             await d.first(d.telemetry.subscribe_in_air)
@@ -155,7 +158,13 @@ async def test_fuzz_every_port_while_mavsdk_flies(world, fleet, key, gcs):
 
             # Vehicle 1 kept flying for MAVSDK: command, param and telemetry round trips.
             lat, lon, alt = world.origin.to_geodetic((-6.0, 12.0, 4.0))
-            await d.action.goto_location(lat, lon, alt, 0.0)
+            # DO_REPOSITION in MAV_FRAME_GLOBAL_INT, as current PX4 takes it (MAVSDK's
+            # goto_location sends frame 0, which PX4 and the stub refuse).
+            gcs.send(gcs.tx.command_int_encode(v1.sysid, 1, M.MAV_FRAME_GLOBAL_INT, M.MAV_CMD_DO_REPOSITION, 0, 0,
+                                               -1, 1, 0, float("nan"), round(lat * 1e7), round(lon * 1e7), alt), v1)
+            # (The fuzzer's signed DO_REPOSITIONs were answered to this partner too: wait for ours.)
+            await gcs.wait_for(lambda m: m.get_type() == "COMMAND_ACK" and m.command == M.MAV_CMD_DO_REPOSITION
+                               and m.result == M.MAV_RESULT_ACCEPTED, 5)
             sim1 = stub.vehicle(v1.id)
             await stub.wait_until(lambda: math.dist(sim1.pos, (-6.0, 12.0, 4.0)) < 0.05, 30)
             assert await d.action.get_takeoff_altitude() == pytest.approx(2.5)

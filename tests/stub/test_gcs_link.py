@@ -31,9 +31,10 @@ async def test_heartbeats_streams_and_signing(world, fleet, key, gcs):
         hb = await gcs.wait_for(lambda m: m.get_type() == "HEARTBEAT" and m.get_srcSystem() == 3)
         assert hb.get_srcComponent() == 1 and hb.type == M.MAV_TYPE_QUADROTOR
         assert hb.autopilot == M.MAV_AUTOPILOT_PX4 and hb.base_mode & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
-        assert decode_custom_mode(hb.custom_mode) == Mode.HOLD.value and hb.system_status == M.MAV_STATE_STANDBY
-        st = await gcs.wait_for(lambda m: m.get_type() == "SYS_STATUS")
-        assert st.onboard_control_sensors_health & M.MAV_SYS_STATUS_PREARM_CHECK
+        assert decode_custom_mode(hb.custom_mode) == Mode.HOLD.value
+        hb = await gcs.wait_for(lambda m: m.get_type() == "HEARTBEAT" and m.system_status == M.MAV_STATE_STANDBY)
+        st = await gcs.wait_for(lambda m: m.get_type() == "SYS_STATUS"
+                                and m.onboard_control_sensors_health & M.MAV_SYS_STATUS_PREARM_CHECK)
         for bit in (M.MAV_SYS_STATUS_SENSOR_3D_GYRO, M.MAV_SYS_STATUS_SENSOR_3D_ACCEL, M.MAV_SYS_STATUS_SENSOR_3D_MAG,
                     M.MAV_SYS_STATUS_SENSOR_GPS):
             assert st.onboard_control_sensors_present & st.onboard_control_sensors_health & bit
@@ -56,7 +57,7 @@ async def test_commands_get_one_ack_each_with_px4_results(world, fleet, key, gcs
     async with running_stub(world, fleet, key=key) as stub:
         v = fleet.vehicles[0]
         nan = float("nan")
-        assert await gcs.command(v, M.MAV_CMD_NAV_TAKEOFF, nan, 0, 0, nan, nan, nan, nan) == M.MAV_RESULT_DENIED
+        await stub.wait_until(lambda: stub.vehicle(v.id).ready(), 10)  # PX4's boot-time checks
         assert await gcs.command(v, M.MAV_CMD_COMPONENT_ARM_DISARM, 1) == M.MAV_RESULT_ACCEPTED
         assert await gcs.command(v, M.MAV_CMD_COMPONENT_ARM_DISARM, 1) == M.MAV_RESULT_ACCEPTED  # resend
         assert await gcs.command(v, M.MAV_CMD_NAV_TAKEOFF, nan, 0, 0, nan, nan, nan, nan) == M.MAV_RESULT_ACCEPTED
@@ -68,11 +69,11 @@ async def test_commands_get_one_ack_each_with_px4_results(world, fleet, key, gcs
         assert await gcs.command(v, M.MAV_CMD_DO_SET_MODE, 1, 6, 0) == M.MAV_RESULT_TEMPORARILY_REJECTED  # no setpoints
         assert await gcs.command(v, M.MAV_CMD_DO_REPOSITION, -1, 1, 0, nan, 1000, 1000, nan) == M.MAV_RESULT_DENIED
         assert await gcs.command(v, M.MAV_CMD_DO_SET_MODE, nan, nan, nan) == M.MAV_RESULT_UNSUPPORTED
-        # DO_REPOSITION as COMMAND_INT, relative altitude frame
-        lat, lon, _ = world.origin.to_geodetic((-8.0, 12.0, 0.0))
+        # DO_REPOSITION as COMMAND_INT, MAV_FRAME_GLOBAL_INT (AMSL: the world's ground is at origin.alt)
+        lat, lon, amsl = world.origin.to_geodetic((-8.0, 12.0, 4.0))
         gcs.drain()
-        gcs.send(gcs.tx.command_int_encode(v.sysid, 1, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, M.MAV_CMD_DO_REPOSITION,
-                                           0, 0, -1, 1, 0, nan, int(lat * 1e7), int(lon * 1e7), 4.0), v)
+        gcs.send(gcs.tx.command_int_encode(v.sysid, 1, M.MAV_FRAME_GLOBAL_INT, M.MAV_CMD_DO_REPOSITION,
+                                           0, 0, -1, 1, 0, nan, int(lat * 1e7), int(lon * 1e7), amsl), v)
         ack = await gcs.wait_for(lambda m: m.get_type() == "COMMAND_ACK" and m.command == M.MAV_CMD_DO_REPOSITION)
         assert ack.result == M.MAV_RESULT_ACCEPTED and ack.target_system == 255 and ack.target_component == 190
         await stub.wait_until(lambda: math.dist(stub.vehicle(v.id).pos, (-8.0, 12.0, 4.0)) < 0.05, 10)
@@ -154,7 +155,7 @@ async def test_unsigned_forged_and_replayed_frames_are_dropped(world, fleet, key
 async def test_insecure_stub_talks_unsigned(world, fleet, port_offset):
     g = await GcsSocket.open(fleet.gcs_port, None)
     try:
-        async with running_stub(world, fleet, key=None):
+        async with running_stub(world, fleet, key=None, boot_ready=0.0):
             hb = await g.wait_for(lambda m: m.get_type() == "HEARTBEAT", 5)
             assert not hb.get_signed()
             assert await g.command(fleet.vehicles[0], 400, 1) == M.MAV_RESULT_ACCEPTED
@@ -193,6 +194,7 @@ async def test_partner_locking_and_out(world, fleet, key, port_offset):
             await peer.wait_for(lambda m: m.get_type() == "HEARTBEAT", 5)
             await extra.wait_for(lambda m: m.get_type() == "HEARTBEAT", 5)  # --out keeps getting it
             # The --out peer can command the vehicle too.
+            await stub.wait_until(lambda: stub.vehicle(v.id).ready(), 10)
             assert await extra.command(v, M.MAV_CMD_COMPONENT_ARM_DISARM, 1) == M.MAV_RESULT_ACCEPTED
             default.drain()
             await stub.run_for(3.0)

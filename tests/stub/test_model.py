@@ -10,10 +10,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from acw.energy import EnergyModel
+from acw.px4 import RESULT_UNSUPPORTED_MAV_FRAME
 from acw.px4 import decode as decode_custom_mode
 from sitl_stub import kinematics
 from sitl_stub.commands import HANDLERS
 from sitl_stub.params import BAT_ANY_LANDED, BAT_NEVER, BAT_STATIC, ParamError, Params
+from sitl_stub.profile import V1_15
 from sitl_stub.px4 import Mode
 from sitl_stub.streams import Streams
 from sitl_stub.vehicle import IN_AIR, LANDING, ON_GROUND, TAKING_OFF, Setpoint, SimVehicle
@@ -85,8 +87,13 @@ def test_vertical_speed_limits():
 
 
 def test_takeoff_hold_reposition_land(world):
+    old = SimVehicle("uav_1", 1, (0.0, 0.0, 0.0), world, profile=V1_15)
+    assert old.takeoff(3.0) == 2 and old.reposition((1.0, 0.0, None), None) == 2  # v1.15: DENIED disarmed
     v = SimVehicle("uav_1", 1, (0.0, 0.0, 0.0), world)
-    assert v.takeoff(3.0) == 2  # DENIED while disarmed
+    assert v.reposition((1.0, 0.0, None), None) == 0 and v.mode is Mode.HOLD  # current PX4: taken, nothing moves
+    assert v.takeoff(3.0) == 0 and v.mode is Mode.TAKEOFF  # current PX4: Takeoff mode while disarmed
+    run(v, 1.0)
+    assert v.z == 0.0 and v.landed_state == ON_GROUND
     assert v.arm(0.0) == 0 and v.arm(0.0) == 0  # idempotent
     assert v.takeoff(3.0) == 0
     v.step(DT, DT)
@@ -102,6 +109,7 @@ def test_takeoff_hold_reposition_land(world):
     assert v.landed_state == ON_GROUND and v.z == 0.0
     t = run(v, v.params["COM_DISARM_LAND"] + 0.1, t)
     assert not v.armed  # PX4's auto-disarm after landing
+    assert v.mode is Mode.HOLD  # current PX4: Hold again once landed and disarmed
 
 
 @pytest.mark.parametrize("switch", ["reposition", "hold", "offboard", "rtl"])
@@ -351,7 +359,7 @@ def test_any_command_sequence_gives_a_result_and_a_sane_vehicle(world, cmds):
     link = _NullLink()
     for cmd, params, frame in cmds:
         r = execute(ap, Command(cmd, params, frame, frame is not None), link, ("127.0.0.1", 1))
-        assert r in (0, 1, 2, 3, 4)
+        assert r in (0, 1, 2, 3, 4, RESULT_UNSUPPORTED_MAV_FRAME)
         for _ in range(25):
             t[0] += DT
             v.step(DT, t[0])

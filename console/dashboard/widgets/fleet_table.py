@@ -1,4 +1,5 @@
-"""The fleet: one row per agent, lost and low-battery agents standing out."""
+"""The fleet: one row per agent, lost and low-battery agents and companions that cannot fly their
+autopilot (the beacon's autopilot link: telemetry frozen, lost, failed) standing out."""
 
 from __future__ import annotations
 
@@ -48,13 +49,17 @@ class FleetTable(DataTable):
                 self._heard[a.id] = now - (a.since_beacon or 0.0)
             elif a.since_beacon is None and a.id in self._heard:
                 a = replace(a, since_beacon=now - self._heard[a.id])  # the GCS forgot it; we did not
-            name = Text(a.id, style="bold red" if not a.connected else "bold yellow" if a.low_battery else "bold")
+            name = Text(a.id, style="bold red" if not a.connected or a.autopilot_warning
+                        else "bold yellow" if a.low_battery else "bold")
             if a.waiting_permission:
                 name.append(" ✋", style="bold magenta")
+            link = fmt.link(a, a.id in cut)
+            if a.autopilot_warning:  # the companion is heard, but cannot fly its vehicle
+                link.append(f" ⚠ {a.autopilot_warning}", style="bold white on red")
             cells = {
                 "id": name,
                 "type": a.type,
-                "link": fmt.link(a, a.id in cut),
+                "link": link,
                 "battery": fmt.battery(a),
                 "flight": fmt.flight(a),
                 "position": fmt.position(a.position),

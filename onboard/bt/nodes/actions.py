@@ -13,8 +13,8 @@ import asyncio
 from acw.geometry import Vec3
 from acw.tasks import TaskOutcome, TaskType
 from onboard.bt.nodes.base import AsyncAction
-from onboard.context import FULL_LEVEL
-from onboard.flight import command, ensure_airborne, fly_to, land_here, wait_until
+from onboard.context import FULL_LEVEL, MAX_PAD_LANDINGS
+from onboard.flight import command, ensure_airborne, fly_to, land_here, not_in_failsafe, wait_until
 from onboard.ports import FlightError
 
 
@@ -61,16 +61,30 @@ class GoNearToolStation(AsyncAction):
 
 
 class GoNearChargingPad(AsyncAction):
-    """Fly over the pad at the take-off altitude; Recharge then lands on it."""
+    """Fly over the pad at the take-off altitude; Recharge then lands on it.
+
+    After Recharge gave up on the pad (it touched down off the charging area MAX_PAD_LANDINGS
+    times) the vehicle stays landed where it is: the node waits, RUNNING, without flying, until
+    a new queue or another pad lets it try again — never a climb back in a loop."""
 
     TASK_NODE = False
 
     async def run(self) -> bool:
-        _, pad = self.ctx.charging_pad()
-        alt = self.ctx.planner.thresholds.takeoff_altitude
-        await fly_to(self.ctx, self.tag, (pad[0], pad[1], pad[2] + alt), self.ctx.planner.thresholds.near_pad / 2,
-                     "Moving to recharging station", horizontal=True)
+        ctx = self.ctx
+        name, pad = ctx.charging_pad()
+        if ctx.pad_given_up == name and not ctx.autopilot.in_air:
+            ctx.log.warn(self.tag, f"Not trying {name} again: staying landed {ctx.off_pad(pad) or 0.0:.1f} m off it")
+            await wait_until(ctx, lambda: ctx.pad_given_up != ctx.charging_pad()[0] or ctx.autopilot.in_air,
+                             float("inf"), "pad given up", poll=1.0)
+            return False  # tried again from the start (the pad, the vehicle's state) at the next tick
+        await fly_over_pad(ctx, self.tag, pad)
         return True
+
+
+async def fly_over_pad(ctx, tag: str, pad: Vec3) -> None:
+    alt = ctx.planner.thresholds.takeoff_altitude
+    await fly_to(ctx, tag, (pad[0], pad[1], pad[2] + alt), ctx.planner.thresholds.near_pad / 2,
+                 "Moving to recharging station", horizontal=True)
 
 
 class TakeImage(AsyncAction):
@@ -104,8 +118,7 @@ class MonitorHumanTarget(AsyncAction):
             target = ctx.human_target()
             if target is None:
                 return False
-            if ctx.autopilot.failsafe:
-                raise FlightError(f"vehicle failsafe ({ctx.autopilot.failsafe})")
+            not_in_failsafe(ctx, "monitor")
             if goal is None or max(abs(a - b) for a, b in zip(goal, target)) > 0.3:
                 goal = target
                 await command(ctx, goal)
@@ -168,7 +181,7 @@ class DeliverTool(AsyncAction):
         try:
             await wait_until(ctx, lambda: entry.id in ctx.permissions, timeout, "permission", poll=0.5)
         except FlightError as e:
-            if ctx.autopilot.failsafe or not ctx.autopilot.connected:
+            if ctx.vehicle_failsafe() or not ctx.autopilot.connected:
                 raise
             ctx.log.warn(self.tag, f"No permission from the operator ({e}): returning the tool")
             ctx.log.info(self.tag, "DELIVER TOOL TASK FINISHED (false)")
@@ -203,18 +216,51 @@ class Recharge(AsyncAction):
         entry = ctx.head() if ctx.head_is(TaskType.RECHARGE) else None
         if entry is not None:
             ctx.mark_started()
-        await land_here(ctx, self.tag)
+        await self.land_on_pad()
         ctx.log.info(self.tag, "Charging...")
         ctx.log.event("charging", pad=ctx.charging_pad()[0], battery=ctx.battery)
         target = entry.task.target_level if entry is not None else FULL_LEVEL
         while (ctx.battery or 0.0) < target:
-            if ctx.autopilot.failsafe:
-                raise FlightError(f"vehicle failsafe ({ctx.autopilot.failsafe})")
+            not_in_failsafe(ctx, "charging")
             await asyncio.sleep(max(0.01, ctx.clock.wall(1.0)))
         if entry is not None:
             ctx.log.info(self.tag, "RECHARGE FINISHED")
             ctx.finish_task(entry, TaskOutcome.SUCCESS)
         return True
+
+    async def land_on_pad(self) -> None:
+        """Land, then judge where the vehicle touched down (not during the descent, in which a
+        real autopilot drifts): within the pad's charging area (`thresholds.pad_radius`) it is
+        on the pad. Off it: reported (`pad_missed`), back over the pad and down again, at most
+        MAX_PAD_LANDINGS touch-downs in all; then a BT failure with the reason, the vehicle
+        left landed and disarmed (GoNearChargingPad does not take it up again)."""
+        ctx, tag = self.ctx, self.tag
+        name, pad = ctx.charging_pad()
+        radius = ctx.planner.thresholds.pad_radius
+        ctx.pad_landing = name  # IsNearChargingPad leaves the judgement to this node meanwhile
+        try:
+            for landing in range(1, MAX_PAD_LANDINGS + 1):
+                if landing > 1:
+                    await fly_over_pad(ctx, tag, pad)
+                await land_here(ctx, tag)
+                off = ctx.off_pad(pad)
+                if off is not None and off <= radius:
+                    ctx.pad_given_up = ""
+                    ctx.landed_on_pad = name
+                    return
+                shown = "?" if off is None else f"{off:.1f}"
+                ctx.log.warn(tag, f"Landed {shown} m off {name} (charging area {radius:.1f} m), "
+                                  f"landing {landing} of {MAX_PAD_LANDINGS}")
+                ctx.log.event("pad_missed", pad=name, off=None if off is None else round(off, 2), landing=landing,
+                              position=list(ctx.position or ()))
+            ctx.pad_given_up = name
+            raise FlightError(f"landed off {name} {MAX_PAD_LANDINGS} times (last {shown} m off, "
+                              f"charging area {radius:.1f} m)")
+        finally:
+            ctx.pad_landing = ""
+
+    def on_halt(self) -> None:
+        self.ctx.pad_landing = ""  # at once: the coroutine's own clean-up runs after this tick
 
 
 class BackToStation(AsyncAction):

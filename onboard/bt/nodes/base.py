@@ -50,6 +50,7 @@ class AsyncAction(py_trees.behaviour.Behaviour):
         self.ctx = ctx
         self.attrs = dict(attrs or {})
         self._job: asyncio.Task | None = None
+        self._read = False  # the current job's outcome was read by update()
 
     @property
     def tag(self) -> str:
@@ -68,6 +69,7 @@ class AsyncAction(py_trees.behaviour.Behaviour):
         job = asyncio.get_running_loop().create_task(self.run(), name=f"bt:{self.name}")
         job.add_done_callback(self._retrieve)
         self._job = job
+        self._read = False
 
     def _retrieve(self, job: asyncio.Task) -> None:
         """Every job's outcome is read, even when the node is halted or the tree is no longer
@@ -85,9 +87,13 @@ class AsyncAction(py_trees.behaviour.Behaviour):
             return Status.FAILURE
         if not job.done():
             return Status.RUNNING
+        self._read = True
         if job.cancelled():
             return Status.FAILURE
         exc = job.exception()
+        return self._outcome(exc, job)
+
+    def _outcome(self, exc: BaseException | None, job: asyncio.Task) -> Status:
         if isinstance(exc, FlightError):
             self.ctx.flight_failed(self.tag, exc)
             return Status.FAILURE
@@ -109,3 +115,8 @@ class AsyncAction(py_trees.behaviour.Behaviour):
         job, self._job = self._job, None
         if job is not None and not job.done():
             job.cancel()
+        elif job is not None and not self._read and not job.cancelled() and job.exception() is not None:
+            # Ended with an error in the same tick a reactive parent halted it (its own
+            # condition changed when it gave up): the failure is still reported.
+            self._read = True
+            self._outcome(job.exception(), job)

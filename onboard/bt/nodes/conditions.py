@@ -82,14 +82,24 @@ class IsNearToolStation(ConditionNode):
 
 
 class IsNearChargingPad(ConditionNode):
-    """Above or on the pad, within near_pad (0.5 m) horizontally."""
+    """Over the pad within near_pad (0.5 m) horizontally; landed within its charging area
+    (pad_radius, 1 m). While Recharge lands on this pad the condition holds: a real autopilot
+    drifts during the descent, and judging it there would halt the landing and climb back up —
+    Recharge judges where the vehicle touches down instead, and that judgement stands until
+    the vehicle takes off again."""
 
     def check(self) -> bool:
-        pos = self.ctx.position
+        ctx = self.ctx
+        pos = ctx.position
         if pos is None:
             return False
-        _, pad = self.ctx.charging_pad()
-        return horizontal_distance(pos, pad) <= self.ctx.planner.thresholds.near_pad
+        name, pad = ctx.charging_pad()
+        if ctx.pad_landing == name:
+            return True
+        if ctx.landed_on_pad == name and not ctx.autopilot.in_air:
+            return True  # judged at touch-down; the grounded estimate drifts, the vehicle does not
+        t = ctx.planner.thresholds
+        return horizontal_distance(pos, pad) <= (t.near_pad if ctx.autopilot.in_air else t.pad_radius)
 
 
 class HasTool(ConditionNode):
