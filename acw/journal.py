@@ -28,6 +28,23 @@ def json_default(o: Any) -> Any:
     return str(o)
 
 
+def read_records(path: str | Path, event: str | None = None) -> list[dict[str, Any]]:
+    """Every record of a journal (only those of `event` if given); a missing file has none and
+    a line still being written is skipped, so a reader may follow a running process."""
+    p = Path(path)
+    if not p.exists():
+        return []
+    out = []
+    for line in p.read_text(encoding="utf-8").splitlines():
+        try:
+            rec = json.loads(line)
+        except ValueError:
+            continue
+        if isinstance(rec, dict) and (event is None or rec.get("event") == event):
+            out.append(rec)
+    return out
+
+
 class JournalFile:
     """Appends stamped records to `path` (None: records are stamped but written nowhere)."""
 

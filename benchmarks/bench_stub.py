@@ -72,6 +72,8 @@ def _pin(cpu: int) -> None:
 
 async def _fly_all(stub) -> None:
     """Take every vehicle off and send it on a long straight leg (so all move while measured)."""
+    # Past PX4's boot-time checks first: arming is refused until then (docs/stub.md).
+    await stub.wait_until(lambda: all(v.ready() for v in stub.vehicles), 120)
     for v in stub.vehicles:
         v.params.set("COM_DISARM_PRFLT", -1)
         v.arm(stub.sim_time)
@@ -81,14 +83,14 @@ async def _fly_all(stub) -> None:
         v.reposition((v.pos[0] + (40 if i % 2 else -40), v.pos[1] + 10, 6.0), None)
 
 
-async def _trial(n: int, speedup: float, seconds: float, key_path: str, fly: bool = False) -> dict:
+async def _trial(n: int, speedup: float, seconds: float, key_path: str, fly: bool = False, rates: str = "light") -> dict:
     from acw.config import load_world
     from sitl_stub.server import Stub, StubConfig
 
     world = load_world()
     fleet = bench_fleet(n)
     key = Path(key_path).read_bytes()
-    async with Stub(StubConfig(world, fleet, key=key, speedup=speedup, bind_host="127.0.0.1")) as stub:
+    async with Stub(StubConfig(world, fleet, key=key, speedup=speedup, bind_host="127.0.0.1", rates=rates)) as stub:
         def sent() -> int:
             return sum(link.stats.tx_frames for ap in stub.autopilots for link in ap.links.values())
 
@@ -110,7 +112,7 @@ async def _trial(n: int, speedup: float, seconds: float, key_path: str, fly: boo
         errors = sum(link.stats.errors for ap in stub.autopilots for link in ap.links.values())
         ratios.sort()
         moving = sum(1 for v in stub.vehicles if abs(v.vel[0]) > 0.1)
-    return {"n": n, "speedup": speedup, "fly": fly, "moving": moving, "sim": s1 - s0, "wall": w1 - w0, "cpu": c1 - c0, "max_lag": max_lag,
+    return {"n": n, "speedup": speedup, "fly": fly, "rates": rates, "moving": moving, "sim": s1 - s0, "wall": w1 - w0, "cpu": c1 - c0, "max_lag": max_lag,
             "tx_frames": tx, "errors": errors, "waited": q1 - q0,
             "ratio_p10": ratios[len(ratios) // 10], "ratio_min": ratios[0]}
 
@@ -141,13 +143,14 @@ def _count_heartbeats(data: bytes) -> int:
     return n
 
 
-def run_trial(n: int, speedup: float, seconds: float, key_path: str, pin: bool, fly: bool = False) -> dict:
+def run_trial(n: int, speedup: float, seconds: float, key_path: str, pin: bool, fly: bool = False,
+              rates: str = "light") -> dict:
     socks = _sinks(n)
     sel = selectors.DefaultSelector()
     for s in socks:
         sel.register(s, selectors.EVENT_READ)
     cmd = [sys.executable, "-m", "benchmarks.bench_stub", "--trial", str(n), "--speedup", str(speedup),
-           "--seconds", str(seconds), "--key", key_path] + (["--pin"] if pin else []) + (["--fly"] if fly else [])
+           "--seconds", str(seconds), "--key", key_path] + (["--pin"] if pin else []) + (["--fly"] if fly else []) + ["--rates", rates]
     child = subprocess.Popen(cmd, stdout=subprocess.PIPE)
     assert child.stdout is not None
     os.set_blocking(child.stdout.fileno(), False)
@@ -212,13 +215,14 @@ def main() -> int:
     ap.add_argument("--speedups", default="10,20,40,80,120,160,240,320", help="speed-ups with 5 flying vehicles (default: %(default)s)")
     ap.add_argument("--no-write", action="store_true", help="print only")
     ap.add_argument("--fly", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--rates", default="light", help=argparse.SUPPRESS)
     ap.add_argument("--flying", default="100,150,200,249", help="vehicle counts at 1x, all flying (default: %(default)s)")
     ap.add_argument("--pin", action="store_true", help="pin the stub process to CPU 0 (default: the OS picks one core)")
     args = ap.parse_args()
     if args.trial:
         if args.pin:
             _pin(0)
-        print(json.dumps(asyncio.run(_trial(args.trial, args.speedup, args.seconds, args.key, args.fly))), flush=True)
+        print(json.dumps(asyncio.run(_trial(args.trial, args.speedup, args.seconds, args.key, args.fly, args.rates))), flush=True)
         return 0
 
     from acw.link.keys import generate_key

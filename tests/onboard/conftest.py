@@ -5,7 +5,6 @@ flying the stub through MAVSDK over real UDP. Ports come from the `port_offset` 
 from __future__ import annotations
 
 import asyncio
-import json
 import math
 import os
 import signal
@@ -20,6 +19,7 @@ import yaml
 from gcs_standin import GcsStandIn  # tests/onboard is on sys.path (no __init__.py)
 
 from acw.config import fleet_to_dict, parse_planner
+from acw.journal import read_records
 from acw.link.codec import unpack_bt_states
 from acw.link.keys import load_key
 from acw.simctl import set_param
@@ -111,17 +111,7 @@ class Rig:
     # -- what happened ---------------------------------------------------------------
 
     def events(self, name: str | None = None) -> list[dict[str, Any]]:
-        if not self.journal.exists():
-            return []
-        out = []
-        for line in self.journal.read_text().splitlines():
-            try:
-                rec = json.loads(line)
-            except ValueError:
-                continue
-            if name is None or rec["event"] == name:
-                out.append(rec)
-        return out
+        return read_records(self.journal, name)
 
     def lines(self) -> list[str]:
         return [e["text"] for e in self.events("console")]

@@ -13,7 +13,6 @@ campaign.ports like every other run so that no parallel run takes those ports me
 from __future__ import annotations
 
 import asyncio
-import json
 import os
 import signal
 import subprocess
@@ -25,6 +24,8 @@ from pathlib import Path
 from typing import Any
 
 import yaml
+
+from acw.journal import read_records
 
 ROOT = Path(__file__).resolve().parents[2]
 PY = sys.executable
@@ -175,17 +176,7 @@ class AgentProcess:
         return self
 
     def events(self, name: str | None = None) -> list[dict[str, Any]]:
-        if not self.journal.exists():
-            return []
-        out = []
-        for line in self.journal.read_text().splitlines():
-            try:
-                rec = json.loads(line)
-            except ValueError:
-                continue  # a line being written
-            if name is None or rec.get("event") == name:
-                out.append(rec)
-        return out
+        return read_records(self.journal, name)
 
     def mark(self) -> int:
         return len(self.events())
