@@ -2,8 +2,8 @@
 processes that fly it: `acw gcs` and `acw agent` as real processes, driven by the operator
 CLI exactly as an operator would.
 
-The PX4 binary is never part of acw: the suite runs the one named by ACW_PX4_BIN (a
-`px4_sitl_default` build, `.../build/px4_sitl_default/bin/px4`) and skips without it.
+The PX4 binary is never part of acw: the suite runs the one named by ACW_PX4_BIN (the
+`bin/px4` of PX4's default SITL build, with its `etc/` beside `bin/`) and skips without it.
 
 PX4 instance i binds its GCS link on 18570+i (sending to 14550) and its API link on 14580+i
 (sending to 14540+i): PX4's own fixed ports, so the run uses acw's port offset 0, leased through

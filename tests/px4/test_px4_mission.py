@@ -21,7 +21,7 @@ from tests.px4.px4kit import ENV_BIN, px4_binary
 pytestmark = [
     pytest.mark.px4,
     pytest.mark.skipif(px4_binary() is None,
-                       reason=f"{ENV_BIN} does not name an executable PX4 SITL binary (px4_sitl_default/bin/px4)"),
+                       reason=f"{ENV_BIN} does not name an executable PX4 SITL binary (the bin/px4 of a SITL build)"),
     pytest.mark.timeout(600),
 ]
 
