@@ -377,9 +377,9 @@ class FlightLayers:
     `count: 0` turns layering off (straight lines, the thesis's flights).
 
     Separation (acw.separation, docs/companion.md): before each part of a leg a companion
-    waits, at most `max_hold` sim seconds, until no other vehicle's path comes within
-    `clear_horizontal` metres across and `clear_vertical` metres up or down of its own.
-    `max_hold: 0` turns the wait off."""
+    waits until no other vehicle's path comes within `clear_horizontal` metres across and
+    `clear_vertical` metres up or down of its own — however long that takes: a wait longer
+    than `max_hold` sim seconds is reported to the GCS, which resolves it (never given up)."""
 
     base: float = 3.5
     spacing: float = 0.75
@@ -500,7 +500,7 @@ def _flight_layers(r: _Reader) -> FlightLayers:
     return FlightLayers(base=r.child("base", d.base).number(min=0), spacing=spacing, count=count,
                         direct_within=r.child("direct_within", d.direct_within).number(min=0),
                         clear_horizontal=r.child("clear_horizontal", d.clear_horizontal).number(min=0),
-                        clear_vertical=vertical, max_hold=r.child("max_hold", d.max_hold).number(min=0))
+                        clear_vertical=vertical, max_hold=r.child("max_hold", d.max_hold).number(min=0, strict_min=True))
 
 
 def load_planner(path: str | Path | None = None) -> PlannerConfig:

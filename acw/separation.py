@@ -11,14 +11,22 @@ its set-point; another vehicle is the segment from where it is to its own set-po
 just its position when the set-point is unknown). The test ignores timing on purpose: it
 asks whether the two swept paths come close, which is conservative and needs no clocks.
 
-Pure geometry: no sockets, no clocks.
+Checking a picture is not enough on its own: two companions looking at pictures that are a
+second old could each find the way clear and start at once. So a move is first *requested*
+(announced, not flown), and flown only once the GCS has relayed the request to everyone and
+the picture that echoes it is still clear (`judge`, the right-of-way rules of
+docs/companion.md, "Separation"). Every picture that shows a move in flight was built after
+the move's request reached the GCS, so a later request always sees it.
+
+Pure geometry and rules: no sockets, no clocks.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from enum import IntEnum
 
 from acw.geometry import Vec3
 
@@ -32,6 +40,15 @@ class Clearance:
     vertical: float = 0.5
 
 
+class MoveState(IntEnum):
+    """What a vehicle's announced set-point means (the dialect's ACW_MOVE_STATE)."""
+
+    MOVING = 0  # flying a move that was relayed to everyone before it started
+    HOLDING = 1  # holding where it is: the set-point is its own position
+    REQUESTING = 2  # wants to fly to the set-point, waits for the GCS's relay and a clear picture
+    NO_COMPANION = 3  # relay only: airborne, companion silent — an obstacle going where it was last sent
+
+
 @dataclass(frozen=True)
 class Traffic:
     """Another vehicle as its companion sees it: where it is and where it is going."""
@@ -39,10 +56,19 @@ class Traffic:
     name: str
     position: Vec3
     goal: Vec3 | None = None  # its current set-point; None: unknown, only the position counts
+    state: MoveState = MoveState.MOVING
+    priority: int = 0  # its task's priority (acw.tasks.TaskType.priority): right of way
+    sysid: int = 0
 
     @property
     def path(self) -> tuple[Vec3, Vec3]:
         return self.position, self.goal if self.goal is not None else self.position
+
+
+def has_right_of_way(priority: int, sysid: int, other_priority: int, other_sysid: int) -> bool:
+    """Who goes first when two requested moves cross: the higher task priority, then the
+    lower system id. A strict total order, so of two vehicles exactly one has it."""
+    return (priority, -sysid) > (other_priority, -other_sysid)
 
 
 def _z_window(a: Vec3, b: Vec3, lo: float, hi: float) -> tuple[float, float] | None:
@@ -108,3 +134,88 @@ def first_blocker(start: Vec3, goal: Vec3, others: Iterable[Traffic], clearance:
         if conflicts(start, goal, b0, b1, clearance):
             return other
     return None
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """`judge`'s answer for a requested move."""
+
+    go: bool  # fly it now
+    blocker: Traffic | None = None  # who is in the way (None when go)
+    # Not go, but keep the request up: every vehicle in the way is itself only requesting,
+    # and this one has the right of way over each, so they withdraw and this one goes next.
+    keep_request: bool = False
+
+
+def judge(parts: Sequence[tuple[Vec3, Vec3]], others: Iterable[Traffic], clearance: Clearance,
+          priority: int, sysid: int) -> Verdict:
+    """The right-of-way rules for a requested move (its `parts`: the segments that must be
+    clear) against a picture that already shows the request to everyone:
+
+    1. Nobody's path comes within the clearance: go.
+    2. Someone's does, and each of them is only requesting, with less right of way than this
+       vehicle (`has_right_of_way`): keep the request and wait — they withdraw on this same
+       picture, and the next one is clear.
+    3. Otherwise (a vehicle moving, holding, without companion, or a requester with more
+       right of way in the way): withdraw and hold where it is.
+
+    A move in flight is never stopped: its request was relayed before it started, so every
+    request made since has seen it and yielded (rule 3)."""
+    blocking: list[Traffic] = []
+    for other in others:
+        b0, b1 = other.path
+        if any(conflicts(a, b, b0, b1, clearance) for a, b in parts):
+            blocking.append(other)
+    if not blocking:
+        return Verdict(True)
+    yields_to_me = all(o.state is MoveState.REQUESTING and has_right_of_way(priority, sysid, o.priority, o.sysid)
+                       for o in blocking)
+    return Verdict(False, blocking[0], keep_request=yields_to_me)
+
+
+class Step(IntEnum):
+    """What a `Negotiation` says to do next."""
+
+    HOLD = 0  # hold where it is (announce HOLDING): the way is taken
+    ASK = 1  # announce the move as REQUESTING with a new seq, then call `asked`
+    WAIT = 2  # nothing new: keep holding or keep the request up, look again later
+    GO = 3  # fly it (announce MOVING)
+
+
+@dataclass
+class Negotiation:
+    """One move's negotiation, as a pure state machine: the companion (onboard.flight) and
+    the proofs of the rules (tests/core/test_right_of_way.py) drive the same one. Feed it
+    each look at the picture; it answers with a `Step`."""
+
+    clearance: Clearance
+    priority: int
+    sysid: int
+    asked_seq: int | None = None  # our request's seq while one is up
+    judged: int = -1  # the picture (its round count) last judged or current when we asked
+    blocker: Traffic | None = None  # who keeps us waiting
+
+    def look(self, parts: Sequence[tuple[Vec3, Vec3]], others: Sequence[Traffic], echo: int, rounds: int) -> Step:
+        """`others` and `echo` from the latest whole picture, `rounds` its count."""
+        if self.asked_seq is None:
+            for other in others:
+                b0, b1 = other.path
+                if any(conflicts(a, b, b0, b1, self.clearance) for a, b in parts):
+                    self.blocker = other
+                    return Step.HOLD
+            return Step.ASK
+        if echo != self.asked_seq or rounds <= self.judged:
+            return Step.WAIT
+        self.judged = rounds
+        verdict = judge(parts, others, self.clearance, self.priority, self.sysid)
+        if verdict.go:
+            return Step.GO
+        self.blocker = verdict.blocker
+        if verdict.keep_request:
+            return Step.WAIT
+        self.asked_seq = None
+        return Step.HOLD
+
+    def asked(self, seq: int, rounds: int) -> None:
+        """The request went out with `seq` while the picture had `rounds`."""
+        self.asked_seq, self.judged = seq, rounds

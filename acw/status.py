@@ -14,7 +14,8 @@ read as version 1 (GCS builds before the key existed); another version is refuse
 
 Types:
 - `StatusDocument`: version, gcs (`GcsInfo`), agents (`AgentStatus`), tasks (`TaskStatus`),
-  humans (id -> Vec3), permissions (`PermissionWait`), plan (`PlanSummary`), link
+  humans (id -> Vec3), permissions (`PermissionWait`), plan (`PlanSummary`), obstacles
+  (`ObstacleStatus`: vehicles the planner plans around; absent in an older GCS's document), link
   (endpoint counters, only in the document the server sends; None otherwise);
   `pending` (`PendingTask`) is derived from `tasks`.
 - `AgentStatus.bt` is a `BtStatus` (the companion's last ACW_BT_STATUS) or None (`{}`).
@@ -315,6 +316,39 @@ class PermissionWait:
 
 
 @dataclass(frozen=True)
+class ObstacleStatus:
+    """A vehicle the planner plans around (docs/gcs.md, "Blockages"): airborne without a
+    live companion (`cause` "no_companion"), or reported by blocked companions and still at
+    the point they wait for ("blocker", `blocks` names them). `withheld`: the inspection
+    waypoints within the clearance of it, left out of the plan (task id -> waypoints)."""
+
+    sysid: int
+    position: Vec3
+    cause: str
+    blocks: tuple[str, ...] = ()
+    withheld: Mapping[str, tuple[Vec3, ...]] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"sysid": self.sysid, "position": list(self.position), "cause": self.cause,
+                "blocks": list(self.blocks), "withheld": {k: [list(w) for w in v] for k, v in self.withheld.items()}}
+
+    @classmethod
+    def from_dict(cls, v: Any, path: str = "obstacle") -> ObstacleStatus:
+        d = _obj(v, path)
+        blocks = _get(d, "blocks", path, _list)
+        withheld = _get(d, "withheld", path, _obj)
+        return cls(
+            sysid=_get(d, "sysid", path, _int),
+            position=_get(d, "position", path, _vec),
+            cause=_get(d, "cause", path, _str),
+            blocks=tuple(_str(a, f"{path}.blocks[{i}]") for i, a in enumerate(blocks)),
+            withheld={_str(k, f"{path}.withheld"): tuple(_vec(w, f"{path}.withheld.{k}[{i}]")
+                                                         for i, w in enumerate(_list(ws, f"{path}.withheld.{k}")))
+                      for k, ws in withheld.items()},
+        )
+
+
+@dataclass(frozen=True)
 class TimelineStep:
     """One entry of one agent's estimated timeline (the planner's step), sim seconds
     after the replan."""
@@ -390,6 +424,7 @@ class StatusDocument:
     humans: Mapping[str, Vec3] = field(default_factory=dict)
     permissions: tuple[PermissionWait, ...] = ()
     plan: PlanSummary = field(default_factory=PlanSummary)
+    obstacles: tuple[ObstacleStatus, ...] = ()
     link: Mapping[str, int] | None = None  # the GCS endpoint's counters (added by the server)
     version: int = STATUS_VERSION
 
@@ -414,6 +449,7 @@ class StatusDocument:
             "humans": {k: list(v) for k, v in self.humans.items()},
             "permissions": [p.to_dict() for p in self.permissions],
             "plan": self.plan.to_dict(),
+            "obstacles": [o.to_dict() for o in self.obstacles],
         }
         if self.link is not None:
             d["link"] = dict(self.link)
@@ -432,6 +468,7 @@ class StatusDocument:
         permissions = _get(d, "permissions", "", _list)
         _get(d, "pending", "", _list)  # derived from tasks: only checked for presence
         link = d.get("link")
+        obstacles = _list(d.get("obstacles", []), "obstacles")  # absent from an older GCS's document
         return cls(
             gcs=GcsInfo.from_dict(_field(d, "gcs", "")),
             agents=tuple(AgentStatus.from_dict(a, f"agents[{i}]") for i, a in enumerate(agents)),
@@ -439,6 +476,7 @@ class StatusDocument:
             humans={_str(k, "humans"): _vec(p, f"humans.{k}") for k, p in humans.items()},
             permissions=tuple(PermissionWait.from_dict(p, f"permissions[{i}]") for i, p in enumerate(permissions)),
             plan=PlanSummary.from_dict(_field(d, "plan", "")),
+            obstacles=tuple(ObstacleStatus.from_dict(o, f"obstacles[{i}]") for i, o in enumerate(obstacles)),
             link=None if link is None else {_str(k, "link"): _int(n, f"link.{k}")
                                             for k, n in _obj(link, "link").items()},
             version=version,

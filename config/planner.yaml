@@ -45,9 +45,10 @@ flight:
   spacing: 0.6
   count: 9
   direct_within: 1.0
-  # Separation (docs/companion.md, "Separation"): before each part of a leg, hold until no
+  # Separation (docs/companion.md, "Separation"): each part of a leg is flown only once no
   # other vehicle's path (GCS-relayed ACW_TRAFFIC) comes within 1 m across and 0.5 m up or
-  # down; give up holding after max_hold seconds. max_hold: 0 = never hold.
+  # down. A hold is never given up: after max_hold seconds it is reported to the GCS, which
+  # resolves it (docs/gcs.md, "Blockages"), and again every max_hold while it lasts.
   clear_horizontal: 1.0
   clear_vertical: 0.5
   max_hold: 30.0

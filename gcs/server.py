@@ -91,6 +91,8 @@ class GcsServer:
         self.session = random.getrandbits(32) or 1
         self._stop = asyncio.Event()
         self._flush_scheduled = False
+        self._asking: set[int] = set()  # sysids whose request waits for its echo (sent this loop turn)
+        self._picture_usec = -1  # time_usec of the last traffic picture: each picture has its own
         self._transfers: dict[str, asyncio.Task] = {}
         self._bg: set[asyncio.Task] = set()
         self.ep: Endpoint | None = None
@@ -123,7 +125,7 @@ class GcsServer:
             ("ACW_PERMISSION_REQUEST", self._on_permission_request), ("ACW_PERMISSION_GRANT", self._on_permit),
             ("ACW_MISSION_OVER", self._on_mission_over), ("ACW_TASK_CANCEL", self._on_cancel),
             ("ACW_HUMAN_POSE", self._on_human_pose), ("ACW_QUERY", self._on_query),
-            ("ACW_INTENT", self._on_intent),
+            ("ACW_INTENT", self._on_intent), ("ACW_BLOCKED", self._on_blocked),
             ("HEARTBEAT", self._on_heartbeat), ("GLOBAL_POSITION_INT", self._on_global_position),
             ("LOCAL_POSITION_NED", self._on_local_position), ("BATTERY_STATUS", self._on_battery_status),
             ("EXTENDED_SYS_STATE", self._on_ext_state),
@@ -231,21 +233,50 @@ class GcsServer:
         if svc.ended:
             self.stop()
 
-    def send_traffic(self) -> None:
-        """Tell each companion where the other airborne vehicles are and are going (separation)."""
+    def send_traffic(self, only: set[int] | None = None) -> None:
+        """Tell connected companions (every one, or the sysids in `only`) where the other
+        vehicles are and are going, with the echo of each one's own last intent (separation).
+        Every picture is built from the intents received so far, so a picture that echoes a
+        request shows every move requested before it: that is all the protocol needs
+        (docs/companion.md, "Separation"). Sent even when it is empty."""
         svc, ep = self.svc, self.ep
         assert svc and ep
         now = self.clock.now()
-        entries = self.traffic.picture(svc.registry.telemetry.values(), now)
-        if not entries:
-            return
-        for a in svc.registry.connected():
-            others = [e for e in entries if e[0] != a.sysid]
-            for msg in codec.pack_traffic(others, (a.sysid, a.compid), int(now * 1e6)):
+        # A picture's parts share its time_usec, and the companion tells pictures apart by it:
+        # two pictures (a relay right after a beat) never share one.
+        self._picture_usec = t_us = max(int(now * 1e6), self._picture_usec + 1)
+        agents = svc.registry.connected()
+        entries = self.traffic.picture(svc.registry.telemetry.values(), now, {a.sysid for a in agents})
+        for a in agents:
+            if only is not None and a.sysid not in only:
+                continue
+            others = [e for e in entries if e.sysid != a.sysid]
+            for msg in codec.pack_traffic(others, (a.sysid, a.compid), t_us, echo_seq=self.traffic.echo(a.sysid)):
                 try:
                     ep.send(msg, (a.sysid, a.compid))
                 except KeyError:
                     break
+
+    def _schedule_echo(self, sysid: int) -> None:
+        """A companion asks to move: send it a picture at once (not at the next beat) — the
+        echo it waits for — once per event-loop turn however many ask in it. The others see
+        the request in their next picture, and none of them flies a move into it before: a
+        move is flown only on a picture that echoes its own request, built after it."""
+        first = not self._asking
+        self._asking.add(sysid)
+        if first:
+            asyncio.get_running_loop().call_soon(self._echo)
+
+    def _echo(self) -> None:
+        asking, self._asking = self._asking, set()
+        if self._stop.is_set() or self.svc is None or self.ep is None:
+            return  # shutting down
+        try:
+            self.send_traffic(only=asking)
+        except Exception:  # noqa: BLE001
+            log.exception("gcs: traffic relay failed")
+            if self.svc:
+                self.svc.journal.event("handler_error", message="ACW_TRAFFIC")
 
     # ------------------------------------------------------------ companions
 
@@ -385,8 +416,25 @@ class GcsServer:
             return
         assert self.svc
         goal = (float(msg.x), float(msg.y), float(msg.z))
-        if self.traffic.on_intent(a.sysid, goal, bool(msg.holding), self.clock.now()):
-            self.svc.journal.event("separation_hold" if msg.holding else "separation_clear", id=a.id)
+        change = self.traffic.on_intent(a.sysid, goal, codec.move_state_from_wire(int(msg.state)), int(msg.seq),
+                                        int(msg.priority), self.clock.now())
+        if change.hold is not None:
+            self.svc.journal.event("separation_hold" if change.hold else "separation_clear", id=a.id)
+        if change.asks:
+            self._schedule_echo(a.sysid)
+
+    def _on_blocked(self, msg: Any) -> None:
+        """A companion held longer than max_hold (acknowledged by the link layer, like every
+        message with an ack_seq; a retry is acknowledged again and not dispatched)."""
+        a = self._agent_of(msg)
+        if a is None or self.svc is None:
+            return
+        goal: Vec3 | None = (float(msg.x), float(msg.y), float(msg.z))
+        if not all(math.isfinite(c) for c in goal):  # type: ignore[union-attr]
+            goal = None  # garbled: journaled, judged unresolved
+        held = float(msg.held)
+        self.svc.on_blocked(a.id, codec.text(msg, "task_id"), int(msg.blocker), goal,
+                            held if math.isfinite(held) else 0.0)
 
     def _on_human_pose(self, msg: Any) -> None:
         """From a tool, a human pose is a move request (`acw human move`), answered like an intake."""

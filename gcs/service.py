@@ -15,14 +15,23 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Protocol
 
 from acw.config import Fleet, PlannerConfig
 from acw.energy import battery_enough as energy_battery_enough
 from acw.energy import queue_levels
 from acw.geometry import Vec3, horizontal_distance
-from acw.status import AgentStatus, BtStatus, GcsInfo, PermissionWait, PlanSummary, StatusDocument, TaskStatus
+from acw.status import (
+    AgentStatus,
+    BtStatus,
+    GcsInfo,
+    ObstacleStatus,
+    PermissionWait,
+    PlanSummary,
+    StatusDocument,
+    TaskStatus,
+)
 from acw.tasks import (
     AcwType,
     Assignment,
@@ -39,8 +48,9 @@ from acw.world import World
 from gcs.journal import Journal, allocation_lines, console, describe_task
 from gcs.planner import AgentState, Plan, Snapshot
 from gcs.planning import Planner, plan_snapshot, timeline_step
-from gcs.registry import Agent, Registry
+from gcs.registry import Agent, Registry, Telemetry
 from gcs.store import Store, StoredTask
+from gcs.traffic import SEEN_WITHIN, Obstacle, airborne, companionless, near, withheld_waypoints
 
 
 class Outbox(Protocol):
@@ -86,6 +96,20 @@ ON_PAD = 0.75
 EMPTYING_CAUSES = frozenset({"battery", "planner_lost", "failsafe"})
 
 
+@dataclass
+class Blockage:
+    """A companion's ACW_BLOCKED: it holds, on its way to `point`, for vehicle `blocker`.
+    Lasts while the blocker is airborne within the clearance of the point (docs/gcs.md,
+    "Blockages"); the blocked agent's next report replaces it."""
+
+    agent: str
+    task: str
+    blocker: int
+    point: Vec3
+    held: float
+    since: float
+
+
 class GcsService:
     def __init__(
         self,
@@ -121,6 +145,10 @@ class GcsService:
         self.granted: set[tuple[str, str]] = set()  # (agent, task) the operator already permitted
         self._replan_reasons: list[str] = []
         self._energy_flagged: dict[str, int] = {}  # agent -> queue version already reported infeasible
+        self.blockages: dict[str, Blockage] = {}  # blocked agent -> its last report, while it lasts
+        self.obstacles: tuple[Obstacle, ...] = ()  # as of the last check_obstacles()
+        # task id -> {waypoint: sysids of the obstacles near it}: left out of the planner's input.
+        self.withheld: dict[str, dict[Vec3, tuple[int, ...]]] = {}
         self.replans = 0
         self.sent_queues = 0
         self.on_flush_needed: Callable[[], None] = lambda: None
@@ -310,9 +338,10 @@ class GcsService:
         mine = next((e for e in queue if e.id == task_id), None)
         if outcome is TaskOutcome.SUCCESS:
             self.log("INFO", f"[taskResultCB] ({agent_id}) {task_id}({tname}) SUCCEEDED. Reallocating just in case...")
-            if st.task.type is TaskType.INSPECT and mine is not None and mine.waypoints and len(mine.agents) > 1:
-                # A multi-agent inspection ends when every waypoint is done, not at the first inspector.
-                st = self.store.mark_done_waypoints(task_id, mine.waypoints) or st
+            if st.task.type is TaskType.INSPECT and mine is not None and _partial(st, mine):
+                # A multi-agent inspection ends when every waypoint is done, not at the first
+                # inspector; one planned without waypoints withheld for an obstacle, when those are done too.
+                st = self.store.mark_done_waypoints(task_id, mine.waypoints or mine.task.waypoints) or st
                 left = [w for w in st.task.waypoints if w not in set(st.done)]
                 if left:
                     self.journal.event("task_progress", id=task_id, agent=agent_id, remaining=len(left))
@@ -431,7 +460,8 @@ class GcsService:
             AgentState(a.id, a.type, self.registry.position(a), self.registry.battery(a), a.battery_enough,
                        a.queue or (), a.holding, self._drain_ratio(a), self._running(a), self._held_pad(a))
             for a in agents)
-        return Snapshot(states, tuple(t.remaining() for t in live), self.world, self.config,
+        views = (self._planned_view(t) for t in live)
+        return Snapshot(states, tuple(v for v in views if v is not None), self.world, self.config,
                         dict(self.registry.humans))
 
     def _drain_ratio(self, a: Agent) -> float:
@@ -524,6 +554,134 @@ class GcsService:
         end, last = levels[-1][0], levels[-1][1]
         return energy_battery_enough(model, None, end.end, last, self.world, holding=end.holding)
 
+    # -- blockages and obstacles (docs/gcs.md, "Blockages") -----------------------------------
+
+    def on_blocked(self, agent_id: str, task_id: str, blocker: int, goal: Vec3 | None, held: float) -> None:
+        """A companion's ACW_BLOCKED: it has held for vehicle `blocker` longer than max_hold on
+        its way to `goal` (None: garbled) and keeps holding. While the blocker stays within the
+        clearance of that point it is an obstacle: the inspection waypoints near it are
+        withheld from the plan, so the replan sends the blocked agent elsewhere. A monitoring
+        slot, a delivery or a pad cannot be withheld: `blocked_unresolved` (holding is safe)."""
+        if agent_id not in self.registry.agents:
+            return
+        now = self.now()
+        where = "?" if goal is None else _p(goal)
+        self.log("WARN", f"[blockage] ({agent_id}) held {held:.0f} s for vehicle {blocker} on its way to "
+                         f"({where}) for {task_id or 'no task'}")
+        self.journal.event("blocked", agent=agent_id, blocker=blocker, task=task_id,
+                           goal=list(goal) if goal is not None else None, held=round(held, 3))
+        t = self.registry.telemetry.get(blocker)
+        at_point = (goal is not None and t is not None and t.position is not None and airborne(t, now)
+                    and near(t.position, goal, self.config.flight.clearance)
+                    and blocker != self.registry.agents[agent_id].sysid)
+        if at_point and goal is not None:
+            self.blockages[agent_id] = Blockage(agent_id, task_id, blocker, goal, held, now)
+        else:
+            self.blockages.pop(agent_id, None)  # an older report of it no longer holds
+        self.check_obstacles(replan=True)
+        reason = self._unresolved(agent_id, task_id, blocker, goal, t, at_point)
+        if reason:
+            self.log("WARN", f"[blockage] ({agent_id}) cannot be resolved by the plan: {reason}; it keeps holding")
+            self.journal.event("blocked_unresolved", agent=agent_id, blocker=blocker, task=task_id, reason=reason)
+        self.request_replan("blocked")
+
+    def _unresolved(self, agent_id: str, task_id: str, blocker: int, goal: Vec3 | None, t: Telemetry | None,
+                    at_point: bool) -> str:
+        """Why withholding does not free a blocked agent ("" when it does: a waypoint of its
+        inspection is withheld because of the blocker)."""
+        if goal is None:
+            return "the blocked point is not a position"
+        if blocker == self.registry.agents[agent_id].sysid:
+            return "the blocker named is the blocked vehicle itself"
+        if not task_id:
+            return "no task (a flight to a pad or a station): there is nothing to withhold"
+        st = self.store.get(task_id)
+        if st is None or st.state.final:
+            entry = next((e for e in self.registry.agents[agent_id].queue or () if e.id == task_id), None)
+            if entry is not None and entry.type is TaskType.RECHARGE:
+                return "a pad cannot be withheld"
+            return f"no unfinished task {task_id}"
+        if st.task.type is TaskType.MONITOR:
+            return "a monitoring slot cannot be withheld"
+        if st.task.type is TaskType.DELIVER:
+            return "a delivery cannot be withheld"
+        if t is None or t.position is None or not airborne(t, self.now()):
+            return f"vehicle {blocker} is not airborne"
+        if not at_point:
+            return f"vehicle {blocker} is not within the clearance of the blocked point"
+        if not any(blocker in by for by in self.withheld.get(task_id, {}).values()):
+            return (f"no waypoint of {task_id} still to do can be withheld for vehicle {blocker} "
+                    "(none within its clearance, or only its own)")
+        return ""
+
+    def check_obstacles(self, *, replan: bool = True) -> bool:
+        """Recompute the obstacles and the waypoints withheld for them (the main loop runs it
+        every beacon period, a replan before its snapshot). Ends the blockages whose blocker
+        left the point, landed or went silent. When the withheld set changed: journaled, and
+        (`replan`) a replan requested, reason `obstacle` (more withheld) or `obstacle cleared`."""
+        now = self.now()
+        clearance = self.config.flight.clearance
+        tel = self.registry.telemetry
+        for b in list(self.blockages.values()):
+            t = tel.get(b.blocker)
+            if t is None or t.position is None or not airborne(t, now):
+                why = "landed" if t is not None and t.position is not None and t.last_seen is not None \
+                    and now - t.last_seen <= SEEN_WITHIN else "gone"
+            elif not near(t.position, b.point, clearance):
+                why = "left"
+            else:
+                continue
+            del self.blockages[b.agent]
+            self.journal.event("blockage_ended", agent=b.agent, blocker=b.blocker, task=b.task, reason=why)
+        live = {a.sysid: a for a in self.registry.agents.values()}
+        found = {o.sysid: o for o in companionless(tel.values(), live, now)}
+        for b in self.blockages.values():
+            o = found.get(b.blocker)
+            pos = tel[b.blocker].position
+            assert pos is not None  # checked above
+            found[b.blocker] = (Obstacle(b.blocker, pos, "blocker", (b.agent,)) if o is None
+                                else replace(o, blocks=o.blocks + (b.agent,)))
+        self.obstacles = tuple(found[k] for k in sorted(found))
+        withheld: dict[str, dict[Vec3, tuple[int, ...]]] = {}
+        if self.obstacles:
+            own = {sysid: {(e.id, w) for e in a.queue or () if e.type is TaskType.INSPECT
+                           for w in (e.waypoints or e.task.waypoints)}
+                   for sysid, a in live.items() if sysid in found}
+            todo = [(st.id, _undone(st)) for st in self.store.tasks() if st.task.type is TaskType.INSPECT]
+            withheld = withheld_waypoints(todo, self.obstacles, clearance, own)
+        before = {(k, w) for k, ws in self.withheld.items() for w in ws}
+        after = {(k, w) for k, ws in withheld.items() for w in ws}
+        self.withheld = withheld
+        if before == after:
+            return False
+        added, released = len(after - before), len(before - after)
+        for tid, w in sorted(after - before):
+            by = ", ".join(str(s) for s in withheld[tid][w])
+            self.log("WARN", f"[obstacle] {tid}: waypoint ({_p(w)}) withheld: vehicle {by} is within the clearance")
+        for tid, w in sorted(before - after):
+            self.log("INFO", f"[obstacle] {tid}: waypoint ({_p(w)}) clear again")
+        self.journal.event("waypoints_withheld", added=added, released=released,
+                           withheld={k: [list(w) for w in ws] for k, ws in withheld.items()},
+                           obstacles=[{"sysid": o.sysid, "cause": o.cause, "position": list(_rounded(o.position))}
+                                      for o in self.obstacles])
+        if replan:
+            self.request_replan("obstacle" if added else "obstacle cleared")
+        return True
+
+    def _planned_view(self, st: StoredTask) -> Task | None:
+        """What the planner gets of a live task: its waypoints still to do minus those withheld
+        for an obstacle; None when every one is withheld (the task waits, pending)."""
+        task = st.remaining()
+        held = self.withheld.get(st.id)
+        if not held or task.type is not TaskType.INSPECT:
+            return task
+        left = tuple(w for w in task.waypoints if w not in held)
+        return replace(task, waypoints=left) if left else None
+
+    def _blocked_reason(self, st: StoredTask) -> str:
+        by = sorted({s for ss in self.withheld.get(st.id, {}).values() for s in ss})
+        return f"waypoints blocked by vehicle{'s' if len(by) > 1 else ''} {', '.join(map(str, by))}"
+
     # -- delivery permission ----------------------------------------------------------
 
     def on_permission_request(self, agent_id: str, task_id: str) -> None:
@@ -608,6 +766,7 @@ class GcsService:
         if not self.mission_over:
             self.check_energy()
             self.check_permissions()
+            self.check_obstacles()
         self.check_end()
 
     # -- planning (Code 4.7) ------------------------------------------------------------
@@ -637,8 +796,10 @@ class GcsService:
                 self.store.set_assignment({t.id: (TaskState.PENDING, (), "no agents connected") for t in live})
             return None
         t0 = time.perf_counter()
+        self.check_obstacles(replan=False)  # plan around what is in the air now
         plan = self.planner(self.snapshot(agents, live), self.policy)
         pending = dict(plan.pending)  # task id -> reason
+        pending.update({t.id: self._blocked_reason(t) for t in live if self._planned_view(t) is None})
         self.replans += 1
         changed: list[Agent] = []
         for a in agents:
@@ -743,8 +904,33 @@ class GcsService:
             plan=PlanSummary() if last is None else PlanSummary(
                 self.last_plan_time, last.objective, tuple(timeline_step(s) for s in last.timeline),
                 dict(last.pending)),
+            obstacles=tuple(self._obstacle_status(o) for o in self.obstacles),
         )
+
+    def _obstacle_status(self, o: Obstacle) -> ObstacleStatus:
+        withheld = {tid: tuple(w for w, by in ws.items() if o.sysid in by) for tid, ws in self.withheld.items()}
+        return ObstacleStatus(o.sysid, _rounded(o.position), o.cause, o.blocks,
+                              {k: v for k, v in withheld.items() if v})
 
 
 def _rounded(p: Vec3) -> Vec3:
     return (round(p[0], 3), round(p[1], 3), round(p[2], 3))
+
+
+def _p(p: Sequence[float]) -> str:
+    return ", ".join(f"{c:g}" for c in p)
+
+
+def _undone(st: StoredTask) -> tuple[Vec3, ...]:
+    """An inspection's waypoints not reported done yet."""
+    done = set(st.done)
+    return tuple(w for w in st.task.waypoints if w not in done)
+
+
+def _partial(st: StoredTask, mine: Assignment) -> bool:
+    """Whether an inspector's success covers only part of what is left of its inspection: it
+    was one of several inspectors, or its plan lacked waypoints withheld for an obstacle (the
+    task it was given has strictly fewer of the waypoints still to do)."""
+    if mine.waypoints and len(mine.agents) > 1:
+        return True
+    return set(mine.task.waypoints) < set(_undone(st))

@@ -19,17 +19,27 @@ import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 from acw.config import Vehicle
 from acw.link import COMPANION_COMPID, GCS_COMPID, GCS_SYSID, Endpoint, LinkTimings, codec
 from acw.link.transfer import ListTransfers
+from acw.separation import MoveState
 from acw.simclock import SimClock
 from acw.tasks import Assignment, TaskOutcome
 
 GCS = (GCS_SYSID, GCS_COMPID)
 ROOT = Path(__file__).resolve().parents[1]
 PY = sys.executable
+
+
+class Picture(NamedTuple):
+    """One whole ACW_TRAFFIC picture as a scripted companion received it."""
+
+    beacons: int  # ACW_PLANNER_BEACONs received before it
+    echo: int  # its echo_seq
+    time_usec: int  # the picture's time: the same in every companion's copy of one picture
+    entries: list[codec.TrafficEntry]
 
 
 class ScriptedCompanion:
@@ -47,8 +57,13 @@ class ScriptedCompanion:
         self.mission_over = False
         self.permissions: list[str] = []
         self.humans: dict[str, tuple[float, float, float]] = {}
-        self.traffic: dict[int, tuple[Any, Any]] = {}  # sysid → (position, set-point) from ACW_TRAFFIC
-        self._intent: tuple[tuple[float, float, float], bool] | None = None
+        self.traffic: dict[int, codec.TrafficEntry] = {}  # the last whole picture (ACW_TRAFFIC), by sysid
+        self.echo_seq: int | None = None  # its echo of our intent's seq (None: no picture yet)
+        # Every whole picture in arrival order. One relayed at once (not at the beat) follows
+        # the previous picture with no planner beacon in between: the beat sends the beacon first.
+        self.pictures: list[Picture] = []
+        self._parts: tuple[int, list[codec.TrafficEntry]] = (-1, [])
+        self._intent: tuple[tuple[float, float, float], MoveState, int, int] | None = None
         self.planner_beacons = 0
         self.changed = asyncio.Event()
         self.ep: Endpoint | None = None
@@ -118,22 +133,38 @@ class ScriptedCompanion:
         self._poke()
 
     def _on_traffic(self, msg: Any) -> None:
-        for sysid, pos, goal in codec.unpack_traffic(msg):
-            self.traffic[sysid] = (pos, goal)
+        """A picture's parts share its time_usec; it counts once its last part arrived."""
+        if msg.part == 0 or msg.time_usec != self._parts[0]:
+            self._parts = (msg.time_usec, [])
+        self._parts[1].extend(codec.unpack_traffic(msg))
+        if msg.part + 1 < msg.parts:
+            return
+        entries = self._parts[1]
+        self.traffic = {e.sysid: e for e in entries}
+        self.echo_seq = int(msg.echo_seq)
+        self.pictures.append(Picture(self.planner_beacons, self.echo_seq, int(msg.time_usec), entries))
         self._poke()
 
-    def intent(self, goal: tuple[float, float, float], holding: bool = False) -> None:
+    def intent(self, goal: tuple[float, float, float], state: MoveState = MoveState.MOVING, seq: int = 0,
+               priority: int = 0) -> None:
         """Announce a set-point, as the companion's flight code does (ACW_INTENT, then with
         every beacon)."""
-        self._intent = (goal, holding)
+        self._intent = (goal, state, seq, priority)
         self._send_intent()
 
     def _send_intent(self) -> None:
         if self._intent is None or self.ep is None:
             return
-        (goal, holding) = self._intent
+        goal, state, seq, priority = self._intent
         self.ep.send(codec.make("ACW_INTENT", time_usec=int(self.clock.now() * 1e6), x=goal[0], y=goal[1],
-                                z=goal[2], holding=int(holding)))
+                                z=goal[2], state=int(state), seq=seq & 0xFFFF, priority=priority))
+
+    async def blocked(self, task_id: str, blocker: int, goal: tuple[float, float, float], held: float) -> None:
+        """Report a hold longer than max_hold (ACW_BLOCKED); returns once the GCS acknowledged it."""
+        assert self.ep
+        await self.ep.send_acked(codec.make("ACW_BLOCKED", target_system=GCS[0], target_component=GCS[1],
+                                            task_id=task_id, blocker=blocker, x=goal[0], y=goal[1], z=goal[2],
+                                            held=held))
 
     def _on_permission(self, msg: Any) -> None:
         self.permissions.append(codec.text(msg, "task_id"))

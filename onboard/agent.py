@@ -31,6 +31,7 @@ from acw.world import World
 from onboard.autopilot import MavsdkAutopilot
 from onboard.bt.loader import default_tree_path, load_tree
 from onboard.bt.nodes import registry
+from onboard.bt.nodes.actions import fly_over_pad
 from onboard.bt.status import StatusTracker
 from onboard.context import AgentContext
 from onboard.emergency import check_battery, check_failsafe, check_planner_beacon
@@ -48,6 +49,9 @@ BT_STATUS_REPEAT_WALL = 0.5
 # Mission over: a vehicle not parked within this many sim seconds (BackToStation failing again
 # and again, a failsafe that keeps it in the air) is landed where it is, so the process ends.
 MISSION_OVER_LIMIT = 90.0
+# Sim seconds a companion started in the air waits for the GCS's traffic picture before it
+# takes the vehicle home on the layers alone.
+RECOVER_GCS_WAIT = 10.0
 # Exit status when even that landing fails: the vehicle is left in the air, the reason logged.
 EXIT_CANNOT_LAND = 3
 # Sim seconds the land-in-place may take in all (descent, touch-down, disarm), whoever lands.
@@ -117,7 +121,7 @@ class Agent:
                                                       on_event=self._autopilot_event)
         self.ctx = AgentContext(
             agent_id=opts.agent_id, acw_type=opts.acw_type or vehicle.type, world=opts.world, planner=opts.planner,
-            clock=self.clock, autopilot=self.autopilot, log=self.log,
+            clock=self.clock, autopilot=self.autopilot, log=self.log, sysid=vehicle.sysid,
             home_pad=home_pad(opts.world, vehicle), parking=parking_station(opts.world, vehicle),
             transit_altitude=opts.planner.flight.altitude(vehicle.instance),
         )
@@ -151,6 +155,8 @@ class Agent:
                 return self.exit_code or 1
             log.info("AgentNode", f"{opts.agent_id} initialized. State: 0")
             log.event("ready", position=list(ctx.position or ()), battery=ctx.battery)
+            if not await self._until_stopped(self._recover_in_air()):
+                return self.exit_code
             await self._loop(tracker)
         finally:
             await self._shutdown(tracker, transitions)
@@ -180,6 +186,42 @@ class Agent:
         await self.link.start()
         self.ctx.uplink = self.link
         return True
+
+    async def _until_stopped(self, work: Any) -> bool:
+        """Run `work` unless SIGTERM/SIGINT comes first (then cancel it); True if it ran."""
+        job = asyncio.ensure_future(work)
+        stop = asyncio.ensure_future(self._stop.wait())
+        done, _ = await asyncio.wait({job, stop}, return_when=asyncio.FIRST_COMPLETED)
+        stop.cancel()
+        if job not in done:
+            job.cancel()
+            return False
+        job.result()
+        return True
+
+    async def _recover_in_air(self) -> None:
+        """A companion (re)started while its vehicle flies — after a crash of the previous
+        one, PX4 hovering it where it was left — first takes it somewhere safe: up to its own
+        layer, across, down onto its pad (each part negotiated like any other, so it crosses
+        nobody's path), and lands. Only then does the tree take tasks."""
+        ctx, log, ap = self.ctx, self.log, self.ctx.autopilot
+        if not ap.in_air or ctx.vehicle_failsafe():
+            return
+        log.warn("AgentNode", "The vehicle is already in the air: taking it to its layer and its pad first")
+        log.event("recover_in_air", position=list(ap.position or ()), pad=ctx.home_pad)
+        # The traffic picture first (the GCS relays it within a beacon period): bounded —
+        # without a GCS the layers alone keep it apart, as for any flight home.
+        deadline = self.clock.now() + RECOVER_GCS_WAIT
+        while not (ctx.gcs_connected and ctx.picture.rounds > 0) and self.clock.now() < deadline:
+            await asyncio.sleep(self.clock.wall(0.2))
+        try:
+            await fly_over_pad(ctx, "recover", ctx.world.charging_pads[ctx.home_pad])
+            await land_here(ctx, "recover")
+        except FlightError as e:
+            log.error("AgentNode", f"Could not take the vehicle to its pad: {e}")
+            log.event("recover_failed", error=str(e))
+            return
+        log.event("recovered", pad=ctx.home_pad, position=list(ap.position or ()))
 
     async def _connect_autopilot(self, ap: MavsdkAutopilot) -> None:
         log = self.log

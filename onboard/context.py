@@ -16,11 +16,12 @@ from acw.config import PlannerConfig
 from acw.energy import nearest_pad
 from acw.formations import slot_position
 from acw.geometry import Vec3, horizontal_distance
-from acw.separation import Traffic
+from acw.separation import MoveState, Traffic
 from acw.simclock import SimClock
 from acw.tasks import AcwType, Assignment, TaskOutcome, TaskType
 from acw.world import World
 from onboard.log import AgentLog
+from onboard.picture import TrafficPicture
 from onboard.ports import AutopilotPort, NullUplink, Uplink
 
 # Horizontal distance of the tool hand-over point from the human (Physical-ACW, §3.1.3).
@@ -52,6 +53,7 @@ class AgentContext:
     home_pad: str = ""  # the pad this agent recharges on (its start pad, else the nearest)
     parking: str = ""  # the parking station of BackToStation
     transit_altitude: float | None = None  # this vehicle's flight layer (None: straight lines)
+    sysid: int = 0  # the vehicle's MAVLink system id (right of way between equal priorities)
     queue: list[Assignment] = field(default_factory=list)
     queue_version: int = 0
     battery_enough: bool = True
@@ -66,11 +68,12 @@ class AgentContext:
     failsafe_reported: str = ""
     planner_was_lost: bool = False
     flight_retry_at: float = 0.0  # sim time before which no new flight is tried (after a failure)
-    # Separation (acw.separation): other vehicles from the GCS's ACW_TRAFFIC,
-    # sysid → (sim time received, position, set-point or None), and this vehicle's own intent.
-    traffic: dict[int, tuple[float, Vec3, Vec3 | None]] = field(default_factory=dict)
+    # Separation (acw.separation): the other vehicles as the GCS last relayed them, and this
+    # vehicle's own announced set-point (ACW_INTENT): where, in which move state, which seq.
+    picture: TrafficPicture = field(default_factory=TrafficPicture)
     setpoint: Vec3 | None = None
-    holding: bool = False
+    move_state: MoveState = MoveState.MOVING
+    intent_seq: int = 0
     # Landing on a pad (Recharge): the pad whose landing is under way (its nearness is judged
     # where the vehicle touches down, not during the descent), and the pad given up after
     # MAX_PAD_LANDINGS touch-downs off it (no more climbs back until a new queue or another pad).
@@ -139,9 +142,17 @@ class AgentContext:
 
     def others(self) -> list[Traffic]:
         """Other airborne vehicles as last relayed by the GCS, if recent (separation)."""
-        now = self.clock.now()
-        return [Traffic(f"vehicle {sysid}", pos, goal) for sysid, (at, pos, goal) in sorted(self.traffic.items())
-                if now - at <= TRAFFIC_STALE]
+        return [Traffic(f"vehicle {e.sysid}", e.position, e.goal, e.state, e.priority, e.sysid)
+                for e in self.picture.fresh(self.clock.now(), TRAFFIC_STALE)]
+
+    @property
+    def holding(self) -> bool:
+        return self.move_state is MoveState.HOLDING
+
+    def right_of_way_priority(self) -> int:
+        """This vehicle's right of way: the priority of the task it performs (0: none)."""
+        h = self.head()
+        return h.type.priority if h is not None else 0
 
     def human_position(self, human: str) -> Vec3:
         return self.humans.get(human) or self.world.humans[human]

@@ -6,11 +6,13 @@ planner config has a `flight:` section (docs/companion.md, "Flight scheme"): cli
 descend vertically to this vehicle's own transit layer, cruise there, then descend or climb
 vertically onto the target — so two vehicles' horizontal legs never share a height.
 
-Layers cannot separate the vertical parts of legs, so each part waits until it is clear of
-the other vehicles' paths (docs/companion.md, "Separation"; acw.separation): before a climb
-or descent the vehicle holds where it is, and a vehicle cruising at its own layer (where
-holding is always safe) also stops mid-leg when another's path comes to cross its own.
-Every set-point is announced to the GCS (ACW_INTENT), which relays them to the others.
+Layers cannot separate the vertical parts of legs, so each part of a leg is flown only once
+it is clear of the other vehicles' paths (docs/companion.md, "Separation"; acw.separation):
+the vehicle asks for it (ACW_INTENT, requesting), waits until the GCS has relayed the
+request to everyone (its echo in ACW_TRAFFIC) and flies it if that picture is still clear by
+the right-of-way rules; else it holds where it is. A hold is never given up: after
+`flight.max_hold` it is reported to the GCS (ACW_BLOCKED), which resolves it, and again every
+`max_hold` while it lasts.
 
 Nodes see only `AutopilotPort` (onboard.ports), so tests can swap in a kinematic fake. A failed move
 raises FlightError, which nodes turn into a BT FAILURE and a report — never a crash.
@@ -23,7 +25,7 @@ import math
 from collections.abc import Callable
 
 from acw.geometry import Vec3, distance, horizontal_distance
-from acw.separation import Traffic, first_blocker
+from acw.separation import MoveState, Negotiation, Step, Traffic, first_blocker
 from onboard.context import AgentContext
 from onboard.ports import FlightError
 
@@ -76,17 +78,20 @@ def transit_path(layer: float | None, direct_within: float, a: Vec3 | None, b: V
     return points
 
 
-def announce(ctx: AgentContext, point: Vec3) -> None:
-    """Tell the GCS where this vehicle is going (ACW_INTENT), so the others can keep clear."""
-    ctx.setpoint = point
-    ctx.uplink.intent(point, ctx.holding)
+def announce(ctx: AgentContext, point: Vec3, state: MoveState = MoveState.MOVING) -> int:
+    """Tell the GCS where this vehicle is going and how (ACW_INTENT), so the others can keep
+    clear; returns the announcement's seq (the GCS echoes it in ACW_TRAFFIC)."""
+    ctx.setpoint, ctx.move_state = point, state
+    ctx.intent_seq = (ctx.intent_seq + 1) & 0xFFFF
+    ctx.uplink.intent(point, state, ctx.intent_seq, ctx.right_of_way_priority())
+    return ctx.intent_seq
 
 
-async def command(ctx: AgentContext, point: Vec3) -> None:
+async def command(ctx: AgentContext, point: Vec3, state: MoveState = MoveState.MOVING) -> None:
     """Send a set-point and announce it."""
     not_in_failsafe(ctx, "goto")
     await ctx.autopilot.goto(point)
-    announce(ctx, point)
+    announce(ctx, point, state)
 
 
 # Vertical moves within this many metres (horizontally) of a pad or parking station are not
@@ -118,55 +123,100 @@ def parts_to_check(pos: Vec3, legs: list[Vec3]) -> list[tuple[Vec3, Vec3]]:
     return parts
 
 
+def checked_parts(ctx: AgentContext, legs: list[Vec3]) -> list[tuple[Vec3, Vec3]]:
+    """The parts of the rest of a leg separation judges (none for moves on a pad's own spot)."""
+    pos = ctx.autopilot.position
+    if pos is None or not legs:
+        return []
+    return [(a, b) for a, b in parts_to_check(pos, legs) if not _at_pad(ctx, a, b)]
+
+
 def blocker(ctx: AgentContext, legs: list[Vec3]) -> Traffic | None:
-    """The other vehicle whose path comes too close to the rest of this leg, if any."""
-    pos, f = ctx.autopilot.position, ctx.planner.flight
-    if pos is None or f.max_hold <= 0 or not legs:
-        return None
+    """The other vehicle whose path comes too close to the rest of this leg in the last
+    picture, if any (the check before asking: no request while the way is visibly taken)."""
     others = ctx.others()
-    if not others:
-        return None
-    for a, b in parts_to_check(pos, legs):
-        if _at_pad(ctx, a, b):
-            continue
-        other = first_blocker(a, b, others, f.clearance)
+    for a, b in checked_parts(ctx, legs):
+        other = first_blocker(a, b, others, ctx.planner.flight.clearance)
         if other is not None:
             return other
     return None
 
 
-async def hold_until_clear(ctx: AgentContext, tag: str, legs: list[Vec3]) -> tuple[float, bool]:
-    """Hold where the vehicle is while another vehicle's path crosses the rest of the leg.
+# Sim seconds between repeats of an unanswered request (the GCS echoes at once; a lost
+# ACW_INTENT or ACW_TRAFFIC is repaired by the repeat).
+REQUEST_REPEAT = 1.0
+# Wall seconds, at most, between looks at the picture while holding or asking (0.2 sim s
+# when that is shorter).
+POLL = 0.05
 
-    Returns (sim seconds held, whether it gave up after `max_hold` — two vehicles each in
-    the other's way, which a hold cannot solve, must not wait for ever)."""
-    other = blocker(ctx, legs)
-    if other is None:
-        return 0.0, False
-    ap, f = ctx.autopilot, ctx.planner.flight
+
+def _guard(ctx: AgentContext, what: str) -> None:
+    not_in_failsafe(ctx, what)
+    if not ctx.autopilot.connected:
+        raise FlightError(f"{what}: autopilot lost")
+
+
+async def clear_to_fly(ctx: AgentContext, tag: str, legs: list[Vec3]) -> float:
+    """Return once the first part of the leg may be flown (the caller flies it); the sim
+    seconds it held. The rules are acw.separation's (`judge`, driven by a `Negotiation`);
+    this is the protocol around them:
+
+    - the way is visibly taken in the last picture: hold where it is (HOLDING);
+    - else ask (REQUESTING, a new seq; repeated every REQUEST_REPEAT until echoed) and judge
+      the whole picture that echoes that seq: go, keep asking, or withdraw and hold;
+    - holding or asking longer than `flight.max_hold`: report it (ACW_BLOCKED, acknowledged)
+      and keep holding — the GCS resolves it; again every max_hold.
+
+    Without a GCS (never heard, or lost) nobody relays and nobody can confirm: the move is
+    flown on the layers alone, as the thesis's drones fly home (docs/companion.md)."""
+    f, ap = ctx.planner.flight, ctx.autopilot
     start = ctx.clock.now()
-    ctx.holding = True
-    ctx.log.info(tag, f"Holding for separation: {other.name} in the way to {_fmt(legs[-1])}")
-    ctx.log.event("separation_hold", blocker=other.name, goal=list(legs[-1]))
-    gave_up = False
-    try:
-        if ap.position is not None:
-            await command(ctx, ap.position)
-        while other is not None:
-            await asyncio.sleep(max(0.01, ctx.clock.wall(0.2)))
-            not_in_failsafe(ctx, "separation hold")
-            if not ap.connected:
-                raise FlightError("autopilot lost")
-            if ctx.clock.now() - start > f.max_hold:
-                ctx.log.warn(tag, f"Separation: {other.name} still in the way after {f.max_hold:.0f} s; going on")
-                gave_up = True
-                break
-            other = blocker(ctx, legs)
-    finally:
-        ctx.holding = False
+    escalate_at = start + f.max_hold
+    talk = Negotiation(f.clearance, ctx.right_of_way_priority(), ctx.sysid)
+    asked_at = 0.0
+    hold_logged = False
+    while True:
+        _guard(ctx, "separation")
+        parts = checked_parts(ctx, legs)
+        if not ctx.gcs_connected or not parts:
+            break
+        now = ctx.clock.now()
+        step = talk.look(parts, ctx.others(), ctx.picture.echo, ctx.picture.rounds)
+        if step is Step.GO:
+            break
+        if step is Step.ASK:
+            if ap.position is not None and ctx.setpoint is not None and distance(ap.position, ctx.setpoint) > LEG_TOLERANCE:
+                await command(ctx, ap.position, MoveState.HOLDING)  # at rest before asking
+            talk.asked(announce(ctx, legs[0], MoveState.REQUESTING), ctx.picture.rounds)
+            asked_at = now
+        elif step is Step.HOLD:
+            if ctx.move_state is not MoveState.HOLDING and ap.position is not None:
+                await command(ctx, ap.position, MoveState.HOLDING)
+            if not hold_logged and talk.blocker is not None:
+                hold_logged = True
+                ctx.log.info(tag, f"Holding for separation: {talk.blocker.name} in the way to {_fmt(legs[-1])}")
+                ctx.log.event("separation_hold", blocker=talk.blocker.name, goal=list(legs[-1]))
+        elif talk.asked_seq is not None and now - asked_at >= REQUEST_REPEAT:
+            asked_at = now
+            ctx.uplink.intent(legs[0], MoveState.REQUESTING, talk.asked_seq, ctx.right_of_way_priority())
+        if now >= escalate_at:
+            escalate_at = now + f.max_hold
+            _escalate(ctx, tag, legs, talk.blocker, now - start)
+        await asyncio.sleep(max(0.005, min(POLL, ctx.clock.wall(0.2))))
     held = ctx.clock.now() - start
-    ctx.log.event("separation_clear", held=round(held, 1), gave_up=gave_up)
-    return held, gave_up
+    if hold_logged:
+        ctx.log.event("separation_clear", held=round(held, 1), escalated=held >= f.max_hold)
+    return held
+
+
+def _escalate(ctx: AgentContext, tag: str, legs: list[Vec3], why: Traffic | None, held: float) -> None:
+    """A hold that lasts: tell the GCS who blocks what, and keep holding (never go on)."""
+    head = ctx.head()
+    name = why.name if why is not None else "another vehicle"
+    ctx.log.warn(tag, f"Separation: {name} still in the way to {_fmt(legs[-1])} after {held:.0f} s; "
+                      "holding, asked the GCS to resolve it")
+    ctx.log.event("separation_escalated", blocker=name, goal=list(legs[-1]), held=round(held, 1))
+    ctx.uplink.blocked(head.id if head is not None else "", why.sysid if why is not None else 0, legs[-1], held)
 
 
 def _level(a: Vec3 | None, b: Vec3) -> bool:
@@ -225,14 +275,12 @@ async def fly_to(
     goal = get()
     deadline = ctx.clock.now() + travel_timeout(ctx, ap.position, goal)
     measure = horizontal_distance if horizontal else distance
-    forced = False  # this part of the leg was started after giving up a hold: no more holds
 
     async def start_part(legs: list[Vec3]) -> None:
-        """Hold until the rest of the leg is clear, then fly its first part (the deadline
+        """Wait until the rest of the leg is clear, then fly its first part (the deadline
         moves with holds)."""
-        nonlocal deadline, forced
-        held, forced = await hold_until_clear(ctx, tag, legs)
-        deadline += held
+        nonlocal deadline
+        deadline += await clear_to_fly(ctx, tag, legs)
         await command(ctx, legs[0])
 
     legs = transit_path(layer, direct, ap.position, goal)
@@ -257,8 +305,6 @@ async def fly_to(
         if len(legs) > 1 and pos is not None and distance(pos, legs[0]) <= LEG_TOLERANCE:
             legs.pop(0)
             await start_part(legs)
-        elif not forced and _level(pos, legs[0]) and blocker(ctx, legs) is not None:
-            await start_part(legs)  # stop mid-cruise until the crossing path has passed
         new = get()
         if distance(new, goal) > retarget:
             goal = new

@@ -122,10 +122,8 @@ class GcsLink:
     def _on_traffic(self, msg: Any) -> None:
         if not self._from_gcs(msg):
             return
-        now = self.clock.now()
-        for sysid, pos, goal in codec.unpack_traffic(msg):
-            if sysid != self.sysid:
-                self.ctx.traffic[sysid] = (now, pos, goal)
+        self.ctx.picture.add_part(int(msg.time_usec), int(msg.part), int(msg.parts), int(msg.echo_seq),
+                                  codec.unpack_traffic(msg), self.sysid, self.clock.now())
 
     def _on_permission(self, msg: Any) -> None:
         agent = codec.text(msg, "agent_id")
@@ -156,15 +154,16 @@ class GcsLink:
             battery_enough=int(ctx.battery_enough), tool=ctx.held_tool, current_task=head.id if head else "",
             session=self.session, time_usec=int(self.clock.now() * 1e6),
             autopilot_link=codec.autopilot_link_to_wire(autopilot_link_state(ctx.autopilot))))
-        self.intent(ctx.setpoint, ctx.holding)
+        self.intent(ctx.setpoint, ctx.move_state, ctx.intent_seq, ctx.right_of_way_priority())
 
-    def intent(self, goal: Any, holding: bool) -> None:
-        """Where this vehicle is going (ACW_INTENT): on every set-point and with the beacon."""
+    def intent(self, goal: Any, state: Any, seq: int, priority: int) -> None:
+        """Where this vehicle is going and whether it flies, holds or asks to (ACW_INTENT): on
+        every set-point and with the beacon."""
         if self.ep is None:
             return
         x, y, z = goal if goal is not None else (codec.NAN, codec.NAN, codec.NAN)
         self.ep.send(codec.make("ACW_INTENT", time_usec=int(self.clock.now() * 1e6), x=x, y=y, z=z,
-                                holding=int(holding)))
+                                state=int(state), seq=seq & 0xFFFF, priority=max(0, min(255, priority))))
 
     def send_bt_status(self, states: list[int], tree_hash: int) -> None:
         if self.ep is None:
@@ -200,6 +199,11 @@ class GcsLink:
         self._acked("ACW_BATTERY_ENOUGH", codec.make(
             "ACW_BATTERY_ENOUGH", enough=int(enough), task_id=task_id, remaining=float(remaining),
             required=float(required)))
+
+    def blocked(self, task_id: str, blocker: int, goal: Any, held: float) -> None:
+        self._acked("ACW_BLOCKED", codec.make(
+            "ACW_BLOCKED", task_id=task_id, blocker=blocker & 0xFF, x=float(goal[0]), y=float(goal[1]),
+            z=float(goal[2]), held=float(held)))
 
     def permission_request(self, task_id: str, tool: str, human: str) -> None:
         self._acked("ACW_PERMISSION_REQUEST", codec.make(

@@ -11,6 +11,7 @@ from __future__ import annotations
 from typing import Protocol
 
 from acw.geometry import Vec3
+from acw.separation import MoveState
 from acw.tasks import TaskOutcome
 
 
@@ -44,7 +45,9 @@ class Uplink(Protocol):
 
     def permission_request(self, task_id: str, tool: str, human: str) -> None: ...
 
-    def intent(self, goal: Vec3 | None, holding: bool) -> None: ...
+    def intent(self, goal: Vec3 | None, state: MoveState, seq: int, priority: int) -> None: ...
+
+    def blocked(self, task_id: str, blocker: int, goal: Vec3, held: float) -> None: ...
 
 
 class NullUplink:
@@ -59,5 +62,8 @@ class NullUplink:
     def permission_request(self, task_id: str, tool: str, human: str) -> None:
         pass
 
-    def intent(self, goal: Vec3 | None, holding: bool) -> None:
+    def intent(self, goal: Vec3 | None, state: MoveState, seq: int, priority: int) -> None:
+        pass
+
+    def blocked(self, task_id: str, blocker: int, goal: Vec3, held: float) -> None:
         pass

@@ -74,6 +74,13 @@
       <entry value="0" name="ACW_WP_SET_TASK"><description>The task's own waypoints.</description></entry>
       <entry value="1" name="ACW_WP_SET_ASSIGNED"><description>This agent's subset, in flying order.</description></entry>
     </enum>
+    <enum name="ACW_MOVE_STATE">
+      <description>What a vehicle's announced set-point means for separation (docs/companion.md, "Separation").</description>
+      <entry value="0" name="ACW_MOVE_STATE_MOVING"><description>Flying to the set-point: a move judged clear on a picture the GCS built after its request arrived.</description></entry>
+      <entry value="1" name="ACW_MOVE_STATE_HOLDING"><description>Holding where it is (the set-point is its own position) for another vehicle to pass.</description></entry>
+      <entry value="2" name="ACW_MOVE_STATE_REQUESTING"><description>Wants to fly to the set-point; does not move until a picture that echoes the request (built after the GCS had it, so shown to everyone from then on) shows no path of another vehicle crossing it.</description></entry>
+      <entry value="3" name="ACW_MOVE_STATE_NO_COMPANION"><description>Relay only: an airborne vehicle whose companion is silent (dead, restarting, not yet connected): an obstacle going where it was last sent.</description></entry>
+    </enum>
     <enum name="ACW_BT_NODE_STATUS">
       <description>Groot's node states, 2 bits each in ACW_BT_STATUS.states.</description>
       <entry value="0" name="ACW_BT_NODE_STATUS_IDLE"><description>Not ticked.</description></entry>
@@ -290,15 +297,17 @@
     </message>
     <!-- 46040-46049: separation (docs/companion.md "Separation") -->
     <message id="46040" name="ACW_INTENT">
-      <description>Companion to GCS, on every new set-point and 1 Hz: where this vehicle is going, so the GCS can tell the others (ACW_TRAFFIC). Not acknowledged: the next one repeats it.</description>
+      <description>Companion to GCS, on every new set-point and 1 Hz: where this vehicle is going and whether it is flying there, holding or asking to, so the GCS can tell the others (ACW_TRAFFIC). Not acknowledged: the next one repeats it.</description>
       <field type="uint64_t" name="time_usec" units="us">Companion's sim time.</field>
       <field type="float" name="x" units="m">Set-point east, local ENU from the world origin (NaN: none).</field>
       <field type="float" name="y" units="m">Set-point north.</field>
       <field type="float" name="z" units="m">Set-point up.</field>
-      <field type="uint8_t" name="holding">1 while the vehicle holds for another one to pass.</field>
+      <field type="uint8_t" name="state" enum="ACW_MOVE_STATE">Moving, holding or requesting.</field>
+      <field type="uint16_t" name="seq">Counts the companion's set-points: the GCS echoes the last one it holds in ACW_TRAFFIC.echo_seq.</field>
+      <field type="uint8_t" name="priority">Right of way: the priority of the task the vehicle performs (acw.tasks; 0 none).</field>
     </message>
     <message id="46041" name="ACW_TRAFFIC">
-      <description>GCS to each companion, 1 Hz: up to 8 airborne vehicles per message (several messages for larger fleets), where each is (autopilot telemetry) and its set-point (its ACW_INTENT), local ENU.</description>
+      <description>GCS to each companion, 1 Hz and at once to a companion that requests a move: up to 8 airborne vehicles per message (several messages for larger fleets), where each is (autopilot telemetry), its set-point and move state (its ACW_INTENT), local ENU. Sent even with no other vehicle, for its echo_seq.</description>
       <field type="uint8_t" name="target_system">Agent's system id.</field>
       <field type="uint8_t" name="target_component">Agent's component id.</field>
       <field type="uint64_t" name="time_usec" units="us">GCS sim time.</field>
@@ -310,6 +319,23 @@
       <field type="float[8]" name="goal_x" units="m">Set-points east (NaN: unknown).</field>
       <field type="float[8]" name="goal_y" units="m">Set-points north.</field>
       <field type="float[8]" name="goal_z" units="m">Set-points up.</field>
+      <field type="uint8_t[8]" name="state" enum="ACW_MOVE_STATE">Move states.</field>
+      <field type="uint8_t[8]" name="priority">Right of way: task priorities (ACW_INTENT.priority).</field>
+      <field type="uint8_t" name="part">This message's index among the picture's messages (0-based).</field>
+      <field type="uint8_t" name="parts">How many messages the picture has (a picture is judged only whole).</field>
+      <field type="uint16_t" name="echo_seq">The recipient's last ACW_INTENT.seq the GCS had when it built this picture: the picture was built after that set-point reached the GCS, and every picture built since shows it to the others.</field>
+    </message>
+    <message id="46042" name="ACW_BLOCKED">
+      <description>Companion to GCS, acknowledged: it has held for separation longer than flight.max_hold and will keep holding; the GCS resolves the blockage (docs/gcs.md, "Blockages"). Repeated every max_hold while the hold lasts.</description>
+      <field type="uint8_t" name="target_system">GCS.</field>
+      <field type="uint8_t" name="target_component">GCS.</field>
+      <field type="uint32_t" name="ack_seq">Acknowledged-message sequence number.</field>
+      <field type="char[24]" name="task_id">The task the blocked move is for, empty if none (a flight home).</field>
+      <field type="uint8_t" name="blocker">System id of the vehicle in the way.</field>
+      <field type="float" name="x" units="m">Where the blocked move goes, east.</field>
+      <field type="float" name="y" units="m">North.</field>
+      <field type="float" name="z" units="m">Up.</field>
+      <field type="float" name="held" units="s">Sim seconds held so far.</field>
     </message>
   </messages>
 </mavlink>

@@ -9,7 +9,8 @@
   doubles, ids as UTF-8).
 - `pack_bt_states` / `unpack_bt_states`: behaviour-tree node states, 2 bits a node.
 - `split_text` / `join_text`: long UTF-8 documents (query replies) in 200-byte parts.
-- `pack_traffic` / `unpack_traffic`: other vehicles' positions and set-points (separation).
+- `pack_traffic` / `unpack_traffic`: other vehicles' positions, set-points and move states
+  (separation), with the echo of the recipient's own last set-point.
 - Enum conversions between acw.tasks and the dialect, and the agent beacon's
   `autopilot_link` (a MAVLink 2 extension) ⇄ the status document's words (acw.status).
 """
@@ -19,9 +20,10 @@ from __future__ import annotations
 import math
 import zlib
 from collections.abc import Iterable, Sequence
-from typing import Any
+from typing import Any, NamedTuple
 
 from acw.dialect import mavlink
+from acw.separation import MoveState
 from acw.status import AUTOPILOT_LINK_OK
 from acw.tasks import AcwType, Assignment, IntakeResult, Task, TaskOutcome, TaskType
 
@@ -345,27 +347,44 @@ def unpack_bt_states(msg: Message, into: list[int] | None = None) -> list[int]:
 TRAFFIC_PER_MESSAGE = 8  # ACW_TRAFFIC arrays hold 8 vehicles
 NAN = float("nan")
 
-# One vehicle of the traffic picture: (sysid, position, set-point or None).
-TrafficEntry = tuple[int, tuple[float, float, float], "tuple[float, float, float] | None"]
+
+class TrafficEntry(NamedTuple):
+    """One vehicle of the traffic picture as it travels in ACW_TRAFFIC."""
+
+    sysid: int
+    position: tuple[float, float, float]
+    goal: tuple[float, float, float] | None  # None: unknown
+    state: MoveState = MoveState.MOVING
+    priority: int = 0
 
 
-def pack_traffic(entries: Sequence[TrafficEntry], target: tuple[int, int], time_usec: int = 0) -> list[Message]:
-    """ACW_TRAFFIC messages (8 vehicles each) for one companion; none for no traffic."""
+def pack_traffic(entries: Sequence[TrafficEntry], target: tuple[int, int], time_usec: int = 0,
+                 echo_seq: int = 0) -> list[Message]:
+    """ACW_TRAFFIC messages (8 vehicles each) for one companion; one empty message for no
+    traffic (it still carries the echo of the companion's last set-point)."""
     msgs = []
-    for first in range(0, len(entries), TRAFFIC_PER_MESSAGE):
+    starts = range(0, max(1, len(entries)), TRAFFIC_PER_MESSAGE)
+    for k, first in enumerate(starts):
         part = entries[first:first + TRAFFIC_PER_MESSAGE]
-        goals = [g if g is not None else (NAN, NAN, NAN) for _, _, g in part]
+        goals = [e.goal if e.goal is not None else (NAN, NAN, NAN) for e in part]
+        pad = [0] * (TRAFFIC_PER_MESSAGE - len(part))
+        fpad = [NAN] * (TRAFFIC_PER_MESSAGE - len(part))
         msgs.append(make(
             "ACW_TRAFFIC", target_system=target[0], target_component=target[1], time_usec=time_usec,
-            count=len(part), sysid=[s for s, _, _ in part],
-            x=[p[0] for _, p, _ in part], y=[p[1] for _, p, _ in part], z=[p[2] for _, p, _ in part],
-            goal_x=[g[0] for g in goals], goal_y=[g[1] for g in goals], goal_z=[g[2] for g in goals]))
+            count=len(part), sysid=[e.sysid for e in part] + pad,
+            x=[e.position[0] for e in part] + fpad, y=[e.position[1] for e in part] + fpad,
+            z=[e.position[2] for e in part] + fpad,
+            goal_x=[g[0] for g in goals] + fpad, goal_y=[g[1] for g in goals] + fpad,
+            goal_z=[g[2] for g in goals] + fpad,
+            state=[int(e.state) for e in part] + pad, priority=[max(0, min(255, e.priority)) for e in part] + pad,
+            part=k, parts=len(starts), echo_seq=echo_seq & 0xFFFF))
     return msgs
 
 
 def unpack_traffic(msg: Message) -> list[TrafficEntry]:
     """The entries of one ACW_TRAFFIC; entries with sysid 0 (unused slots) or a non-finite
-    position are dropped (a garbled or hostile message must not put a phantom vehicle anywhere)."""
+    position are dropped (a garbled or hostile message must not put a phantom vehicle anywhere);
+    an unknown move state reads as moving (the most cautious: its path counts in full)."""
     out: list[TrafficEntry] = []
     for k in range(min(int(msg.count), TRAFFIC_PER_MESSAGE)):
         pos = (float(msg.x[k]), float(msg.y[k]), float(msg.z[k]))
@@ -374,8 +393,16 @@ def unpack_traffic(msg: Message) -> list[TrafficEntry]:
         goal: tuple[float, float, float] | None = (float(msg.goal_x[k]), float(msg.goal_y[k]), float(msg.goal_z[k]))
         if not all(map(math.isfinite, goal)):  # type: ignore[arg-type]
             goal = None
-        out.append((int(msg.sysid[k]), pos, goal))
+        out.append(TrafficEntry(int(msg.sysid[k]), pos, goal, move_state_from_wire(int(msg.state[k])),
+                                int(msg.priority[k])))
     return out
+
+
+def move_state_from_wire(v: int) -> MoveState:
+    try:
+        return MoveState(v)
+    except ValueError:
+        return MoveState.MOVING
 
 
 # ---------------------------------------------------------------- long text

@@ -10,7 +10,7 @@ import pytest
 
 from acw.config import ConfigError, parse_planner
 from acw.link import codec
-from acw.separation import Clearance, Traffic, conflicts, first_blocker, segment_gap_2d
+from acw.separation import Clearance, MoveState, Traffic, conflicts, first_blocker, segment_gap_2d
 
 C = Clearance(horizontal=1.0, vertical=0.5)
 
@@ -57,21 +57,28 @@ def test_first_blocker_names_the_vehicle_in_the_way() -> None:
 
 
 def test_traffic_round_trip_in_messages_of_eight() -> None:
-    entries = [(i + 1, (float(i), -float(i), 3.0 + i), None if i % 2 else (1.0, 2.0, 3.0)) for i in range(11)]
-    msgs = codec.pack_traffic(entries, (3, 191), 42)
+    entries = [codec.TrafficEntry(i + 1, (float(i), -float(i), 3.0 + i), None if i % 2 else (1.0, 2.0, 3.0),
+                                  MoveState(i % 4), i % 4) for i in range(11)]
+    msgs = codec.pack_traffic(entries, (3, 191), 42, echo_seq=7)
     assert [m.count for m in msgs] == [8, 3]
+    assert [(m.part, m.parts, m.echo_seq, m.time_usec) for m in msgs] == [(0, 2, 7, 42), (1, 2, 7, 42)]
     back = [e for m in msgs for e in codec.unpack_traffic(m)]
-    assert [s for s, _, _ in back] == [s for s, _, _ in entries]
-    for (_, p, g), (_, q, h) in zip(entries, back):
-        assert q == pytest.approx(p) and (g is None) == (h is None)
-    assert codec.pack_traffic([], (3, 191)) == []
+    assert [e.sysid for e in back] == [e.sysid for e in entries]
+    for e, b in zip(entries, back):
+        assert b.position == pytest.approx(e.position) and (e.goal is None) == (b.goal is None)
+        assert (b.state, b.priority) == (e.state, e.priority)
+    # No traffic is still a picture: one empty message carrying the echo.
+    (empty,) = codec.pack_traffic([], (3, 191), echo_seq=5)
+    assert (empty.count, empty.parts, empty.echo_seq) == (0, 1, 5) and codec.unpack_traffic(empty) == []
 
 
 def test_a_garbled_traffic_entry_is_dropped_not_believed() -> None:
-    (msg,) = codec.pack_traffic([(5, (1.0, 2.0, 3.0), None), (6, (4.0, 5.0, 6.0), (1.0, 1.0, 1.0))], (3, 191))
+    (msg,) = codec.pack_traffic([codec.TrafficEntry(5, (1.0, 2.0, 3.0), None),
+                                 codec.TrafficEntry(6, (4.0, 5.0, 6.0), (1.0, 1.0, 1.0))], (3, 191))
     msg.x[0] = math.inf
     msg.goal_z[1] = math.nan
-    assert codec.unpack_traffic(msg) == [(6, (4.0, 5.0, 6.0), None)]
+    msg.state[1] = 77  # no such move state: read as moving, the most cautious
+    assert codec.unpack_traffic(msg) == [(6, (4.0, 5.0, 6.0), None, MoveState.MOVING, 0)]
     msg.count = 200  # more than the arrays hold
     assert len(codec.unpack_traffic(msg)) == 1
 
@@ -83,6 +90,8 @@ def test_separation_config_keys() -> None:
         parse_planner({"flight": {"count": 4, "spacing": 0.6, "clear_vertical": 0.7}})
     with pytest.raises(ConfigError, match="max_hold"):
         parse_planner({"flight": {"max_hold": -1}})
+    with pytest.raises(ConfigError, match="max_hold"):  # 0 used to mean "never hold": separation is not optional
+        parse_planner({"flight": {"max_hold": 0}})
 
 
 def test_a_cruise_is_judged_with_the_descent_at_its_end_a_climb_alone() -> None:

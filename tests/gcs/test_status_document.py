@@ -43,6 +43,7 @@ def busy(world, planner_config, fleet, tmp_path) -> GcsService:
         s.on_telemetry(i, position=(float(i), 2.5, 0.0), battery=0.9 - 0.1 * i, landed=1, armed=False, mode="Hold")
     for t in (DELIVER, INSPECT, MONITOR):
         s.intake(t)
+    s.on_telemetry(4, position=(10.0, 10.5, 2.0), landed=2)  # uav_4, not connected, hovers at a waypoint
     clock.t = 12.25
     s.flush()
     s.on_bt_status("uav_2", BtStatus(7, 3, (1, 2, 3), 11.5))
@@ -65,11 +66,16 @@ def test_the_services_document_parses_back_equal(busy):
     assert [p.to_dict() for p in doc.pending] == raw["pending"]
     assert doc.task("task_1").state is TaskState.PENDING and doc.pending[0].id == "task_1"
     assert doc.plan.pending["task_1"] == doc.pending[0].reason
+    (o,) = doc.obstacles
+    assert (o.sysid, o.cause, o.blocks, dict(o.withheld)) == (4, "no_companion", (), {"task_2": ((10.0, 10.0, 2.0),)})
 
 
 def test_the_documented_shape(busy):
     raw = busy.status()
-    assert list(raw) == ["version", "gcs", "agents", "tasks", "pending", "humans", "permissions", "plan"]
+    assert list(raw) == ["version", "gcs", "agents", "tasks", "pending", "humans", "permissions", "plan",
+                         "obstacles"]
+    assert raw["obstacles"] == [{"sysid": 4, "position": [10.0, 10.5, 2.0], "cause": "no_companion", "blocks": [],
+                                 "withheld": {"task_2": [[10.0, 10.0, 2.0]]}}]
     assert list(raw["gcs"]) == ["policy", "plan_version", "mission_over", "time", "replans", "queues_sent"]
     assert all(list(a) == AGENT_KEYS for a in raw["agents"])
     assert all(list(t) == TASK_KEYS for t in raw["tasks"])
@@ -89,6 +95,7 @@ def test_before_any_plan(world, planner_config, tmp_path):
     s = GcsService(world, planner_config, Store(tmp_path / "gcs.db"), quiet=True, now=lambda: 0.0)
     raw = s.status()
     assert raw["plan"] == {"time": None, "objective": None, "timeline": [], "pending": {}}
+    assert raw["obstacles"] == []
     assert StatusDocument.from_dict(raw).to_dict() == raw
 
 
@@ -111,6 +118,13 @@ def test_a_document_without_autopilot_link_reads_ok(busy):
     assert doc.agent("uav_2") == replace(busy.status_document().agent("uav_2"), autopilot_link="ok")
 
 
+def test_a_document_without_obstacles_reads_none(busy):
+    """An older GCS's document (no `obstacles`) still parses."""
+    raw = json.loads(json.dumps(busy.status()))
+    del raw["obstacles"]
+    assert StatusDocument.from_dict(raw) == replace(busy.status_document(), obstacles=())
+
+
 @pytest.mark.parametrize("edit, field", [
     (lambda d: d["agents"][1].pop("battery"), "agents[1].battery: missing"),
     (lambda d: d["agents"][0].update(queue_version="3"), "agents[0].queue_version: expected an integer"),
@@ -123,6 +137,9 @@ def test_a_document_without_autopilot_link_reads_ok(busy):
     (lambda d: d.update(version=2), "version: this reader knows status version 1"),
     (lambda d: d["agents"][2].update(autopilot_link="meh"), "agents[2].autopilot_link: unknown value"),
     (lambda d: d["agents"][2].update(autopilot_link=True), "agents[2].autopilot_link: expected a string"),
+    (lambda d: d["obstacles"][0].update(sysid="4"), "obstacles[0].sysid: expected an integer"),
+    (lambda d: d["obstacles"][0]["withheld"]["task_2"].append([1, 2]), "obstacles[0].withheld.task_2[1]: expected"),
+    (lambda d: d.update(obstacles={}), "obstacles: expected a list"),
 ])
 def test_bad_documents_name_the_field(busy, edit, field):
     raw = json.loads(json.dumps(busy.status()))

@@ -8,12 +8,13 @@ import asyncio
 from collections.abc import Callable
 from typing import Any
 
+from acw.dialect import mavlink
 from acw.link import COMPANION_COMPID, GCS_COMPID, GCS_SYSID, Endpoint, LinkTimings, ListTransfers, codec
 from acw.simclock import SimClock
 from acw.tasks import Assignment
 
 RECORDED = ("ACW_AGENT_BEACON", "ACW_TASK_RESULT", "ACW_BATTERY_ENOUGH", "ACW_BT_STATUS", "ACW_PERMISSION_REQUEST",
-            "ACW_INTENT")
+            "ACW_INTENT", "ACW_BLOCKED")
 
 
 class GcsStandIn:
@@ -30,7 +31,12 @@ class GcsStandIn:
         self.mission_over = False
         self.plan_version = 0
         self.beaconing = True
-        self.traffic: list[codec.TrafficEntry] = []  # other vehicles, sent with every beacon (ACW_TRAFFIC)
+        # Other vehicles, sent with every beacon and at once to a companion that asks to move
+        # (ACW_TRAFFIC, with the echo of its last ACW_INTENT seq, as the GCS does). Tuples
+        # (sysid, position, goal[, state, priority]) are fine.
+        self.traffic: list[Any] = []
+        self.echo: dict[tuple[int, int], int] = {}
+        self.echoing = True  # False: never echo (a GCS that does not relay requests)
 
     async def start(self) -> GcsStandIn:
         self.ep = await Endpoint.server(("127.0.0.1", self.port), sysid=GCS_SYSID, compid=GCS_COMPID,
@@ -53,6 +59,10 @@ class GcsStandIn:
         f = codec.fields(msg)
         f["_src"] = (msg.get_srcSystem(), msg.get_srcComponent())
         self.received.append((msg.get_type(), f))
+        if msg.get_type() == "ACW_INTENT" and self.echoing:
+            self.echo[f["_src"]] = int(f["seq"])
+            if int(f["state"]) == mavlink.ACW_MOVE_STATE_REQUESTING:
+                self._send_traffic(f["_src"])
         if msg.get_type() == "ACW_PERMISSION_REQUEST" and self.auto_permit is not None:
             grant = codec.make("ACW_PERMISSION_GRANT", task_id=f["task_id"], agent_id=f["agent_id"],
                                granted=int(self.auto_permit))
@@ -69,8 +79,13 @@ class GcsStandIn:
             self.ep.send(codec.make("ACW_PLANNER_BEACON", target_system=peer[0], target_component=peer[1],
                                     time_usec=int(self.clock.now() * 1e6), plan_version=self.plan_version,
                                     mission_over=int(self.mission_over), session=1), peer)
-            for msg in codec.pack_traffic(self.traffic, peer, int(self.clock.now() * 1e6)):
-                self.ep.send(msg, peer)
+            self._send_traffic(peer)
+
+    def _send_traffic(self, peer: tuple[int, int]) -> None:
+        assert self.ep is not None
+        entries = [e if isinstance(e, codec.TrafficEntry) else codec.TrafficEntry(*e) for e in self.traffic]
+        for msg in codec.pack_traffic(entries, peer, int(self.clock.now() * 1e6), echo_seq=self.echo.get(peer, 0)):
+            self.ep.send(msg, peer)
 
     async def wait_agent(self, sysid: int, timeout: float = 30.0) -> tuple[int, int]:
         await self.wait_for("ACW_AGENT_BEACON", lambda f: f["_src"][0] == sysid, timeout)

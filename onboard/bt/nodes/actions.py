@@ -24,8 +24,16 @@ def _controller_time(ctx) -> float:
 
 class GoNearWP(AsyncAction):
     async def run(self) -> bool:
-        wp = self.ctx.next_waypoint()
+        ctx = self.ctx
+        wp = ctx.next_waypoint()
         if wp is None:
+            entry = ctx.head()
+            if entry is not None and entry.type is TaskType.INSPECT:
+                # A queue re-sent the task with only waypoints this drone has already imaged
+                # (the GCS learns images at the task's end): the task is done, say so — never
+                # hover at the last one waiting for a waypoint that will not come.
+                ctx.log.info(self.tag, "INSPECT TASK FINISHED (true): every assigned waypoint already imaged")
+                ctx.finish_task(entry, TaskOutcome.SUCCESS)
             return False
         # The waypoint is re-read while flying: a new queue that keeps the task but hands this
         # waypoint to another drone re-targets the flight instead of flying on to it.

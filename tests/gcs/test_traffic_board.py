@@ -1,0 +1,61 @@
+"""The traffic picture without sockets (gcs/traffic.py): who is in it, with which move state,
+and what an intent changes (an immediate relay, a hold journaled)."""
+
+from __future__ import annotations
+
+from acw.link.codec import TrafficEntry
+from acw.separation import MoveState
+from gcs.registry import Telemetry
+from gcs.traffic import IntentChange, TrafficBoard
+
+IN_AIR, ON_GROUND = 2, 1
+GOAL = (5.0, 5.0, 4.0)
+
+
+def vehicle(sysid: int, pos=(1.0, 2.0, 4.0), landed=IN_AIR, seen=0.0) -> Telemetry:
+    return Telemetry(sysid, position=pos, landed=landed, last_seen=seen)
+
+
+def test_an_intent_is_relayed_with_its_state_priority_and_echo():
+    b = TrafficBoard()
+    assert b.on_intent(3, GOAL, MoveState.REQUESTING, 7, 2, now=0.0) == IntentChange(asks=True)
+    assert b.echo(3) == 7 and b.echo(4) == 0
+    assert b.picture([vehicle(3)], 1.0, live={3}) == [
+        TrafficEntry(3, (1.0, 2.0, 4.0), GOAL, MoveState.REQUESTING, 2)]
+
+
+def test_what_an_intent_asks():
+    """A request — new or repeated — is owed an echo at once; a start or end of a hold is
+    worth a journal line; nothing else asks anything."""
+    b = TrafficBoard()
+    b.on_intent(3, GOAL, MoveState.MOVING, 1, 2, now=0.0)
+    assert b.on_intent(3, GOAL, MoveState.MOVING, 1, 2, now=1.0) == IntentChange(asks=False)  # the 1 Hz repeat
+    assert b.on_intent(3, GOAL, MoveState.MOVING, 2, 2, now=1.1) == IntentChange(asks=False)  # a new seq
+    assert b.on_intent(3, (1.0, 2.0, 4.0), MoveState.HOLDING, 3, 2, now=1.2) == IntentChange(False, hold=True)
+    assert b.on_intent(3, (1.0, 2.0, 4.0), MoveState.HOLDING, 3, 2, now=1.3) == IntentChange(False)
+    assert b.on_intent(3, GOAL, MoveState.REQUESTING, 4, 2, now=1.4) == IntentChange(True, hold=False)
+    assert b.on_intent(3, GOAL, MoveState.REQUESTING, 4, 2, now=2.4) == IntentChange(True)  # a repeat: echo again
+    assert not b.on_intent(3, (float("nan"),) * 3, MoveState.MOVING, 5, 2, now=1.5).asks
+    assert b.intents[3].goal is None  # a NaN set-point is "none"
+
+
+def test_a_silent_companion_leaves_its_vehicle_in_the_picture_with_its_last_goal():
+    b = TrafficBoard()
+    b.on_intent(3, GOAL, MoveState.MOVING, 1, 2, now=0.0)
+    stale = b.picture([vehicle(3, seen=9.0)], 10.0, live={3})  # intent 10 s old
+    assert stale == [TrafficEntry(3, (1.0, 2.0, 4.0), GOAL, MoveState.NO_COMPANION, 2)]
+    gone = b.picture([vehicle(3, seen=0.5)], 1.0, live=set())  # fresh intent, but the agent is lost
+    assert gone[0].state is MoveState.NO_COMPANION and gone[0].goal == GOAL
+    never = b.picture([vehicle(9, seen=0.5)], 1.0, live={3})  # no companion ever: position only
+    assert never == [TrafficEntry(9, (1.0, 2.0, 4.0), None, MoveState.NO_COMPANION, 0)]
+
+
+def test_late_telemetry_stays_landed_vehicles_stay_out_but_a_request_from_the_ground_is_shown():
+    b = TrafficBoard()
+    assert [e.sysid for e in b.picture([vehicle(3, seen=0.0)], 29.0, live=set())] == [3]  # 29 s late
+    assert b.picture([vehicle(3, seen=0.0)], 31.0, live=set()) == []  # 31 s: gone
+    assert b.picture([vehicle(3, pos=(1.0, 2.0, 0.0), landed=ON_GROUND)], 1.0, live={3}) == []
+    assert b.picture([vehicle(3, pos=(1.0, 2.0, 0.3), landed=0)], 1.0, live={3}) == []  # no landed state: too low
+    b.on_intent(3, GOAL, MoveState.REQUESTING, 1, 0, now=0.5)
+    (e,) = b.picture([vehicle(3, pos=(1.0, 2.0, 0.0), landed=ON_GROUND)], 1.0, live={3})
+    assert e.state is MoveState.REQUESTING
