@@ -379,7 +379,9 @@ class FlightLayers:
     Separation (acw.separation, docs/companion.md): before each part of a leg a companion
     waits until no other vehicle's path comes within `clear_horizontal` metres across and
     `clear_vertical` metres up or down of its own — however long that takes: a wait longer
-    than `max_hold` sim seconds is reported to the GCS, which resolves it (never given up)."""
+    than `max_hold` sim seconds is reported to the GCS, which resolves it (never given up).
+    The GCS sends no drone to an inspection waypoint closer (3-D) than `clear_human` metres
+    to a worker (docs/gcs.md, "Blockages")."""
 
     base: float = 3.5
     spacing: float = 0.75
@@ -388,6 +390,7 @@ class FlightLayers:
     clear_horizontal: float = 1.0
     clear_vertical: float = 0.5
     max_hold: float = 30.0
+    clear_human: float = 1.0  # the thesis's monitoring distance (1.5 m) minus the arrival tolerance
 
     @property
     def clearance(self) -> Clearance:
@@ -487,7 +490,7 @@ def parse_planner(data: Any, source: str | Path = "<memory>") -> PlannerConfig:
 
 
 def _flight_layers(r: _Reader) -> FlightLayers:
-    r.no_extra(["base", "spacing", "count", "direct_within", "clear_horizontal", "clear_vertical", "max_hold"])
+    r.no_extra(["base", "spacing", "count", "direct_within", "clear_horizontal", "clear_vertical", "max_hold", "clear_human"])
     d = FlightLayers()
     count = r.child("count", d.count).integer(min=0, max=64)
     spacing = r.child("spacing", d.spacing).number(min=0)
@@ -500,7 +503,8 @@ def _flight_layers(r: _Reader) -> FlightLayers:
     return FlightLayers(base=r.child("base", d.base).number(min=0), spacing=spacing, count=count,
                         direct_within=r.child("direct_within", d.direct_within).number(min=0),
                         clear_horizontal=r.child("clear_horizontal", d.clear_horizontal).number(min=0),
-                        clear_vertical=vertical, max_hold=r.child("max_hold", d.max_hold).number(min=0, strict_min=True))
+                        clear_vertical=vertical, max_hold=r.child("max_hold", d.max_hold).number(min=0, strict_min=True),
+                        clear_human=r.child("clear_human", d.clear_human).number(min=0))
 
 
 def load_planner(path: str | Path | None = None) -> PlannerConfig:

@@ -12,11 +12,13 @@ could not be done (the step is then an error).
 from __future__ import annotations
 
 import os
+import random
 from collections.abc import Awaitable, Callable
 from dataclasses import dataclass
 from typing import Any
 
 from acw.tasks import TaskError, task_from_dict
+from acw.world import World
 from campaign.context import Aborted, RunContext
 from campaign.control import BATTERY_MODE
 from campaign.model import ALL
@@ -38,6 +40,9 @@ class ActionKind:
     parse: ArgParser  # checks the argument when the file is loaded
     perform: Performer | None  # None: expanded into other steps when the file is loaded
     doc: str  # what it does, one line
+    # Talks to the GCS as the operator: the runner holds it while a chaos fault has the GCS
+    # down, so a timeline action never meets a GCS the chaos section killed.
+    uses_gcs: bool = False
 
 
 @dataclass(frozen=True)
@@ -99,10 +104,6 @@ def _generate(p: Parser, action: str, v: Any, line: int) -> Expansion:
     if not isinstance(types, list) or not types or any(t not in ("inspect", "deliver", "monitor") for t in types):
         raise p.err(m.line_of("types"), f"generate_tasks: types must be a list of inspect, deliver, monitor, got {types!r}")
     prefix = str(m.get("prefix", "gen_"))
-    w, rng = p.the_world, p.rng
-    tools = sorted(w.tools)
-    humans = sorted(w.humans)
-    lo, hi = w.bounds_min, w.bounds_max
     args: list[Any] = []
     names: list[str] = []
     for n in range(count):
@@ -110,21 +111,30 @@ def _generate(p: Parser, action: str, v: Any, line: int) -> Expansion:
         if tid in p.tasks:
             raise p.err(m.line_of("prefix"), f"generate_tasks: id {tid!r} is already used; choose another prefix")
         ttype = types[n % len(types)]
-        d: dict[str, Any]
-        if ttype == "inspect":
-            k = rng.randint(1, 6)
-            wps = [[round(rng.uniform(max(lo[0], -25), min(hi[0], 25)), 1),
-                    round(rng.uniform(max(lo[1], -10), min(hi[1], 35)), 1), 3.0] for _ in range(k)]
-            d = {"id": tid, "type": "inspect", "waypoints": wps}
-        elif ttype == "deliver":
-            d = {"id": tid, "type": "deliver", "tool": rng.choice(tools), "human": rng.choice(humans)}
-        else:
-            d = {"id": tid, "type": "monitor", "human": rng.choice(humans), "distance": 2.0, "number": rng.randint(1, 3)}
-        task = task_from_dict(d, w, max_monitor_number=p.the_planner.max_monitor_number)
+        task = task_from_dict(draw_task(p.rng, p.the_world, ttype, tid), p.the_world,
+                              max_monitor_number=p.the_planner.max_monitor_number)
         p.tasks[tid] = ttype
         args.append([task.to_dict()])
         names.append(tid)
     return Expansion("add_task", args, names, every)
+
+
+def draw_waypoint(rng: random.Random, w: World) -> list[float]:
+    """A random inspection waypoint at 3 m over the work area (x -25..25, y -10..35 m)."""
+    lo, hi = w.bounds_min, w.bounds_max
+    return [round(rng.uniform(max(lo[0], -25), min(hi[0], 25)), 1), round(rng.uniform(max(lo[1], -10), min(hi[1], 35)), 1), 3.0]
+
+
+def draw_task(rng: random.Random, w: World, ttype: str, tid: str) -> dict[str, Any]:
+    """One random task of type `ttype` in the world: an inspection of 1-6 waypoints at 3 m
+    over the work area, a delivery of a random tool to a random human, or a monitoring of a
+    random human by 1-3 agents at 2 m (generate_tasks, and the chaos section's new tasks)."""
+    if ttype == "inspect":
+        k = rng.randint(1, 6)
+        return {"id": tid, "type": "inspect", "waypoints": [draw_waypoint(rng, w) for _ in range(k)]}
+    if ttype == "deliver":
+        return {"id": tid, "type": "deliver", "tool": rng.choice(sorted(w.tools)), "human": rng.choice(sorted(w.humans))}
+    return {"id": tid, "type": "monitor", "human": rng.choice(sorted(w.humans)), "distance": 2.0, "number": rng.randint(1, 3)}
 
 
 def _human_move(p: Parser, action: str, v: Any, line: int) -> dict[str, Any]:
@@ -236,6 +246,7 @@ async def _add_tasks(r: RunContext, action: str, args: list[dict[str, Any]]) -> 
         if not reply.ok:
             return f"!GCS rejected {task['id']}: {reply.reason}"
         r.obs.acked[task["id"]] = r.now()  # when the acknowledgement arrived, not when asked
+        r.obs.task_added(task)
         r.obs.note(t, "operator", f"task {task['id']}")
     return ", ".join(answers)
 
@@ -250,6 +261,8 @@ async def _cancel_task(r: RunContext, action: str, args: str) -> str:
 
 async def _move_human(r: RunContext, action: str, args: dict[str, Any]) -> str:
     reply = await r.gcs.call("move_human", args["human"], args["to"])
+    if reply.ok:  # where the human is from now on (min_human_distance)
+        r.obs.human_moved(r.now(), args["human"], args["to"])
     return ("!" if not reply.ok else "") + f"{args['human']} → {args['to']}: {reply.reason}"
 
 
@@ -387,12 +400,12 @@ async def _log(r: RunContext, action: str, args: str) -> str:
 # ------------------------------------------------------------------------- the registry
 
 ACTIONS: dict[str, ActionKind] = {a.name: a for a in (
-    ActionKind("add_task", _tasks, _add_tasks, "a task or a list, through the GCS's signed intake"),
-    ActionKind("change_task", _tasks, _add_tasks, "the same for ids an earlier step added: the GCS updates them"),
-    ActionKind("cancel_task", _known_task, _cancel_task, "cancel a task an earlier step added"),
+    ActionKind("add_task", _tasks, _add_tasks, "a task or a list, through the GCS's signed intake", uses_gcs=True),
+    ActionKind("change_task", _tasks, _add_tasks, "the same for ids an earlier step added: the GCS updates them", uses_gcs=True),
+    ActionKind("cancel_task", _known_task, _cancel_task, "cancel a task an earlier step added", uses_gcs=True),
     ActionKind("generate_tasks", _generate, None, "count add_task steps every S seconds, drawn from the seed"),
-    ActionKind("move_human", _human_move, _move_human, "move a human target to [x, y, z]"),
-    ActionKind("permit", _one_agent, _permit, "the operator's permission for an agent's tool hand-over"),
+    ActionKind("move_human", _human_move, _move_human, "move a human target to [x, y, z]", uses_gcs=True),
+    ActionKind("permit", _one_agent, _permit, "the operator's permission for an agent's tool hand-over", uses_gcs=True),
     ActionKind("set_battery", _battery_level, _set_battery, "set the battery level of vehicles (SIM_BAT_LEVEL)"),
     ActionKind("battery_mode", _battery_mode, _set_battery_mode, "set the battery faker's mode of vehicles (SIM_BAT_MODE)"),
     ActionKind("cut_link", _link, _cut_or_restore, "cut the gcs (relay) or autopilot (SIM_LINK_CUT) link of vehicles"),
@@ -405,8 +418,8 @@ ACTIONS: dict[str, ActionKind] = {a.name: a for a in (
     ActionKind("kill_gcs", _no_argument, _kill_gcs, "kill -9 of the GCS"),
     ActionKind("stop_gcs", _no_argument, _stop_gcs, "stop the GCS (SIGINT, then SIGTERM, -9)"),
     ActionKind("restart_gcs", _no_argument, _restart_gcs, "restart the GCS on its database and wait until it answers"),
-    ActionKind("mission_over", _no_argument, _mission_over, "mission over: the GCS and every companion must then exit 0"),
-    ActionKind("rogue_intake", _rogue_task, _rogue, "an unsigned or wrongly signed intake the GCS must ignore"),
+    ActionKind("mission_over", _no_argument, _mission_over, "mission over: the GCS and every companion must then exit 0", uses_gcs=True),
+    ActionKind("rogue_intake", _rogue_task, _rogue, "an unsigned or wrongly signed intake the GCS must ignore", uses_gcs=True),
     ActionKind("log", _text, _log, "print a text in the progress"),
 )}
 

@@ -38,6 +38,13 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="play the whole timeline even after a step fails (default: stop at the first failure)")
     p.add_argument("--port-offset", type=int, default=None, metavar="N",
                    help="use this port offset (default: a free one per run, so campaigns can run in parallel)")
+    p.add_argument("--repeat", type=_positive_int, default=None, metavar="N",
+                   help="play each scenario N times, run i with seed S+i (see --seed); each run reports in "
+                        "DIR/NAME/run-SEED/, and DIR/NAME/summary.md sums the runs up (pass rate, closest "
+                        "approaches, durations, faults, the command that replays each failing run)")
+    p.add_argument("--seed", type=int, default=None, metavar="S",
+                   help="the seed of the (first) run, replacing the scenario's seed: (default: it, else 0); "
+                        "without --repeat, plays the one run of that seed again")
     p.add_argument("--check", action="store_true", help="only check the files and exit")
     p.add_argument("--quiet", action="store_true", help="print only each scenario's verdict")
     p.set_defaults(func=campaign_main)
@@ -62,13 +69,23 @@ def register(sub: argparse._SubParsersAction) -> None:
     d.set_defaults(func=demo_main)
 
 
-def _load_all(files: list[Path]):
+def _positive_int(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {n}")
+    return n
+
+
+def _load_all(files: list[Path], seed: int | None = None):
     from campaign.scenario import ScenarioError, load_scenario
 
     scenarios, errors = [], []
     for f in files:
         try:
-            scenarios.append(load_scenario(f))
+            scenarios.append(load_scenario(f, seed=seed))
         except ScenarioError as e:
             errors.append(str(e))
     return scenarios, errors
@@ -91,7 +108,7 @@ def _install_sigterm() -> None:
 
 
 def campaign_main(args: argparse.Namespace) -> int:
-    scenarios, errors = _load_all(args.files)
+    scenarios, errors = _load_all(args.files, args.seed)
     if errors:
         for e in errors:
             print(f"acw campaign: refused: {e}", file=sys.stderr)
@@ -102,51 +119,114 @@ def campaign_main(args: argparse.Namespace) -> int:
         print(f"acw campaign: two scenarios share the name {sorted(dup)[0]!r}; their reports would collide", file=sys.stderr)
         return 2
     if args.check:
+        from campaign.chaos import describe
+
         for s in scenarios:
-            print(f"{s.path}: ok ({len(s.steps)} steps, {len(s.agents)} vehicles, policy {s.policy})")
+            chaos = f", {len(s.chaos.faults)} chaos faults for seed {s.seed}" if s.chaos else ""
+            print(f"{s.path}: ok ({len(s.steps)} steps, {len(s.agents)} vehicles, policy {s.policy}{chaos})")
+            if s.chaos:
+                print("\n".join("    " + line for line in describe(s.chaos)))
         return 0
     report = args.report or _default_report("campaign")
     return asyncio.run(_campaign(scenarios, args, report))
 
 
 async def _campaign(scenarios: list[Scenario], args: argparse.Namespace, report: Path) -> int:
-    from campaign.runner import RunOptions, run_scenario
-
     _install_sigterm()
     report.mkdir(parents=True, exist_ok=True)
-    results: list[RunResult] = []
+    runs: list[tuple[RunResult, str]] = []  # every run, with its report directory under `report`
     progress = None if args.quiet else (lambda s: print(s, flush=True))
+    seeded = args.repeat is not None or args.seed is not None
     for i, sc in enumerate(scenarios):
         print(f"== [{i + 1}/{len(scenarios)}] {sc.name}: {sc.path}", flush=True)
-        opts = RunOptions(report_dir=report / sc.name, speedup=args.speedup, keep_going=args.keep_going,
-                          port_offset=args.port_offset, progress=progress)
-        try:
-            r = await run_scenario(sc, opts)
-        except asyncio.CancelledError:
-            # Ctrl-C / SIGTERM: the runner has stopped every process and written its report.
-            _summary(report, results)
+        if seeded:
+            played = await _repeat(sc, args, report, runs, progress)
+        else:
+            played = await _once(sc, args, report / sc.name, sc.name, runs, progress) is not None
+        if not played:  # interrupted: every process stopped, the reports so far written
+            _summary(report, runs)
             print(f"== campaign interrupted during {sc.name}; every process stopped; report in {report}",
                   file=sys.stderr, flush=True)
             return 130
-        results.append(r)
-        print(f"== {sc.name}: {r.verdict.upper()} — {r.passed_steps}/{len(r.steps)} steps passed, "
-              f"{len(r.violations)} invariant violation(s), {r.wall_seconds:.0f} s wall"
-              + (f" — {r.error}" if r.error else "") + f"  [{report / sc.name / 'report.md'}]", flush=True)
-    _summary(report, results)
-    ok = all(r.verdict == "pass" for r in results)
-    print(f"== campaign {'PASSED' if ok else 'FAILED'}: {sum(r.verdict == 'pass' for r in results)}/{len(results)} "
-          f"scenarios passed; report in {report}", flush=True)
+    _summary(report, runs)
+    passed = sum(r.verdict == "pass" for r, _ in runs)
+    ok = passed == len(runs)
+    what = "runs" if seeded else "scenarios"
+    print(f"== campaign {'PASSED' if ok else 'FAILED'}: {passed}/{len(runs)} {what} passed; report in {report}", flush=True)
     return 0 if ok else 1
 
 
-def _summary(report: Path, results: list[RunResult]) -> None:
-    rows: list[dict[str, Any]] = [{"scenario": r.scenario, "verdict": r.verdict, "steps": len(r.steps), "passed": r.passed_steps,
-             "violations": len(r.violations), "wall_s": r.wall_seconds, "sim_s": r.sim_seconds,
-             "speedup": r.speedup, "error": r.error} for r in results]
+async def _once(sc: Scenario, args: argparse.Namespace, out: Path, rel: str, runs: list[tuple[RunResult, str]],
+                progress: Any) -> RunResult | None:
+    """One run into `out`; None if it was interrupted (Ctrl-C / SIGTERM)."""
+    from campaign.runner import RunOptions, run_scenario
+
+    opts = RunOptions(report_dir=out, speedup=args.speedup, keep_going=args.keep_going,
+                      port_offset=args.port_offset, progress=progress)
+    try:
+        r = await run_scenario(sc, opts)
+    except asyncio.CancelledError:
+        # The runner has stopped every process and written its report.
+        return None
+    runs.append((r, rel))
+    print(f"== {sc.name}{f' seed {sc.seed}' if rel != sc.name else ''}: {r.verdict.upper()} — "
+          f"{r.passed_steps}/{len(r.steps)} steps passed, {len(r.violations)} invariant violation(s), "
+          f"{_closest(r)}{r.wall_seconds:.0f} s wall" + (f" — {r.error}" if r.error else "")
+          + f"  [{out / 'report.md'}]", flush=True)
+    return r
+
+
+def _closest(r: RunResult) -> str:
+    parts = []
+    if r.chaos:
+        parts.append(f"{sum(1 for f in r.chaos if f.get('injected') is not None)} faults")
+    if r.min_separation_seen is not None:
+        parts.append(f"closest vehicles {r.min_separation_seen:.2f} m")
+    if r.min_human_distance_seen is not None:
+        parts.append(f"closest human {r.min_human_distance_seen:.2f} m")
+    parts.append(f"{r.sim_seconds:.0f} s sim")
+    return ", ".join(parts) + ", "
+
+
+async def _repeat(sc: Scenario, args: argparse.Namespace, report: Path, runs: list[tuple[RunResult, str]],
+                  progress: Any) -> bool:
+    """The scenario N times (--repeat), run i with seed S+i, then its summary; False if interrupted."""
+    from campaign import summary
+    from campaign.scenario import load_scenario
+
+    n = args.repeat or 1
+    first = sc.seed  # --seed, else the file's seed: (already applied when it was loaded)
+    extra = (["--speedup", f"{args.speedup:g}"] if args.speedup else []) + (["--keep-going"] if args.keep_going else [])
+    rows = []
+    interrupted = False
+    for k in range(n):
+        seed = first + k
+        run_sc = sc if k == 0 else load_scenario(sc.path, seed=seed)  # checked already: same file
+        rel = f"{sc.name}/run-{seed}"
+        # Many runs: one line per run (each run's steps are in its report).
+        r = await _once(run_sc, args, report / rel, rel, runs, progress if n == 1 else None)
+        if r is None:
+            interrupted = True
+            break
+        rows.append(summary.run_row(r, summary.reproduce_command(str(sc.path), seed, extra), f"run-{seed}"))
+    if rows:
+        s = summary.summarize(sc.name, str(sc.path), rows)
+        summary.write(report / sc.name, s)
+        for line in summary.printed(s):
+            print(line, flush=True)
+        print(f"   summary: {report / sc.name / 'summary.md'}", flush=True)
+    return not interrupted
+
+
+def _summary(report: Path, runs: list[tuple[RunResult, str]]) -> None:
+    rows: list[dict[str, Any]] = [{"scenario": r.scenario, "seed": r.seed, "verdict": r.verdict, "steps": len(r.steps),
+                                   "passed": r.passed_steps, "violations": len(r.violations), "wall_s": r.wall_seconds,
+                                   "sim_s": r.sim_seconds, "speedup": r.speedup, "error": r.error, "report": rel}
+                                  for r, rel in runs]
     (report / "summary.json").write_text(json.dumps(rows, indent=2))
-    lines = ["# Campaign summary", "", "| scenario | verdict | steps passed | violations | wall (s) | sim (s) |",
-             "|---|---|---|---|---|---|"]
-    lines += [f"| [{r['scenario']}]({r['scenario']}/report.md) | {r['verdict'].upper()} | {r['passed']}/{r['steps']} "
+    lines = ["# Campaign summary", "", "| scenario | seed | verdict | steps passed | violations | wall (s) | sim (s) |",
+             "|---|---|---|---|---|---|---|"]
+    lines += [f"| [{r['scenario']}]({r['report']}/report.md) | {r['seed']} | {r['verdict'].upper()} | {r['passed']}/{r['steps']} "
               f"| {r['violations']} | {r['wall_s']:.0f} | {r['sim_s']:.0f} |" for r in rows]
     (report / "summary.md").write_text("\n".join(lines) + "\n")
 

@@ -363,6 +363,10 @@ def _process_running(c: Condition, m: _Process) -> str:
     return "" if m.running == c.value else ("running" if m.running else "not running")
 
 
+def _chaos_done(c: Condition, obs: Observation, procs: Processes | None) -> Verdict:
+    return obs.chaos_done, obs.chaos_progress
+
+
 # ------------------------------------------------------------------------- the registry
 
 KINDS: dict[str, ConditionKind] = {k.name: k for k in (
@@ -395,6 +399,8 @@ KINDS: dict[str, ConditionKind] = {k.name: k for k in (
                   "the GCS printed a console line containing the text"),
     ConditionKind("process_exited", "process", "exited", _exit_code, _process_exited, "the process exited with that code"),
     ConditionKind("process_running", "process", "running", _flag, _process_running, "the process is running (or not)"),
+    ConditionKind("chaos_done", "chaos", "chaos", None, _chaos_done,
+                  "every fault of the chaos: section has been injected and undone"),
 )}
 
 
@@ -487,6 +493,15 @@ def _process_subject(p: Parser, m: LDict, cl: int) -> Condition:
     return Condition(kind.name, proc, kind.parse(p, m, kind.key, proc), line=cl)
 
 
+def _chaos_subject(p: Parser, m: LDict, cl: int) -> Condition:
+    p.only(m, {"chaos"}, "chaos condition")
+    if not p.chaos:
+        raise p.err(cl, "chaos condition: this scenario has no chaos: section")
+    if m["chaos"] != "done":
+        raise p.err(cl, f"chaos: the only state to wait for is done, got {m['chaos']!r}")
+    return Condition("chaos_done", "chaos", "done", line=cl)
+
+
 # The keys that say what a condition is about, in the order error messages list them.
 SUBJECTS: dict[str, SubjectParser] = {
     "queue": _queue_subject,
@@ -496,6 +511,7 @@ SUBJECTS: dict[str, SubjectParser] = {
     "gcs_event": _gcs_event_subject,
     "gcs_log": _gcs_log_subject,
     "process": _process_subject,
+    "chaos": _chaos_subject,
     "all": _combination("all"),
     "any": _combination("any"),
 }

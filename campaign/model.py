@@ -47,6 +47,8 @@ class Condition:
             return "(" + joiner.join(c.describe() for c in self.children) + ")"
         if self.kind == "queue":
             return "queues " + ", ".join(f"{a}={q}" for a, q in self.value.items())
+        if self.kind == "chaos_done":
+            return "chaos done"
         extra = "".join(f" {k}={v}" for k, v in self.opts.items())
         return f"{self.subject} {self.kind} {self.value!r}{extra}".strip()
 
@@ -85,6 +87,11 @@ def _short(v: Any) -> str:
     return text if len(text) <= 70 else text[:67] + "..."
 
 
+# The monitoring distance of the thesis's scenes (every Phase I/II monitoring task): the
+# default of min_human_distance for a scenario that monitors nobody.
+DEFAULT_HUMAN_DISTANCE = 1.5
+
+
 @dataclass(frozen=True)
 class Invariants:
     """Checked throughout a run."""
@@ -94,6 +101,55 @@ class Invariants:
     pad_radius: float = 2.0  # near a pad or station vehicles may be closer
     no_task_lost: bool = True
     clean_exit: bool = True
+    # No airborne vehicle comes closer (3-D) to a human than min_human_distance minus
+    # human_tolerance, except the one delivering a tool to that human (while it delivers and
+    # handover_grace seconds after). The loader fills the first two
+    # from the scenario (the smallest monitoring distance of its tasks; the companion's
+    # arrival tolerance at a human, half the planner's near_human_extra); None: not checked.
+    min_human_distance: float | None = DEFAULT_HUMAN_DISTANCE
+    human_tolerance: float = 0.5
+    # After its delivery the deliverer has this long (sim s) to fly off the hand-over point.
+    handover_grace: float = 10.0
+
+    @property
+    def human_limit(self) -> float | None:
+        """The distance a vehicle must keep from a human (None: not checked)."""
+        if self.min_human_distance is None:
+            return None
+        return max(0.0, self.min_human_distance - self.human_tolerance)
+
+
+@dataclass(frozen=True)
+class ChaosFault:
+    """One fault a `chaos:` section drew from the run's seed: the steps that inject it and
+    undo it. The first step has an absolute `at`; the next ones `after` (sim seconds after the
+    previous step of this fault ended), so a recovery delay is kept even when the injection
+    itself was late. Faults of one `lane` (one process, link, human, ...) are played one
+    after the other, so two faults never overlap on the same thing."""
+
+    number: int  # 1-based, in order of scheduled time
+    kind: str  # the chaos fault kind (campaign/chaos.py FAULT_KINDS)
+    lane: str  # e.g. "agent uav_2", "gcs", "link uav_3", "human human_target_1"
+    target: str  # the agent, vehicle, human, task id or "gcs"
+    at: float  # scheduled injection, sim seconds of the timeline
+    duration: float  # scheduled time until the last step (0: instantaneous)
+    what: str  # one line for the report, e.g. "kill -9 uav_2, restart after 12.3 s"
+    steps: tuple[ScenarioStep, ...]
+    line: int  # the fault kind's line in the file
+
+
+@dataclass(frozen=True)
+class Chaos:
+    """A scenario's `chaos:` section, drawn for one seed."""
+
+    seed: int
+    window: tuple[float, float]
+    faults: tuple[ChaosFault, ...]
+    line: int
+
+    @property
+    def steps(self) -> list[ScenarioStep]:
+        return [s for f in self.faults for s in f.steps]
 
 
 @dataclass
@@ -123,3 +179,4 @@ class Scenario:
     # planner.yaml for every process. None: no `flight:`, the processes read planner_path.
     flight_override: dict[str, Any] | None = None
     planner_data: dict[str, Any] | None = None
+    chaos: Chaos | None = None  # the `chaos:` section drawn for `seed`

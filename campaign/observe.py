@@ -18,7 +18,7 @@ import re
 from dataclasses import dataclass, field
 from typing import Any
 
-from acw.geometry import horizontal_distance
+from acw.geometry import Vec3, horizontal_distance
 from acw.status import BtStatus, StatusDocument
 from campaign.model import Invariants, Scenario
 from campaign.telemetry import Telemetry
@@ -109,6 +109,21 @@ class Observation:
         self._dead_reported: set[str] = set()
         self.min_separation_seen: float = math.inf
         self.gcs_restarted_at: float | None = None
+        # Where each human is, as the runner knows it: the world file's place, then every
+        # move_human the GCS acknowledged; for a human no step moved, the GCS's status
+        # document (someone else moved them). min_human_distance is checked against these.
+        self.humans: dict[str, Vec3] = dict(scenario.world.humans)
+        self._moved_humans: set[str] = set()
+        # Deliveries: task id -> the human it hands a tool to (each add_task the GCS
+        # acknowledged, then the GCS's own list), so the delivering vehicle is told apart.
+        self.deliveries: dict[str, str] = {}
+        self.min_human_distance_seen: float = math.inf
+        self.closest_human: dict[str, Any] | None = None  # where the closest approach happened
+        self._human_reported: set[tuple[str, str]] = set()
+        self._handing_over: dict[tuple[str, str], float] = {}  # (vehicle, human) -> exempt until (sim s)
+        # The chaos section's progress (set by the runner; done at once without one).
+        self.chaos_done: bool = scenario.chaos is None
+        self.chaos_progress: str = "no chaos section" if scenario.chaos is None else "chaos not started"
 
     # ------------------------------------------------------------------ updates
     def on_status(self, t: float, st: dict[str, Any], asked: float | None = None) -> None:
@@ -128,8 +143,15 @@ class Observation:
             v.queue = list(a.queue)
             v.bt = a.bt
             v.permission_waiting = a.permission_waiting
+        for hid, pos in doc.humans.items():
+            if hid not in self._moved_humans:
+                self.humans[hid] = pos
         seen = set()
         for d in doc.tasks:
+            if d.type.value == "deliver" and isinstance(d.params.get("human"), str):
+                self.deliveries[d.id] = d.params["human"]
+            elif d.id in self.deliveries:  # an id reused with another type (Code 5.5)
+                del self.deliveries[d.id]
             tv = self.tasks.setdefault(d.id, ObservedTask(d.id))
             tv.type, tv.state = d.type.value, d.state.value
             tv.agents, tv.reason = list(d.agents), d.reason
@@ -238,9 +260,24 @@ class Observation:
         for viol in self.violations:
             viol.t = round(viol.t - dt, 2)
         self.acked = {k: t - dt for k, t in self.acked.items()}
+        if self.closest_human is not None:
+            self.closest_human["t"] = round(self.closest_human["t"] - dt, 2)
+        self._handing_over = {k: until - dt for k, until in self._handing_over.items()}
 
     def note(self, t: float, who: str, what: str) -> None:
         self.events.append((t, who, what))
+
+    def task_added(self, task: dict[str, Any]) -> None:
+        """A task the GCS acknowledged (add_task, change_task): remember whom a delivery serves."""
+        if task.get("type") == "deliver":
+            self.deliveries[str(task["id"])] = str(task["human"])
+        else:  # an id reused with another type replaces the delivery (Code 5.5)
+            self.deliveries.pop(str(task.get("id")), None)
+
+    def human_moved(self, t: float, human: str, to: Vec3 | list[float]) -> None:
+        """A move_human the GCS acknowledged: the human is there from now on."""
+        self.humans[human] = (float(to[0]), float(to[1]), float(to[2]))
+        self._moved_humans.add(human)
 
     # ------------------------------------------------------------------ Gantt
     def executing(self, agent: str) -> str:
@@ -304,6 +341,7 @@ class Observation:
                 if s.dead and vid not in self._dead_reported:
                     self._dead_reported.add(vid)
                     self.violate(t, "no_empty_battery", f"{vid} died of an empty battery at {s.position}")
+        self.check_humans(t)
         if inv.min_separation is None:
             return
         world = self.scenario.world
@@ -327,6 +365,59 @@ class Observation:
                         self.violate(t, "min_separation", f"{a} and {b} {d:.2f} m apart at ({pa[0]:.1f}, {pa[1]:.1f}, {pa[2]:.1f})")
                 elif d > inv.min_separation * 2:
                     self._separation_reported.discard(key)
+
+    def delivering_to(self, vid: str) -> str:
+        """The human the vehicle is delivering a tool to ("" if none): the delivery its
+        companion's tree is executing (journal), or the first entry of the queue the GCS last
+        sent it (the GCS's view, for the moments before the journal tells)."""
+        v = self.agents.get(vid)
+        if v is None:
+            return ""
+        for tid in ([v.current] if v.current else []) + v.queue[:1]:
+            if tid in self.deliveries:
+                return self.deliveries[tid]
+        return ""
+
+    def check_humans(self, t: float) -> None:
+        """min_human_distance: no airborne vehicle within the limit of a human (3-D), except
+        the one delivering a tool to that human — while it delivers, then until it has flown
+        off the hand-over point (beyond the limit, and at least handover_grace seconds after
+        the delivery). Exempt vehicles are not measured."""
+        inv = self.scenario.invariants
+        limit = inv.human_limit
+        if limit is None:
+            return
+        for vid, s in self.telemetry.states.items():
+            if s.position is None or s.on_ground:
+                continue
+            target = self.delivering_to(vid)
+            for hid, hp in self.humans.items():
+                key = (vid, hid)
+                d = math.dist(s.position, hp)
+                if hid == target:
+                    self._handing_over[key] = t
+                if key in self._handing_over:
+                    # The deliverer is at the hand-over point until it has flown off it (the
+                    # grace) — however long a fault keeps it there (its autopilot link cut,
+                    # its companion dead): what matters is that it never comes back.
+                    if d < limit or t <= self._handing_over[key] + inv.handover_grace:
+                        continue
+                    del self._handing_over[key]
+                if d < self.min_human_distance_seen:
+                    self.min_human_distance_seen = d
+                    self.closest_human = {"distance": round(d, 3), "vehicle": vid, "human": hid, "t": round(t, 2),
+                                          "position": [round(c, 2) for c in s.position],
+                                          "human_position": [round(c, 2) for c in hp]}
+                if d < limit:
+                    if key not in self._human_reported:
+                        self._human_reported.add(key)
+                        x, y, z = s.position
+                        self.violate(t, "min_human_distance",
+                                     f"{vid} {d:.2f} m from {hid} at ({x:.1f}, {y:.1f}, {z:.1f}); "
+                                     f"{hid} at ({hp[0]:.1f}, {hp[1]:.1f}, {hp[2]:.1f}); limit {limit:.2f} m"
+                                     + (f" ({vid} delivering to {target})" if target else ""))
+                elif d > limit * 2:
+                    self._human_reported.discard(key)
 
     def violate(self, t: float, invariant: str, detail: str) -> None:
         self.violations.append(Violation(round(t, 2), invariant, detail))

@@ -30,6 +30,7 @@ class Parser:
         self.planner: PlannerConfig | None = None
         # Draws of generate_tasks: seeded with the scenario's seed once the header is read.
         self.rng = random.Random(0)
+        self.chaos = False  # the scenario has a chaos: section (its {chaos: done} condition is known)
 
     @property
     def the_world(self) -> World:

@@ -61,6 +61,27 @@ class RunResult:
     processes: list[dict[str, Any]] = field(default_factory=list)
     error: str = ""
     stats: dict[str, Any] = field(default_factory=dict)
+    # Closest approaches the invariants measured (None: not measured): between two airborne
+    # vehicles, and of a vehicle to a human (with who, where and when).
+    min_separation_seen: float | None = None
+    min_human_distance_seen: float | None = None
+    closest_human: dict[str, Any] | None = None
+    # The chaos section's faults as played: scheduled, injected and undone (sim s), verdict.
+    chaos: list[dict[str, Any]] = field(default_factory=list)
+
+    def failures(self) -> list[str]:
+        """Why the run failed, one line each: failed steps, invariant violations, the error."""
+        out = [f"step {s.index + 1} (line {s.line}) {s.verdict}: {s.description}: {s.detail}"
+               for s in self.steps if s.verdict in ("fail", "error")]
+        out += [f"invariant {v['invariant']} at {v['t']:.1f} s: {v['detail']}" for v in self.violations]
+        if self.error:
+            out.append(f"aborted: {self.error}")
+        if not out and self.verdict != "pass":
+            skipped = [s for s in self.steps if s.verdict == "skipped"]
+            if skipped:
+                out.append(f"{len(skipped)} step(s) not played, first: step {skipped[0].index + 1} "
+                           f"(line {skipped[0].line}) {skipped[0].description}")
+        return out
 
     @property
     def passed_steps(self) -> int:
@@ -75,9 +96,9 @@ def write_report(out: Path, result: RunResult, scenario: Scenario, obs: Any) -> 
     """Write every artefact into `out`; returns the files written."""
     out.mkdir(parents=True, exist_ok=True)
     files = [out / "report.json", out / "report.md"]
+    record_closest(result, obs)
     data = asdict(result)
     data["passed_steps"], data["failed_steps"] = result.passed_steps, result.failed_steps
-    data["min_separation_seen"] = None if math.isinf(obs.min_separation_seen) else round(obs.min_separation_seen, 3)
     data["gantt"] = [asdict(iv) for iv in obs.intervals]
     data["events"] = [{"t": round(t, 2), "who": w, "what": e} for t, w, e in obs.events]
     (out / "report.json").write_text(json.dumps(data, indent=2, default=str))
@@ -89,6 +110,15 @@ def write_report(out: Path, result: RunResult, scenario: Scenario, obs: Any) -> 
     files += plots
     (out / "report.md").write_text(_markdown(result, scenario, obs, [p.name for p in plots]))
     return files
+
+
+def record_closest(result: RunResult, obs: Any) -> None:
+    """The closest approaches the observation measured, into the result (None: not measured)."""
+    sep = obs.min_separation_seen
+    result.min_separation_seen = None if math.isinf(sep) else round(sep, 3)
+    hum = getattr(obs, "min_human_distance_seen", math.inf)
+    result.min_human_distance_seen = None if math.isinf(hum) else round(hum, 3)
+    result.closest_human = getattr(obs, "closest_human", None)
 
 
 # ---------------------------------------------------------------------- markdown
@@ -115,6 +145,8 @@ def _markdown(r: RunResult, sc: Scenario, obs: Any, plots: list[str]) -> str:
         lines += ["", f"**Error:** {r.error}"]
     lines += ["", "## Timeline", "", "| # | line | sim t (s) | step | verdict | detail |", "|---|---|---|---|---|---|"]
     for s in r.steps:
+        if s.kind == "chaos" and s.verdict == "pass":
+            continue  # listed fault by fault below
         detail = s.detail.replace("|", "\\|").replace("\n", " ")
         lines.append(f"| {s.index + 1} | {s.line} | {_fmt_t(s.start)}–{_fmt_t(s.end)} | {s.description.replace('|', '/')} "
                      f"| {mark.get(s.verdict, s.verdict)} | {detail} |")
@@ -124,11 +156,27 @@ def _markdown(r: RunResult, sc: Scenario, obs: Any, plots: list[str]) -> str:
     sep = "off" if inv.min_separation is None else f"≥ {inv.min_separation:g} m outside {inv.pad_radius:g} m of pads/stations"
     seen = "" if math.isinf(obs.min_separation_seen) else f" (closest seen: {obs.min_separation_seen:.2f} m)"
     lines.append(f"- minimum separation: {sep}{seen}")
+    limit = inv.human_limit
+    if limit is None:
+        lines.append("- minimum distance to a human: off")
+    else:
+        ch = getattr(obs, "closest_human", None)
+        seen = "" if not ch else (f" (closest seen: {ch['distance']:.2f} m, {ch['vehicle']} to {ch['human']} "
+                                  f"at {ch['t']:.1f} s)")
+        lines.append(f"- minimum distance to a human: ≥ {limit:g} m ({inv.min_human_distance:g} m less "
+                     f"{inv.human_tolerance:g} m), except the vehicle delivering to that human (and "
+                     f"{inv.handover_grace:g} s after) and vehicles on the ground{seen}")
     lines.append(f"- no acknowledged task lost: {'checked' if inv.no_task_lost else 'off'}")
     lines.append(f"- processes that should exit do so with code 0: {'checked' if inv.clean_exit else 'off'}")
     if r.violations:
         lines += ["", "| sim t (s) | invariant | detail |", "|---|---|---|"]
         lines += [f"| {v['t']:.1f} | {v['invariant']} | {v['detail']} |" for v in r.violations]
+    if r.chaos:
+        lines += ["", f"## Chaos (seed {r.seed})", "",
+                  "| # | fault | scheduled (s) | injected (s) | ended (s) | what | verdict |", "|---|---|---|---|---|---|---|"]
+        for f in r.chaos:
+            lines.append(f"| {f['number']} | {f['kind']} | {f['at']:.1f} | {_fmt_t(f['injected'])} | {_fmt_t(f['ended'])} "
+                         f"| {f['what']} | {mark.get(f['verdict'], f['verdict'])} |")
     lines += ["", "## Processes", "", "| process | starts | exit codes | log |", "|---|---|---|---|"]
     for p in r.processes:
         lines.append(f"| {p['name']} | {p['starts']} | {', '.join(p['exits'])} | `{p['log']}` |")

@@ -17,6 +17,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import yaml
 
@@ -27,7 +28,7 @@ from campaign.conditions import check
 from campaign.context import Aborted, RunContext
 from campaign.control import BATTERY_MODE, GcsControl, StubControl
 from campaign.logs import JsonTail, Tail
-from campaign.model import Condition, Scenario, ScenarioStep
+from campaign.model import ChaosFault, Condition, Scenario, ScenarioStep
 from campaign.netem import Relay
 from campaign.observe import Observation
 from campaign.ports import PortLease, lease
@@ -100,6 +101,13 @@ class Runner:
         self._stub_journal = JsonTail(self.files.journal("stub"))
         self._t0_wall = 0.0
         self._t0 = 0.0  # the runner clock's reading at the timeline's 0
+        # The GCS as the operator's counterpart: actions that talk to it hold the lock, and
+        # wait while a chaos fault has it down (cleared by a chaos kill_gcs, set again once
+        # the chaos restart_gcs has it answering), so a chaos kill never cuts a call short.
+        self._gcs_lock = asyncio.Lock()
+        self._gcs_free = asyncio.Event()
+        self._gcs_free.set()
+        self._chaos_played = 0
 
     # ------------------------------------------------------------------ helpers
     @property
@@ -128,7 +136,12 @@ class Runner:
         failed = sum(1 for s in r.steps if s.verdict in ("fail", "error"))
         mark = {"pass": "ok  ", "fail": "FAIL", "error": "ERR ", "skipped": "skip"}[res.verdict]
         viol = len(self._rig.obs.violations) if self._rig else 0
-        text = (f"[{self.sc.name} {self.now():7.1f} s] {res.index + 1:>3}/{len(self.sc.steps)} {mark} "
+        if res.kind == "chaos":
+            total = len(self.sc.chaos.steps) if self.sc.chaos else 0
+            count = f"chaos {self._chaos_played:>3}/{total}"
+        else:
+            count = f"{res.index + 1:>3}/{len(self.sc.steps)}"
+        text = (f"[{self.sc.name} {self.now():7.1f} s] {count} {mark} "
                 f"{res.description}  (pass {passed}, fail {failed}, invariants {'ok' if not viol else viol})")
         if res.verdict != "pass" and res.detail:
             text += f"\n        {res.detail}"
@@ -139,7 +152,7 @@ class Runner:
         wall0 = time.monotonic()
         try:
             await self._setup()
-            await self._timeline()
+            await self._play()
             await self._finish_mission()
         except Aborted as e:
             self.result.error = str(e)
@@ -343,18 +356,115 @@ class Runner:
             self.say(f"[{self.sc.name} {t:7.1f} s] {name} exited unexpectedly with code {life.returncode}")
 
     # ------------------------------------------------------------------ timeline
+    async def _play(self) -> None:
+        """The timeline, and beside it the chaos section's lanes. A failure of either ends
+        both; a timeline that ends before the chaos section has played leaves the rest of the
+        chaos steps unplayed (skipped: the run fails)."""
+        if self.sc.chaos is None:
+            await self._timeline()
+            return
+        timeline = asyncio.create_task(self._timeline(), name="timeline")
+        chaos = asyncio.create_task(self._chaos(), name="chaos")
+        try:
+            await asyncio.wait({timeline, chaos}, return_when=asyncio.FIRST_EXCEPTION)
+            failed = chaos.exception() if chaos.done() else None
+            if failed is not None:
+                raise failed
+            await timeline  # its failure, if it failed
+            if not chaos.done():
+                left = len(self.sc.chaos.steps) - self._chaos_played
+                raise Aborted(f"the timeline ended with {left} chaos step(s) not played "
+                              "(wait for {chaos: done} before the end of the timeline)")
+        finally:
+            for task in (timeline, chaos):
+                if not task.done():
+                    task.cancel()
+                try:
+                    await task
+                except (asyncio.CancelledError, Exception):
+                    pass
+
+    async def _chaos(self) -> None:
+        """Every lane of the chaos section at once, each lane's faults one after the other."""
+        chaos = self.sc.chaos
+        assert chaos is not None
+        lanes: dict[str, list[ChaosFault]] = {}
+        for f in chaos.faults:
+            lanes.setdefault(f.lane, []).append(f)
+        obs = self.rig.obs
+        obs.chaos_progress = f"0/{len(chaos.steps)} chaos steps played"
+        tasks = [asyncio.create_task(self._lane(faults), name=f"chaos {lane}") for lane, faults in lanes.items()]
+        try:
+            await asyncio.gather(*tasks)
+        except BaseException:
+            for t in tasks:
+                t.cancel()
+            await asyncio.gather(*tasks, return_exceptions=True)
+            raise
+        obs.chaos_done = True
+        obs.chaos_progress = f"all {len(chaos.steps)} chaos steps played"
+
+    async def _lane(self, faults: list[ChaosFault]) -> None:
+        for f in faults:
+            for step in f.steps:
+                res = StepResult(step.index, step.line, step.describe(), "chaos", note=f.what)
+                self.result.steps.append(res)
+                await self._play_step(step, res, chaos=True)
+                self._chaos_played += 1
+                total = len(self.sc.chaos.steps) if self.sc.chaos else 0
+                self.rig.obs.chaos_progress = f"{self._chaos_played}/{total} chaos steps played"
+                self.say(self.progress_line(res))
+                if res.verdict != "pass" and not self.opts.keep_going:
+                    raise Aborted(f"chaos fault {f.number} ({f.what}), step at line {step.line} "
+                                  f"{res.verdict}: {res.detail}")
+
+    async def _play_step(self, step: ScenarioStep, res: StepResult, chaos: bool = False) -> None:
+        """One step, its verdict and end time in `res` (an interrupted step is marked so)."""
+        try:
+            await self._step(step, res, chaos)
+        except asyncio.CancelledError:
+            res.verdict, res.detail = "skipped", "interrupted: the run was stopped during this step"
+            res.end = round(self.now(), 2)
+            raise
+        except Aborted:
+            raise
+        except (ConnectionError, TimeoutError, OSError) as e:
+            res.verdict, res.detail = "error", f"{type(e).__name__}: {e}"
+        res.end = round(self.now(), 2)
+
+    async def _perform(self, step: ScenarioStep, chaos: bool) -> str:
+        """Do a step's action; an action that talks to the GCS waits while a chaos fault has
+        it down, and a chaos kill of the GCS waits for such an action to finish."""
+        assert self.context is not None and step.action is not None, "actions run after start-up"
+        if self._needs_gcs(step, chaos):
+            while True:
+                await self._gcs_free.wait()
+                async with self._gcs_lock:
+                    if not self._gcs_free.is_set():
+                        continue  # a chaos kill came first: wait for its restart
+                    detail = await actions.perform(self.context, step.action, step.args)
+                    if chaos and step.action == "kill_gcs":
+                        self._gcs_free.clear()
+                    return detail
+        try:
+            return await actions.perform(self.context, step.action, step.args)
+        finally:
+            if chaos and step.action == "restart_gcs":
+                self._gcs_free.set()  # answering again (or the step failed: nothing waits for ever)
+
+    @staticmethod
+    def _needs_gcs(step: ScenarioStep, chaos: bool) -> bool:
+        """The step's action waits for a GCS that a chaos fault has down (see _perform)."""
+        if step.action is None:
+            return False
+        return actions.ACTIONS[step.action].uses_gcs or (chaos and step.action == "kill_gcs")
+
     async def _timeline(self) -> None:
         for step in self.sc.steps:
             kind = "action" if step.action else ("expect" if step.expect else "wait")
             res = StepResult(step.index, step.line, step.describe(), kind, note=step.note)
             self.result.steps.append(res)
-            try:
-                await self._step(step, res)
-            except Aborted:
-                raise
-            except (ConnectionError, TimeoutError, OSError) as e:
-                res.verdict, res.detail = "error", f"{type(e).__name__}: {e}"
-            res.end = round(self.now(), 2)
+            await self._play_step(step, res)
             self.say(self.progress_line(res))
             if res.verdict != "pass" and not self.opts.keep_going:
                 raise Aborted(f"step {step.index + 1} (line {step.line}) {res.verdict}: {res.detail}")
@@ -366,11 +476,13 @@ class Runner:
         if left > 0:
             await self.rig.clock.sleep(left)
 
-    async def _step(self, step: ScenarioStep, res: StepResult) -> None:
+    async def _step(self, step: ScenarioStep, res: StepResult, chaos: bool = False) -> None:
         if step.at is not None:
             await self._sleep_until(step.at)
         elif step.after is not None:
             await self.rig.clock.sleep(step.after)
+        if self._needs_gcs(step, chaos):
+            await self._gcs_free.wait()  # started when it can act, not while the GCS is down
         res.start = round(self.now(), 2)
         res.verdict = "pass"
         if step.wait_until is not None:
@@ -381,8 +493,7 @@ class Runner:
                 return
             res.detail = cr.detail
         if step.action:
-            assert self.context is not None, "actions run after start-up"
-            detail = await actions.perform(self.context, step.action, step.args)
+            detail = await self._perform(step, chaos)
             if detail.startswith("!"):
                 res.verdict, res.detail = "error", detail[1:]
             else:
@@ -477,7 +588,14 @@ class Runner:
                 r.steps.append(StepResult(step.index, step.line, step.describe(),
                                           "action" if step.action else ("expect" if step.expect else "wait"),
                                           verdict="skipped", note=step.note))
+        if self.sc.chaos is not None:
+            for f in self.sc.chaos.faults:
+                for step in f.steps:
+                    if step.index not in ran:
+                        r.steps.append(StepResult(step.index, step.line, step.describe(), "chaos",
+                                                  verdict="skipped", note=f.what))
         r.steps.sort(key=lambda s: s.index)
+        r.chaos = chaos_record(self.sc, r.steps)
         if self._rig is not None:
             r.violations = [vars(v) for v in self._rig.obs.violations]
         r.processes = [
@@ -488,6 +606,29 @@ class Runner:
         ]
         all_ran = all(s.verdict == "pass" for s in r.steps)
         r.verdict = "pass" if all_ran and not r.violations and not r.error else "fail"
+
+
+def chaos_record(sc: Scenario, steps: list[StepResult]) -> list[dict[str, Any]]:
+    """The chaos section's faults as played, for the report: when each was scheduled, injected
+    (its first step began) and ended (its last step did: the restart, the restore, the walk's
+    last hop), and whether every step passed."""
+    if sc.chaos is None:
+        return []
+    by_index = {s.index: s for s in steps}
+    out = []
+    for f in sc.chaos.faults:
+        played = [by_index[s.index] for s in f.steps if s.index in by_index]
+        verdicts = [p.verdict for p in played]
+        verdict = next((v for v in ("error", "fail", "skipped") if v in verdicts), "pass") if played else "skipped"
+        first, last = (played[0], played[-1]) if played else (None, None)
+        out.append({
+            "number": f.number, "kind": f.kind, "target": f.target, "lane": f.lane, "at": f.at,
+            "duration": f.duration, "what": f.what, "line": f.line,
+            "injected": first.start if first else None,
+            "ended": last.end if last and last.verdict != "skipped" else None,
+            "verdict": verdict,
+        })
+    return out
 
 
 def write_planner(files: commands.RunFiles, sc: Scenario) -> Path:

@@ -31,8 +31,17 @@ from acw.config import (
     synthetic_fleet,
 )
 from campaign.actions import ACTIONS, BATTERY_MODES, Expansion, parse_action
+from campaign.chaos import number_steps, parse_chaos
 from campaign.conditions import parse_condition
-from campaign.model import ALL, Condition, Invariants, Scenario, ScenarioError, ScenarioStep
+from campaign.model import (
+    ALL,
+    DEFAULT_HUMAN_DISTANCE,
+    Condition,
+    Invariants,
+    Scenario,
+    ScenarioError,
+    ScenarioStep,
+)
 from campaign.parsing import Parser, line_in
 from campaign.yamlmarks import LDict, LList, MarkedError
 from campaign.yamlmarks import load as load_marked
@@ -45,7 +54,7 @@ __all__ = [
 HEADER_KEYS = {
     "name", "description", "world", "fleet", "vehicles", "synthetic_fleet", "planner_config",
     "flight", "policy", "speedup", "seed", "time_limit", "agents_start_at", "auto_permit_after",
-    "invariants", "stub", "timeline",
+    "invariants", "stub", "timeline", "chaos",
 }
 TRIGGER_KEYS = {"at", "after", "wait_until", "timeout"}
 STEP_META_KEYS = {"name", "note"}
@@ -61,17 +70,20 @@ def _resolve(value: str, scenario_file: Path) -> Path:
     return beside if beside.exists() else paths.ROOT / p
 
 
-def load_scenario(path: str | Path) -> Scenario:
-    """Read and check a scenario file; raises ScenarioError(file, line, reason)."""
+def load_scenario(path: str | Path, seed: int | None = None) -> Scenario:
+    """Read and check a scenario file; raises ScenarioError(file, line, reason).
+
+    `seed` replaces the header's `seed:` (acw campaign --seed / --repeat): what is drawn
+    from it (generate_tasks, the chaos section, the relay's loss) is drawn for that seed."""
     file = Path(path)
     try:
         text = file.read_text()
     except OSError as e:
         raise ScenarioError(file, 0, f"cannot read file: {e.strerror or e}") from None
-    return parse_scenario(text, file)
+    return parse_scenario(text, file, seed=seed)
 
 
-def parse_scenario(text: str, file: str | Path = "<memory>") -> Scenario:
+def parse_scenario(text: str, file: str | Path = "<memory>", seed: int | None = None) -> Scenario:
     file = Path(file)
     p = Parser(file)
     try:
@@ -83,7 +95,7 @@ def parse_scenario(text: str, file: str | Path = "<memory>") -> Scenario:
     h = p.mapping(data, 1, "scenario")
     p.only(h, HEADER_KEYS, "scenario header")
     try:
-        return _parse(p, h, file)
+        return _parse(p, h, file, seed)
     except MarkedError as e:
         raise p.err(e.line, e.reason) from None
 
@@ -96,7 +108,7 @@ def _config(p: Parser, h: LDict, key: str, default: Path, loader: Callable[[Path
         raise p.err(h.line_of(key) if key in h else 1, f"{key}: {e}") from None
 
 
-def _parse(p: Parser, h: LDict, file: Path) -> Scenario:
+def _parse(p: Parser, h: LDict, file: Path, seed_override: int | None) -> Scenario:
     world_path, world = _config(p, h, "world", paths.DEFAULT_WORLD, load_world)
     p.world = world
     p.humans = set(world.humans)
@@ -137,12 +149,13 @@ def _parse(p: Parser, h: LDict, file: Path) -> Scenario:
         if isinstance(h["seed"], bool) or not isinstance(h["seed"], int):
             raise p.err(h.line_of("seed"), f"seed: expected an integer, got {h['seed']!r}")
         seed = h["seed"]
+    if seed_override is not None:
+        seed = seed_override
     time_limit = p.number(h, "time_limit", min=0, allow_zero=False) if "time_limit" in h else 900.0
     agents_start_at = p.number(h, "agents_start_at", min=0) if "agents_start_at" in h else 0.0
     auto_permit = None
     if h.get("auto_permit_after") is not None:
         auto_permit = p.number(h, "auto_permit_after", min=0)
-    invariants = _invariants(p, h)
     stub = {}
     if "stub" in h:
         s = p.mapping(h["stub"], h.line_of("stub"), "stub")
@@ -161,8 +174,16 @@ def _parse(p: Parser, h: LDict, file: Path) -> Scenario:
         raise p.err(h.line_of("timeline"), "timeline: expected a non-empty list of steps")
     steps: list[ScenarioStep] = []
     p.rng = random.Random(seed)
+    p.chaos = "chaos" in h
     for i, raw in enumerate(tl):
         steps.extend(_step(p, raw, tl.line_of(i), len(steps)))
+    chaos = None
+    if "chaos" in h:
+        chaos = parse_chaos(p, h["chaos"], h.line_of("chaos"), seed=seed, time_limit=time_limit,
+                            agents_start_at=agents_start_at, base_loss=float(stub.get("packet_loss", 0)))
+        chaos = number_steps(chaos, len(steps))
+        _chaos_before_mission_over(p, steps)
+    invariants = _invariants(p, h, steps + (chaos.steps if chaos else []))
     name = p.text(h, "name") if "name" in h else file.stem
     desc = h.get("description") or ""
     if not isinstance(desc, str):
@@ -172,7 +193,7 @@ def _parse(p: Parser, h: LDict, file: Path) -> Scenario:
         planner_path=planner_path, planner=planner, policy=policy, speedup=speedup, seed=seed,
         time_limit=time_limit, agents_start_at=agents_start_at, auto_permit_after=auto_permit,
         invariants=invariants, steps=steps, agents=p.agents, tasks=list(p.tasks), stub_options=stub,
-        flight_override=flight_override, planner_data=planner_data,
+        flight_override=flight_override, planner_data=planner_data, chaos=chaos,
     )
 
 
@@ -209,12 +230,10 @@ def _flight(p: Parser, h: LDict, planner_path: Path) -> tuple[PlannerConfig, dic
     return planner, override, data
 
 
-def _invariants(p: Parser, h: LDict) -> Invariants:
-    if "invariants" not in h:
-        return Invariants()
-    m = p.mapping(h["invariants"], h.line_of("invariants"), "invariants")
-    p.only(m, set(Invariants.__dataclass_fields__), "invariants")
+def _invariants(p: Parser, h: LDict, steps: list[ScenarioStep]) -> Invariants:
     kw: dict[str, Any] = {}
+    m = p.mapping(h["invariants"], h.line_of("invariants"), "invariants") if "invariants" in h else LDict()
+    p.only(m, set(Invariants.__dataclass_fields__), "invariants")
     for k in ("no_empty_battery", "no_task_lost", "clean_exit"):
         if k in m:
             if not isinstance(m[k], bool):
@@ -224,7 +243,53 @@ def _invariants(p: Parser, h: LDict) -> Invariants:
         kw["min_separation"] = None if m["min_separation"] is None else p.number(m, "min_separation", min=0)
     if "pad_radius" in m:
         kw["pad_radius"] = p.number(m, "pad_radius", min=0)
+    # The distance to keep from a human: the scenario's own monitoring distance (the closest
+    # any monitoring task asks drones to stay), less the tolerance the companion flies to a
+    # human's slot with (half of near_human_extra, onboard GoNearHuman).
+    if "min_human_distance" in m:
+        v = m["min_human_distance"]
+        kw["min_human_distance"] = None if v is None else p.number(m, "min_human_distance", min=0, allow_zero=False)
+    else:
+        kw["min_human_distance"] = monitoring_distance(steps)
+    if "handover_grace" in m:
+        kw["handover_grace"] = p.number(m, "handover_grace", min=0)
+    if "human_tolerance" in m:
+        kw["human_tolerance"] = p.number(m, "human_tolerance", min=0)
+    else:
+        kw["human_tolerance"] = p.the_planner.thresholds.near_human_extra / 2
+    dist, tol = kw["min_human_distance"], kw["human_tolerance"]
+    if dist is not None and tol >= dist:
+        given = [k for k in ("human_tolerance", "min_human_distance") if k in m]
+        line = m.line_of(given[0]) if given else (h.line_of("invariants") if "invariants" in h else 1)
+        where = "" if "min_human_distance" in m else ", the smallest monitoring distance of the tasks"
+        raise p.err(line, f"invariants: human_tolerance ({tol:g} m) must be smaller than min_human_distance "
+                          f"({dist:g} m{where}); set them under invariants:")
     return Invariants(**kw)
+
+
+def monitoring_distance(steps: list[ScenarioStep]) -> float:
+    """The smallest `distance` of the monitoring tasks the steps add or change, else the
+    thesis's 1.5 m."""
+    found = [float(t["distance"]) for s in steps if s.action in ("add_task", "change_task")
+             for t in s.args if t.get("type") == "monitor"]
+    return min(found) if found else DEFAULT_HUMAN_DISTANCE
+
+
+def _chaos_before_mission_over(p: Parser, steps: list[ScenarioStep]) -> None:
+    """A chaos fault after mission over would kill processes that must exit by themselves:
+    the timeline must wait for the chaos to end ({chaos: done}) before it sends mission over."""
+    waited = False
+    for s in steps:
+        conds = list(s.expect) + ([s.wait_until] if s.wait_until else [])
+        if any(_names_chaos(c) for c in conds):
+            waited = True
+        if s.action == "mission_over" and not waited:
+            raise p.err(s.line, "mission_over: a scenario with a chaos: section must first wait for the chaos to "
+                                "end (add a step `- wait_until: {chaos: done}` with a timeout before this one)")
+
+
+def _names_chaos(c: Condition) -> bool:
+    return c.kind == "chaos_done" or any(_names_chaos(x) for x in c.children)
 
 
 # --------------------------------------------------------------------------- steps

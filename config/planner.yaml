@@ -52,3 +52,5 @@ flight:
   clear_horizontal: 1.0
   clear_vertical: 0.5
   max_hold: 30.0
+  # No drone is sent to an inspection waypoint closer than this (metres, 3-D) to a worker.
+  clear_human: 1.0

@@ -35,11 +35,12 @@ tools:
   pliers: {mass: 0.25, station: tool_station_1}
   tweezers: {mass: 0.2, station: tool_station_1}
 
-# Human workers; positions can be moved at run time (`acw human move`).
+# Human workers; positions can be moved at run time (`acw human move`). Kept at least 1.5 m
+# from every pad and station (a drone landing there must not come down onto a worker).
 humans:
   human_target_1: [0.0, 10.0, 1.85]
   human_target_2: [-5.0, 15.0, 1.8]
-  human_target_3: [5.0, 20.0, 1.8]
+  human_target_3: [5.0, 23.0, 1.8]
 
 towers:
   tower_1: {position: [0.0, 0.0, 0.0], height: 20.0}

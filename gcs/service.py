@@ -149,6 +149,7 @@ class GcsService:
         self.obstacles: tuple[Obstacle, ...] = ()  # as of the last check_obstacles()
         # task id -> {waypoint: sysids of the obstacles near it}: left out of the planner's input.
         self.withheld: dict[str, dict[Vec3, tuple[int, ...]]] = {}
+        self._near_workers_seen: set[tuple[str, Vec3, tuple[str, ...]]] = set()  # (task, waypoint, workers)
         self.replans = 0
         self.sent_queues = 0
         self.on_flush_needed: Callable[[], None] = lambda: None
@@ -668,19 +669,55 @@ class GcsService:
             self.request_replan("obstacle" if added else "obstacle cleared")
         return True
 
+    def near_workers(self, st: StoredTask) -> dict[Vec3, tuple[str, ...]]:
+        """An inspection's waypoints still to do that are closer (3-D) than
+        `flight.clear_human` to a worker where the GCS last knows them, each with the workers
+        near it: no drone is sent there while they are (a worker who walks away gives them
+        back: every move replans)."""
+        if st.task.type is not TaskType.INSPECT:
+            return {}
+        limit = self.config.flight.clear_human
+        out: dict[Vec3, tuple[str, ...]] = {}
+        for w in _undone(st):
+            who = tuple(h for h, pos in sorted(self.registry.humans.items()) if math.dist(w, pos) < limit)
+            if who:
+                out[w] = who
+        return out
+
     def _planned_view(self, st: StoredTask) -> Task | None:
         """What the planner gets of a live task: its waypoints still to do minus those withheld
-        for an obstacle; None when every one is withheld (the task waits, pending)."""
+        for an obstacle or a worker; None when every one is withheld (the task waits, pending)."""
         task = st.remaining()
-        held = self.withheld.get(st.id)
-        if not held or task.type is not TaskType.INSPECT:
+        if task.type is not TaskType.INSPECT:
+            return task
+        held = set(self.withheld.get(st.id, {})) | set(self.near_workers(st))
+        if not held:
             return task
         left = tuple(w for w in task.waypoints if w not in held)
         return replace(task, waypoints=left) if left else None
 
     def _blocked_reason(self, st: StoredTask) -> str:
         by = sorted({s for ss in self.withheld.get(st.id, {}).values() for s in ss})
-        return f"waypoints blocked by vehicle{'s' if len(by) > 1 else ''} {', '.join(map(str, by))}"
+        workers = sorted({h for hs in self.near_workers(st).values() for h in hs})
+        parts = []
+        if by:
+            parts.append(f"vehicle{'s' if len(by) > 1 else ''} {', '.join(map(str, by))}")
+        if workers:
+            parts.append(f"worker{'s' if len(workers) > 1 else ''} {', '.join(workers)} "
+                         f"(closer than {self.config.flight.clear_human:g} m)")
+        return "waypoints blocked by " + " and ".join(parts)
+
+    def _journal_near_workers(self, live: Sequence[StoredTask]) -> None:
+        """Journal (and log) when the waypoints held back for workers change."""
+        now = {(st.id, w, who) for st in live for w, who in self.near_workers(st).items()}
+        if now == self._near_workers_seen:
+            return
+        for tid, w, who in sorted(now - self._near_workers_seen):
+            self.log("WARN", f"[worker] {tid}: waypoint ({_p(w)}) withheld: {', '.join(who)} closer than "
+                             f"{self.config.flight.clear_human:g} m")
+        self._near_workers_seen = now
+        self.journal.event("waypoints_near_workers",
+                           withheld=sorted([tid, list(w), list(who)] for tid, w, who in now))
 
     # -- delivery permission ----------------------------------------------------------
 
@@ -797,6 +834,7 @@ class GcsService:
             return None
         t0 = time.perf_counter()
         self.check_obstacles(replan=False)  # plan around what is in the air now
+        self._journal_near_workers(live)
         plan = self.planner(self.snapshot(agents, live), self.policy)
         pending = dict(plan.pending)  # task id -> reason
         pending.update({t.id: self._blocked_reason(t) for t in live if self._planned_view(t) is None})

@@ -15,7 +15,7 @@ timeline:
     packet_loss: {percent: 30, vehicle: all, link: gcs}
   - add_task:
       - {id: task_1, type: deliver, tool: hammer, human: human_target_2}
-      - {id: task_2, type: inspect, waypoints: [[0, 0, 2], [10, 10, 2], [0, 10, 2], [10, 0, 2]]}
+      - {id: task_2, type: inspect, waypoints: [[0, 0, 2], [10, 10, 2], [0, 10, 4], [10, 0, 2]]}
       - {id: task_3, type: monitor, human: human_target_1, distance: 2, number: 2}
   - wait_until:
       all:

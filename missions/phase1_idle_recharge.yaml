@@ -10,7 +10,7 @@ time_limit: 600
 timeline:
   - wait_until: {agent: uav_1, connected: true}
     timeout: 120
-  - add_task: {id: task_1, type: inspect, waypoints: [[0, 0, 2], [10, 10, 2], [0, 10, 2], [10, 0, 2]]}
+  - add_task: {id: task_1, type: inspect, waypoints: [[0, 0, 2], [10, 10, 2], [0, 10, 4], [10, 0, 2]]}
   - expect: {queue: {uav_1: [task_1]}}
     within: 15
   - wait_until: {agent: uav_1, executing: task_1}

@@ -18,7 +18,7 @@ timeline:
     name: request the three tasks (Code 5.1)
     add_task:
       - {id: task_1, type: deliver, tool: hammer, human: human_target_1}
-      - {id: task_2, type: inspect, waypoints: [[0, 0, 2], [10, 10, 2], [0, 10, 2], [10, 0, 2]]}
+      - {id: task_2, type: inspect, waypoints: [[0, 0, 2], [10, 10, 2], [0, 10, 4], [10, 0, 2]]}
       - {id: task_3, type: monitor, human: human_target_1, distance: 1.5, number: 4}
   - expect:
       - {task: task_1, state: pending}

@@ -21,7 +21,7 @@ timeline:
   - expect: {agent: uav_1, branch: DeliverTool}
     within: 15
   - name: same id, another type (Code 5.5)
-    add_task: {id: task_4, type: inspect, waypoints: [[0, 0, 2], [10, 10, 2], [0, 10, 2], [10, 0, 2]]}
+    add_task: {id: task_4, type: inspect, waypoints: [[0, 0, 2], [10, 10, 2], [0, 10, 4], [10, 0, 2]]}
   - expect: {queue: {uav_1: [task_4, task_3]}}
     within: 10
   - expect: {agent: uav_1, branch: Inspect}

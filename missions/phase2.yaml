@@ -29,7 +29,7 @@ timeline:
     name: tasks requested before any ACW connects (Code 5.10)
     add_task:
       - {id: task_1, type: deliver, tool: hammer, human: human_target_2}
-      - {id: task_2, type: inspect, waypoints: [[0, 0, 2], [10, 10, 2], [0, 10, 2], [10, 0, 2]]}
+      - {id: task_2, type: inspect, waypoints: [[0, 0, 2], [10, 10, 2], [0, 10, 4], [10, 0, 2]]}
       - {id: task_3, type: monitor, human: human_target_1, distance: 1.5, number: 4}
   - expect:
       - {task: task_1, state: pending}
@@ -92,7 +92,7 @@ timeline:
     name: two new tasks arrive (Code 5.16)
     add_task:
       - {id: task_4, type: deliver, tool: hammer, human: human_target_2}
-      - {id: task_5, type: inspect, waypoints: [[0, 0, 2], [10, 10, 2], [0, 10, 2], [10, 0, 2]]}
+      - {id: task_5, type: inspect, waypoints: [[0, 0, 2], [10, 10, 2], [0, 10, 4], [10, 0, 2]]}
   # Code 5.16: the Physical-ACW delivers, the Inspection-ACW and one Safety-ACW share the
   # inspection and go back to the monitoring after it. The thesis shows uav_3; which of the
   # three monitoring Safety-ACWs is cheapest depends on the formation slot each holds at

@@ -21,7 +21,7 @@ timeline:
   - at: 0
     add_task:
       - {id: task_1, type: deliver, tool: hammer, human: human_target_2}
-      - {id: task_2, type: inspect, waypoints: [[0, 0, 2], [10, 10, 2], [0, 10, 2], [10, 0, 2]]}
+      - {id: task_2, type: inspect, waypoints: [[0, 0, 2], [10, 10, 2], [0, 10, 4], [10, 0, 2]]}
       - {id: task_3, type: monitor, human: human_target_1, distance: 1.5, number: 4}
   - expect:
       - {task: task_1, state: pending}
@@ -59,7 +59,7 @@ timeline:
     name: two new tasks arrive (Code 5.16's events)
     add_task:
       - {id: task_4, type: deliver, tool: hammer, human: human_target_2}
-      - {id: task_5, type: inspect, waypoints: [[0, 0, 2], [10, 10, 2], [0, 10, 2], [10, 0, 2]]}
+      - {id: task_5, type: inspect, waypoints: [[0, 0, 2], [10, 10, 2], [0, 10, 4], [10, 0, 2]]}
   - expect:
       - {agent: uav_1, executing: task_4}
       - {task: task_4, assigned: 1}

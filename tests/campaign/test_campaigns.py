@@ -27,10 +27,11 @@ DEFAULT = [
     "phase1_nominal", "phase1_idle_recharge", "phase1_preemption", "phase1_reused_id",
     "phase1_battery", "phase1_gcs_killed", "phase1_mission_over", "phase2",
     "faults_gcs_restart", "faults_link_cut", "faults_rogue_intake",
+    "separation_stacked", "separation_hovering",
 ]
-SLOW = ["phase2_default", "faults_packet_loss", "faults_agent_restart", "faults_all_low", "stress"]
+SLOW = ["phase2_default", "faults_packet_loss", "faults_agent_restart", "faults_all_low", "stress", "chaos"]
 _RUNS: dict[str, tuple[subprocess.CompletedProcess, dict, Path]] = {}
-WALL_LIMIT = {"stress": 3000, "faults_packet_loss": 900, "faults_all_low": 900, "phase2_default": 600}
+WALL_LIMIT = {"stress": 3000, "faults_packet_loss": 900, "faults_all_low": 900, "phase2_default": 600, "chaos": 900}
 
 
 def run_campaign(name: str, tmp_path: Path, *, allow: frozenset[str] = frozenset()) -> dict:
@@ -42,8 +43,10 @@ def run_campaign(name: str, tmp_path: Path, *, allow: frozenset[str] = frozenset
         _RUNS[name] = _run(name, tmp_path)
     p, data, report = _RUNS[name]
     steps_ok = data.get("steps") and all(s["verdict"] == "pass" for s in data["steps"])
-    others = [v for v in data.get("violations", []) if v["invariant"] not in allow]
-    if not (steps_ok and not others and not data.get("error")) or (p.returncode != 0 and not allow):
+    violations = data.get("violations", [])
+    others = [v for v in violations if v["invariant"] not in allow]
+    tolerated = bool(allow) or len(others) < len(violations)
+    if not (steps_ok and not others and not data.get("error")) or (p.returncode != 0 and not tolerated):
         bad = [f"step {s['index'] + 1} (line {s['line']}) {s['verdict']}: {s['description']}: {s['detail']}"
                for s in data.get("steps", []) if s["verdict"] in ("fail", "error")]
         bad += [f"invariant {v['invariant']} at {v['t']} s: {v['detail']}" for v in data.get("violations", [])]
@@ -142,3 +145,25 @@ def test_demo_headless(tmp_path: Path) -> None:
     assert (tmp_path / "demo" / "report.md").exists()
     data = json.loads((tmp_path / "demo" / "report.json").read_text())
     assert all(s["verdict"] == "pass" for s in data["steps"]), [s for s in data["steps"] if s["verdict"] != "pass"]
+
+
+def test_no_scene_puts_a_drone_onto_a_worker() -> None:
+    """The bundled world and the shipped inspections keep their points off the workers
+    (min_human_distance is checked in every campaign): the thesis's waypoint over
+    human_target_1 flies 2.15 m above the head, parking station_5 is 3 m from human_target_3."""
+    import math
+
+    from acw.config import load_world
+    from campaign.scenario import load_scenario
+
+    w = load_world()
+    for h, hp in w.humans.items():
+        for name, spot in {**w.parking_stations, **w.charging_pads}.items():
+            assert math.dist(spot, hp) >= 1.5, (h, name)
+    for f in sorted(M.glob("*.yaml")):
+        sc = load_scenario(f)
+        for step in sc.steps:
+            for t in (step.args if isinstance(step.args, list) else [step.args]):
+                if isinstance(t, dict) and t.get("type") == "inspect":
+                    for wp in t["waypoints"]:
+                        assert all(math.dist(wp, hp) >= 1.5 for hp in w.humans.values()), (f.name, wp)

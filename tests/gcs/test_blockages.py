@@ -17,8 +17,8 @@ from gcs.store import Store
 from tests.gcs.test_service import Clock, Rec
 
 IN_AIR, ON_GROUND = 2, 1
-INSPECT = {"id": "task_2", "type": "inspect", "waypoints": [[0, 0, 2], [10, 10, 2], [0, 10, 2], [10, 0, 2]]}
-ALL = [(0.0, 0.0, 2.0), (10.0, 10.0, 2.0), (0.0, 10.0, 2.0), (10.0, 0.0, 2.0)]
+INSPECT = {"id": "task_2", "type": "inspect", "waypoints": [[0, 0, 2], [10, 10, 2], [0, 10, 4], [10, 0, 2]]}
+ALL = [(0.0, 0.0, 2.0), (10.0, 10.0, 2.0), (0.0, 10.0, 4.0), (10.0, 0.0, 2.0)]
 NEAR = (10.0, 10.0, 2.0)
 
 
@@ -217,9 +217,31 @@ def test_withheld_deliveries_and_monitors_are_not_touched(svc):
     """Only inspection waypoints are withheld: a monitor's human or a delivery stays planned."""
     svc.intake({"id": "task_3", "type": "monitor", "human": "human_target_1", "distance": 1.5, "number": 1})
     svc.flush()
-    svc.on_telemetry(7, position=(0.0, 10.0, 2.0), landed=IN_AIR)  # on the human and on (0, 10, 2)
+    svc.on_telemetry(7, position=(0.0, 10.0, 4.0), landed=IN_AIR)  # over the human and on (0, 10, 4)
     svc.tick()
     svc.flush()
-    assert svc.withheld == {"task_2": {(0.0, 10.0, 2.0): (7,)}}
+    assert svc.withheld == {"task_2": {(0.0, 10.0, 4.0): (7,)}}
     q = svc.registry.agents["uav_1"].queue
     assert [e.id for e in q] == ["task_2", "task_3"] and q[1].type is TaskType.MONITOR
+
+
+def test_a_waypoint_on_a_worker_waits_until_the_worker_has_moved(svc):
+    """No drone is sent to image a point closer than flight.clear_human (1 m, 3-D) to a
+    worker: the waypoint is held back, journaled, and planned again once the worker moved."""
+    assert svc.move_human("human_target_2", (10.0, 0.0, 1.8)).ok  # under (10, 0, 2): 0.2 m
+    svc.flush()
+    assert wps(svc, "uav_1") == [w for w in ALL if w != (10.0, 0.0, 2.0)]
+    (ev,) = events(svc, "waypoints_near_workers")[-1:]
+    assert ev["withheld"] == [["task_2", [10.0, 0.0, 2.0], ["human_target_2"]]]
+    assert svc.move_human("human_target_2", (13.0, 0.0, 1.8)).ok
+    svc.flush()
+    assert wps(svc, "uav_1") == ALL
+    assert events(svc, "waypoints_near_workers")[-1]["withheld"] == []
+
+
+def test_an_inspection_entirely_on_a_worker_is_pending_with_the_reason(svc):
+    svc.intake({"id": "task_9", "type": "inspect", "waypoints": [[-5, 15, 2.5]]})  # human_target_2's head
+    svc.flush()
+    st = svc.store.get("task_9")
+    assert st.state is TaskState.PENDING
+    assert st.reason == "waypoints blocked by worker human_target_2 (closer than 1 m)"

@@ -14,7 +14,7 @@ from acw.tasks import TaskOutcome
 from tests.gcs.scripted import GcsProcess, ScriptedCompanion, cli
 
 SPEEDUP = 10.0
-WPS = ["--wp", "0,0,2", "--wp", "10,10,2", "--wp", "0,10,2", "--wp", "10,0,2"]
+WPS = ["--wp", "0,0,2", "--wp", "10,10,2", "--wp", "0,10,4", "--wp", "10,0,2"]
 
 
 async def test_phase2_through_the_cli(tmp_path, fleet, key_file, gcs_planner):

@@ -14,7 +14,7 @@ from gcs.service import GcsService
 from gcs.store import Store
 
 DELIVER = {"id": "task_1", "type": "deliver", "tool": "hammer", "human": "human_target_2"}
-INSPECT = {"id": "task_2", "type": "inspect", "waypoints": [[0, 0, 2], [10, 10, 2], [0, 10, 2], [10, 0, 2]]}
+INSPECT = {"id": "task_2", "type": "inspect", "waypoints": [[0, 0, 2], [10, 10, 2], [0, 10, 4], [10, 0, 2]]}
 MONITOR = {"id": "task_3", "type": "monitor", "human": "human_target_1", "distance": 1.5, "number": 5}
 
 AGENT_KEYS = ["id", "type", "connected", "sysid", "battery", "battery_enough", "queue", "queue_version",
