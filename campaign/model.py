@@ -98,6 +98,11 @@ class Invariants:
 
     no_empty_battery: bool = True
     min_separation: float | None = 0.5  # metres between airborne vehicles, away from pads
+    # The companions' own clearance (planner config flight.clear_horizontal across AND
+    # flight.clear_vertical up or down) between airborne vehicles, away from pads: stricter
+    # than min_separation where it matters (two drones stacked over one point) and looser
+    # where the design allows it (two cruise layers 0.6 m apart crossing).
+    clearance: bool = False
     pad_radius: float = 2.0  # near a pad or station vehicles may be closer
     no_task_lost: bool = True
     clean_exit: bool = True

@@ -105,7 +105,7 @@ class Observation:
         self.intervals: list[Interval] = []
         self.events: list[tuple[float, str, str]] = []  # (t, who, what) marked on the plots
         self._open: dict[str, Interval] = {}
-        self._separation_reported: set[tuple[str, str]] = set()
+        self._separation_reported: set[tuple[str, ...]] = set()
         self._dead_reported: set[str] = set()
         self.min_separation_seen: float = math.inf
         self.gcs_restarted_at: float | None = None
@@ -342,7 +342,7 @@ class Observation:
                     self._dead_reported.add(vid)
                     self.violate(t, "no_empty_battery", f"{vid} died of an empty battery at {s.position}")
         self.check_humans(t)
-        if inv.min_separation is None:
+        if inv.min_separation is None and not inv.clearance:
             return
         world = self.scenario.world
         spots = list(world.charging_pads.values()) + list(world.parking_stations.values())
@@ -359,12 +359,29 @@ class Observation:
                 d = math.dist(pa, pb)
                 self.min_separation_seen = min(self.min_separation_seen, d)
                 key = (a, b)
+                if inv.clearance:
+                    self._check_clearance(t, a, pa, b, pb)
+                if inv.min_separation is None:
+                    continue
                 if d < inv.min_separation:
                     if key not in self._separation_reported:
                         self._separation_reported.add(key)
                         self.violate(t, "min_separation", f"{a} and {b} {d:.2f} m apart at ({pa[0]:.1f}, {pa[1]:.1f}, {pa[2]:.1f})")
                 elif d > inv.min_separation * 2:
                     self._separation_reported.discard(key)
+
+    def _check_clearance(self, t: float, a: str, pa: Vec3, b: str, pb: Vec3) -> None:
+        """The clearance invariant: closer than the companions' clearance across and up or down."""
+        c = self.scenario.planner.flight.clearance
+        key = (a, b, "clearance")
+        if horizontal_distance(pa, pb) < c.horizontal and abs(pa[2] - pb[2]) < c.vertical:
+            if key not in self._separation_reported:
+                self._separation_reported.add(key)
+                self.violate(t, "clearance", f"{a} and {b} {horizontal_distance(pa, pb):.2f} m apart across and "
+                                             f"{abs(pa[2] - pb[2]):.2f} m up or down at ({pa[0]:.1f}, {pa[1]:.1f}, "
+                                             f"{pa[2]:.1f}); clearance {c.horizontal:g} m / {c.vertical:g} m")
+        elif horizontal_distance(pa, pb) > 2 * c.horizontal or abs(pa[2] - pb[2]) > 2 * c.vertical:
+            self._separation_reported.discard(key)
 
     def delivering_to(self, vid: str) -> str:
         """The human the vehicle is delivering a tool to ("" if none): the delivery its

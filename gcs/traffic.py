@@ -13,13 +13,13 @@ What the picture holds, and why:
   way is clear. Landed vehicles stand on a pad or a station, where separation does not
   apply — except one whose companion is *requesting* a move: a move from the ground must
   be seen by everyone before it starts, like any other request.
-- With its companion's move state and priority, or, when the companion is silent (its intent
-  older than `STALE_AFTER`, or no connected agent flies that vehicle), the state
-  NO_COMPANION with the last set-point it announced: PX4 keeps flying to the last goto
+- With its companion's move state and priority, or, when no connected agent flies that
+  vehicle (its companion dead, restarting, never connected: the registry's beacon time-out
+  decides, the one notion of a live agent), the state NO_COMPANION with the last set-point it announced: PX4 keeps flying to the last goto
   target after its companion dies, then hovers there. Never dropped while airborne.
 - Each recipient's picture carries `echo(sysid)`, the last ACW_INTENT seq the board holds
   for it: a companion flies a requested move only on a picture that echoes its request,
-  i.e. one built (and sent to everyone) after the GCS had it.
+  i.e. one built after the GCS had it.
 
 The same facts feed the planner (docs/gcs.md, "Blockages"): `companionless` and
 `withheld_waypoints` say which vehicles are obstacles and which inspection waypoints lie
@@ -39,7 +39,7 @@ from acw.link.codec import TrafficEntry
 from acw.separation import Clearance, MoveState
 from gcs.registry import Telemetry
 
-# An intent older than this (sim seconds) means the companion is silent: NO_COMPANION.
+# A holding flag older than this (sim seconds) is no longer listed as holding (status).
 STALE_AFTER = 3.0
 # A vehicle heard from within this (sim seconds) is still in the air somewhere (relayed, and
 # an obstacle to the planner when no companion flies it); older, it is gone.
@@ -106,7 +106,10 @@ class TrafficBoard:
             if t.position is None:
                 continue
             intent = self.intents.get(t.sysid)
-            fresh = intent is not None and now - intent.at <= STALE_AFTER and t.sysid in live
+            # The companion is alive while the GCS holds it connected (its beacons, the one
+            # notion of a live agent): its last intent stands, however late the repeat is
+            # (a loaded machine at 10x delays 1 Hz repeats by sim seconds).
+            fresh = intent is not None and t.sysid in live
             if not airborne(t, now):
                 requesting = fresh and intent is not None and intent.state is MoveState.REQUESTING
                 if not requesting or t.last_seen is None or now - t.last_seen > SEEN_WITHIN:

@@ -20,6 +20,8 @@ seed: 1
 time_limit: 1100
 agents_start_at: 10
 auto_permit_after: 2
+invariants:
+  clearance: true   # the companions' own clearance too (docs/scenarios.md, "Invariants")
 
 chaos:
   window: [30, 240]

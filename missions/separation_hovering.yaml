@@ -11,7 +11,7 @@ policy: default
 speedup: 10
 time_limit: 1500
 invariants:
-  min_separation: 1.0
+  clearance: true               # the companions' clearance (1 m across, 0.5 m up or down), not only 0.5 m
 
 timeline:
   - at: 0

@@ -6,7 +6,6 @@ from __future__ import annotations
 import json
 import textwrap
 from pathlib import Path
-from typing import Any
 
 import pytest
 
@@ -16,6 +15,7 @@ from campaign.observe import Observation
 from campaign.report import RunResult, write_report
 from campaign.scenario import ScenarioError, parse_scenario
 from campaign.telemetry import LANDED_IN_AIR, LANDED_ON_GROUND, Telemetry
+from tests.campaign.statusdoc import status_document
 
 WORLD = load_world()
 H1 = WORLD.humans["human_target_1"]  # (0, 10, 1.85)
@@ -141,7 +141,7 @@ def test_the_gcs_queue_tells_a_delivery_too() -> None:
     """Before the companion's journal says so (or with a companion keeping none), the first
     entry of the queue the GCS sent is the delivery under way."""
     obs = observation(scenario())
-    obs.on_status(1.0, _status([{"id": "uav_2", "connected": True, "queue": ["task_4"]}],
+    obs.on_status(1.0, status_document([{"id": "uav_2", "connected": True, "queue": ["task_4"]}],
                                [{"id": "task_4", "type": "deliver", "state": "running", "agents": ["uav_2"],
                                  "params": {"tool": "hammer", "human": "human_target_1"}}]))
     assert obs.delivering_to("uav_2") == "human_target_1" and obs.delivering_to("uav_1") == ""
@@ -160,7 +160,7 @@ def test_humans_are_where_the_runner_moved_them() -> None:
     obs.check_vehicles(3.0)
     assert len(human_violations(obs)) == 1
     # The GCS's document does not move a human the runner moved; it does move the others.
-    obs.on_status(4.0, _status([], [], humans={"human_target_1": [0, 0, 1.8], "human_target_2": [30, 30, 1.8]}))
+    obs.on_status(4.0, status_document([], [], humans={"human_target_1": [0, 0, 1.8], "human_target_2": [30, 30, 1.8]}))
     assert obs.humans["human_target_1"] == moved and obs.humans["human_target_2"] == (30, 30, 1.8)
 
 
@@ -186,14 +186,20 @@ def test_report_lists_the_closest_approach(tmp_path: Path) -> None:
     assert "closest seen: 3.00 m, uav_1 to human_target_1 at 7.5 s" in md
 
 
-def _status(agents: list[dict[str, Any]], tasks: list[dict[str, Any]], humans: dict[str, Any] | None = None) -> dict[str, Any]:
-    agent = {"type": "physical", "connected": False, "sysid": 1, "battery": None, "battery_enough": None,
-             "queue": [], "queue_version": 0, "held_version": 0, "position": None, "landed_state": 0,
-             "armed": False, "mode": None, "telemetry_age": None, "holding": "", "last_beacon_age": None,
-             "drain_ratio": 1.0, "permission_waiting": "", "bt": {}}
-    task = {"agents": [], "arrival": 0, "reason": "", "params": {}, "done_waypoints": 0}
-    return {
-        "gcs": {"policy": "default", "plan_version": 0, "mission_over": False, "time": 0.0, "replans": 0, "queues_sent": 0},
-        "agents": [{**agent, **a} for a in agents], "tasks": [{**task, **t} for t in tasks], "pending": [],
-        "humans": humans or {}, "permissions": [], "plan": {"time": None, "objective": None, "timeline": [], "pending": {}},
-    }
+
+
+def test_the_clearance_invariant_is_the_companions_clearance() -> None:
+    """`clearance: true`: two airborne drones within 1 m across and 0.5 m up or down (the
+    planner's flight clearance) break it; two cruise layers 0.6 m apart crossing do not —
+    though min_separation: 1.0 would call both a violation."""
+    obs = observation(scenario("invariants:\n  clearance: true\n  min_separation: null\n  min_human_distance: null\n"))
+    place(obs, "uav_1", (30.0, -10.0, 4.1))
+    place(obs, "uav_2", (30.0, -10.0, 4.7))  # the next layer up, right over it
+    obs.check_vehicles(1.0)
+    assert [v.invariant for v in obs.violations] == []
+    place(obs, "uav_2", (30.6, -10.0, 4.4))  # 0.6 m across, 0.3 m up
+    obs.check_vehicles(2.0)
+    assert [v.invariant for v in obs.violations] == ["clearance"]
+    assert "0.60 m apart across and 0.30 m up or down" in obs.violations[0].detail
+    obs.check_vehicles(3.0)  # reported once per approach
+    assert len(obs.violations) == 1

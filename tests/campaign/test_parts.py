@@ -19,6 +19,7 @@ from campaign.processes import Supervisor
 from campaign.report import RunResult, StepResult, write_report
 from campaign.scenario import parse_scenario
 from campaign.telemetry import Telemetry
+from tests.campaign.statusdoc import status_document
 
 PY = sys.executable
 
@@ -195,20 +196,6 @@ async def test_stub_control_sets_through_the_shared_client() -> None:
     assert sum(1 for s in sent if s[0] == "SIM_BAT_LEVEL") == 2  # resent once, then gave up
 
 
-def _status(agents: list[dict[str, Any]], tasks: list[dict[str, Any]]) -> dict[str, Any]:
-    """A whole status document (acw.status) with these agents' and tasks' fields over defaults."""
-    agent = {"type": "physical", "connected": False, "sysid": 1, "battery": None, "battery_enough": None,
-             "queue": [], "queue_version": 0, "held_version": 0, "position": None, "landed_state": 0,
-             "armed": False, "mode": None, "telemetry_age": None, "holding": "", "last_beacon_age": None,
-             "drain_ratio": 1.0, "permission_waiting": "", "bt": {}}
-    task = {"agents": [], "arrival": 0, "reason": "", "params": {}, "done_waypoints": 0}
-    return {
-        "gcs": {"policy": "thesis", "plan_version": 0, "mission_over": False, "time": 0.0, "replans": 0, "queues_sent": 0},
-        "agents": [{**agent, **a} for a in agents], "tasks": [{**task, **t} for t in tasks], "pending": [],
-        "humans": {}, "permissions": [], "plan": {"time": None, "objective": None, "timeline": [], "pending": {}},
-    }
-
-
 def _scenario():
     return parse_scenario("""\
 vehicles: [uav_1, uav_2]
@@ -226,7 +213,7 @@ def test_observation_checks_and_invariants(tmp_path: Path) -> None:
     t = [0.0]
     tel = Telemetry(load_world().origin, {1: "uav_1", 2: "uav_2"}, lambda: t[0])
     obs = Observation(sc, tel)
-    obs.on_status(1.0, _status([{"id": "uav_1", "connected": True, "queue": ["task_1"]},
+    obs.on_status(1.0, thesis_status([{"id": "uav_1", "connected": True, "queue": ["task_1"]},
                                 {"id": "uav_2", "connected": True, "queue": ["recharge_1"]}],
                                [{"id": "task_1", "type": "inspect", "state": "running", "agents": ["uav_1"]}]))
     assert check(sc.steps[1].expect[0], obs)[0]
@@ -244,14 +231,14 @@ def test_observation_checks_and_invariants(tmp_path: Path) -> None:
     assert [v.invariant for v in obs.violations] == ["min_separation"]
     # A status asked for before a task was acknowledged may arrive after it without it.
     obs.acked["task_2"] = 5.0
-    obs.on_status(9.0, _status([], [{"id": "task_1", "type": "inspect", "state": "running"}]), asked=4.0)
+    obs.on_status(9.0, thesis_status([], [{"id": "task_1", "type": "inspect", "state": "running"}]), asked=4.0)
     assert not any(v.invariant == "no_task_lost" for v in obs.violations)
     # Asked during start-up (before the timeline's zero, so a larger number than now).
-    obs.on_status(6.0, _status([], [{"id": "task_1", "type": "inspect", "state": "running"}]), asked=12.0)
+    obs.on_status(6.0, thesis_status([], [{"id": "task_1", "type": "inspect", "state": "running"}]), asked=12.0)
     assert not any(v.invariant == "no_task_lost" for v in obs.violations)
     # An acknowledged task the GCS stops listing is lost.
     obs.acked["task_1"] = 1.0
-    obs.on_status(9.0, _status([], []))
+    obs.on_status(9.0, thesis_status([], []))
     assert any(v.invariant == "no_task_lost" for v in obs.violations)
     obs.close(10.0)
     r = RunResult("t", "t.yaml", "", "thesis", 10, 0, 0, "now", verdict="fail",
@@ -287,10 +274,10 @@ def test_observation_reads_status_through_the_shared_schema() -> None:
 
     sc = _scenario()
     obs = Observation(sc, Telemetry(load_world().origin, {1: "uav_1", 2: "uav_2"}, lambda: 0.0))
-    obs.on_status(1.0, _status([{"id": "uav_1", "connected": True, "queue": ["task_1"]}], []))
+    obs.on_status(1.0, thesis_status([{"id": "uav_1", "connected": True, "queue": ["task_1"]}], []))
     assert obs.gcs_up and obs.agents["uav_1"].queue == ["task_1"]
     obs.on_gcs_down()
-    bad = _status([{"id": "uav_1", "connected": "yes"}], [])
+    bad = thesis_status([{"id": "uav_1", "connected": "yes"}], [])
     with pytest.raises(StatusError, match=r"agents\[0\]\.connected"):
         obs.on_status(2.0, bad)
     assert not obs.gcs_up and obs.agents["uav_1"].connected
@@ -314,3 +301,7 @@ def test_vocabulary_registries_match_the_docs() -> None:
     for k in KINDS.values():
         assert k.key in conditions, k.name
         assert k.doc and "\n" not in k.doc
+
+
+def thesis_status(agents: list[dict[str, Any]], tasks: list[dict[str, Any]]) -> dict[str, Any]:
+    return status_document(agents, tasks, policy="thesis")

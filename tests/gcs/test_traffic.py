@@ -60,8 +60,11 @@ async def test_relays_every_airborne_vehicle_with_state_priority_and_echo(tmp_pa
             await stub.wait_until(lambda: flyer.ready() and lone.ready())  # PX4 refuses arming before
             assert flyer.arm(stub.now()) == 0 and flyer.takeoff(4.0) == 0
             goal = (5.0, 5.0, 4.0)
-            uav_2.intent(goal, MoveState.MOVING, seq=1, priority=2)
             await uav_1.wait_for(lambda c: s2 in c.traffic and c.traffic[s2].position[2] > 3.0, timeout=20)
+            # Announced now, not before the climb: an intent older than 3 sim s (0.3 s wall
+            # here) is stale, and the real companion repeats it every beacon.
+            uav_2.intent(goal, MoveState.MOVING, seq=1, priority=2)
+            await uav_1.wait_for(lambda c: c.traffic[s2].state is MoveState.MOVING, timeout=20)
             e = uav_1.traffic[s2]
             assert math.dist(e.position[:2], flyer.pos[:2]) < 0.5
             assert e.goal == pytest.approx(goal) and (e.state, e.priority) == (MoveState.MOVING, 2)

@@ -42,8 +42,8 @@ def test_what_an_intent_asks():
 def test_a_silent_companion_leaves_its_vehicle_in_the_picture_with_its_last_goal():
     b = TrafficBoard()
     b.on_intent(3, GOAL, MoveState.MOVING, 1, 2, now=0.0)
-    stale = b.picture([vehicle(3, seen=9.0)], 10.0, live={3})  # intent 10 s old
-    assert stale == [TrafficEntry(3, (1.0, 2.0, 4.0), GOAL, MoveState.NO_COMPANION, 2)]
+    late = b.picture([vehicle(3, seen=9.0)], 10.0, live={3})  # intent 10 s old, agent still connected
+    assert late == [TrafficEntry(3, (1.0, 2.0, 4.0), GOAL, MoveState.MOVING, 2)]  # a late repeat is not a death
     gone = b.picture([vehicle(3, seen=0.5)], 1.0, live=set())  # fresh intent, but the agent is lost
     assert gone[0].state is MoveState.NO_COMPANION and gone[0].goal == GOAL
     never = b.picture([vehicle(9, seen=0.5)], 1.0, live={3})  # no companion ever: position only
