@@ -18,6 +18,9 @@ Types:
   (`ObstacleStatus`: vehicles the planner plans around; absent in an older GCS's document), link
   (endpoint counters, only in the document the server sends; None otherwise);
   `pending` (`PendingTask`) is derived from `tasks`.
+- `TaskStatus` of an inspection counts its waypoints and those done (`waypoints_total`,
+  `waypoints_done`) and lists the done ones (`done`); an older GCS's document has only the
+  count, as `done_waypoints`.
 - `AgentStatus.bt` is a `BtStatus` (the companion's last ACW_BT_STATUS) or None (`{}`).
 - `AgentStatus.autopilot_link` is one of `AUTOPILOT_LINK_STATES` (the companion's beacon);
   a document without it (an older GCS) reads as "ok".
@@ -258,7 +261,12 @@ def _autopilot_link(v: Any, path: str) -> str:
 
 @dataclass(frozen=True)
 class TaskStatus:
-    """One task of the database, finished ones included."""
+    """One task of the database, finished ones included.
+
+    Inspections carry their progress: `waypoints_total` (the operator's waypoints),
+    `waypoints_done` and `done` (those reported imaged, ACW_IMAGE_TAKEN or a result, in the
+    task's order); 0, 0, () for other types. A document without them (an older GCS) reads
+    the count from its `done_waypoints` and the total from `params`, with no done list."""
 
     id: str
     type: TaskType
@@ -267,17 +275,25 @@ class TaskStatus:
     arrival: int  # order of arrival
     reason: str  # why pending / failed / cancelled
     params: Mapping[str, Any]  # the task as acw.tasks.Task.to_dict() writes it
-    done_waypoints: int
+    waypoints_total: int = 0
+    waypoints_done: int = 0
+    done: tuple[Vec3, ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
         return {"id": self.id, "type": self.type.value, "state": self.state.value, "agents": list(self.agents),
                 "arrival": self.arrival, "reason": self.reason, "params": dict(self.params),
-                "done_waypoints": self.done_waypoints}
+                "waypoints_total": self.waypoints_total, "waypoints_done": self.waypoints_done,
+                "done": [list(w) for w in self.done]}
 
     @classmethod
     def from_dict(cls, v: Any, path: str = "task") -> TaskStatus:
         d = _obj(v, path)
         agents = _get(d, "agents", path, _list)
+        params = dict(_get(d, "params", path, _obj))
+        planned = params.get("waypoints")
+        total = d.get("waypoints_total", len(planned) if isinstance(planned, (list, tuple)) else 0)
+        count = d.get("waypoints_done", d.get("done_waypoints", 0))  # done_waypoints: an older GCS's name
+        done = _list(d.get("done", []), _join(path, "done"))
         return cls(
             id=_get(d, "id", path, _str),
             type=_enum(TaskType, _field(d, "type", path), _join(path, "type")),
@@ -285,8 +301,10 @@ class TaskStatus:
             agents=tuple(_str(a, f"{path}.agents[{i}]") for i, a in enumerate(agents)),
             arrival=_get(d, "arrival", path, _int),
             reason=_get(d, "reason", path, _str),
-            params=dict(_get(d, "params", path, _obj)),
-            done_waypoints=_get(d, "done_waypoints", path, _int),
+            params=params,
+            waypoints_total=_int(total, _join(path, "waypoints_total")),
+            waypoints_done=_int(count, _join(path, "waypoints_done")),
+            done=tuple(_vec(w, f"{path}.done[{i}]") for i, w in enumerate(done)),
         )
 
 

@@ -238,6 +238,8 @@ def _task_list(args: argparse.Namespace) -> int:
         for t in tasks:
             who = ", ".join(t["agents"]) or "-"
             extra = f"  ({t['reason']})" if t.get("reason") and t["state"] == "pending" else ""
+            if t.get("waypoints_total"):  # an inspection's progress
+                extra = f"  {t.get('waypoints_done', 0)}/{t['waypoints_total']} waypoints done{extra}"
             print(f"{t['id']:<16} {t['type']:<8} {t['state']:<10} {who}{extra}")
         return 0
 
@@ -275,6 +277,8 @@ def format_status(st: Mapping[str, Any]) -> str:
     for t in live:
         who = ", ".join(t.agents) or "-"
         extra = f"  ({t.reason})" if t.reason and t.state is TaskState.PENDING else ""
+        if t.waypoints_total:  # an inspection's progress
+            extra = f"  {t.waypoints_done}/{t.waypoints_total} waypoints done{extra}"
         lines.append(f"  {t.id:<16} {t.type.value:<8} {t.state.value:<10} {who}{extra}")
     if not live:
         lines.append("  none")

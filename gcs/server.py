@@ -126,6 +126,7 @@ class GcsServer:
             ("ACW_MISSION_OVER", self._on_mission_over), ("ACW_TASK_CANCEL", self._on_cancel),
             ("ACW_HUMAN_POSE", self._on_human_pose), ("ACW_QUERY", self._on_query),
             ("ACW_INTENT", self._on_intent), ("ACW_BLOCKED", self._on_blocked),
+            ("ACW_IMAGE_TAKEN", self._on_image_taken),
             ("HEARTBEAT", self._on_heartbeat), ("GLOBAL_POSITION_INT", self._on_global_position),
             ("LOCAL_POSITION_NED", self._on_local_position), ("BATTERY_STATUS", self._on_battery_status),
             ("EXTENDED_SYS_STATE", self._on_ext_state),
@@ -333,6 +334,20 @@ class GcsServer:
         # the service still records a success, and judges anything else as not at the front.
         self.svc.on_task_result(agent_id, codec.text(msg, "task_id"), outcome, codec.text(msg, "cause").strip().lower(),
                                 queue_version=msg.queue_version)
+
+    def _on_image_taken(self, msg: Any) -> None:
+        """An inspection waypoint imaged (acknowledged by the link layer). Like a task result it
+        counts from a fleet vehicle's companion not (yet) registered — a retry across a GCS
+        restart reaches the new GCS before the companion's next beacon — and it is stored
+        before this returns."""
+        if self.svc is None:
+            return
+        a = self._agent_of(msg)
+        agent_id = a.id if a is not None else self._fleet_agent(msg)
+        if agent_id is None:
+            return
+        self.svc.on_image(agent_id, codec.text(msg, "task_id"), (float(msg.wp_x), float(msg.wp_y), float(msg.wp_z)),
+                          (float(msg.x), float(msg.y), float(msg.z)), queue_version=int(msg.queue_version))
 
     def _fleet_agent(self, msg: Any) -> str | None:
         sysid, compid = self._peer(msg)

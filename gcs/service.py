@@ -94,6 +94,12 @@ DRIFT_RATIO = 1.2
 ON_PAD = 0.75
 # Causes after which the companion holds an empty queue (onboard/emergency.py).
 EMPTYING_CAUSES = frozenset({"battery", "planner_lost", "failsafe"})
+# Queues remembered per agent (the last versions sent), to know which waypoints a result about
+# an older queue covered.
+SENT_HISTORY = 8
+# An image's waypoint travels as float32 (ACW_IMAGE_TAKEN): it is the task's waypoint nearest
+# to it, if within this many metres (float32 is good to ~0.5 mm 4 km from the origin).
+IMAGE_MATCH = 1e-3
 
 
 @dataclass
@@ -150,6 +156,7 @@ class GcsService:
         # task id -> {waypoint: sysids of the obstacles near it}: left out of the planner's input.
         self.withheld: dict[str, dict[Vec3, tuple[int, ...]]] = {}
         self._near_workers_seen: set[tuple[str, Vec3, tuple[str, ...]]] = set()  # (task, waypoint, workers)
+        self._sent: dict[str, dict[int, tuple[Assignment, ...]]] = {}  # agent -> version -> queue (SENT_HISTORY)
         self.replans = 0
         self.sent_queues = 0
         self.on_flush_needed: Callable[[], None] = lambda: None
@@ -162,6 +169,8 @@ class GcsService:
 
     def start(self) -> None:
         """Code 4.1 steps 1-4 are the constructor; this reports what was recovered."""
+        for st in self.store.tasks():
+            self._succeed_if_imaged(st, "")
         live = self.store.tasks()
         self.journal.event("gcs_started", policy=self.policy, recovered=[t.id for t in live],
                            plan_version=self.plan_version, mission_over=self.mission_over)
@@ -203,7 +212,22 @@ class GcsService:
         self.request_replan("task_changed" if result is not IntakeResult.ACCEPTED else "task_new")
         reason = {IntakeResult.ACCEPTED: "accepted", IntakeResult.UPDATED: "parameters updated",
                   IntakeResult.REPLACED: f"replaced the unfinished {old.task.type.value if old else ''} task {task.id}"}[result]
+        updated = self.store.get(task.id) if result is IntakeResult.UPDATED else None
+        if updated is not None and self._succeed_if_imaged(updated, ""):
+            # The update kept only waypoints already imaged (an update keeps their progress).
+            reason += "; every waypoint was already imaged: the task succeeded"
         return Answer(result, reason)
+
+    def _succeed_if_imaged(self, st: StoredTask, agent_id: str) -> bool:
+        """A live inspection whose every waypoint is done ends SUCCEEDED (journaled `by:
+        images`): never left for a replan to plan whole again. True if it did."""
+        if st.state.final or st.task.type is not TaskType.INSPECT or _undone(st):
+            return False
+        with self.store.transaction():
+            self.store.set_state(st.id, TaskState.SUCCEEDED)
+            self.journal.event("task_succeeded", id=st.id, agent=agent_id or None, by="images")
+        self.log("INFO", f"[Planner] {st.id}(InspectTask) SUCCEEDED: every waypoint already imaged")
+        return True
 
     def _reject(self, data: Any, reason: str) -> Answer:
         tid = data.id if isinstance(data, Task) else (data.get("id") if isinstance(data, Mapping) else None)
@@ -329,7 +353,9 @@ class GcsService:
         if st is None or st.state.final:
             if self._planned_result(agent, task_id, outcome, cause, current):
                 return
-            reason = "no unfinished task with this id"
+            # Harmless: a task already finished (typically one its images completed before
+            # this result came) is not touched again.
+            reason = "no unfinished task with this id" if st is None else f"the task already {st.state.value}"
             if agent is not None and not current:
                 # Typically a Recharge whose success crossed the replan that already dropped it.
                 reason += f" (about queue version {queue_version}; {agent_id} was since sent {agent.queue_version})"
@@ -339,13 +365,20 @@ class GcsService:
         mine = next((e for e in queue if e.id == task_id), None)
         if outcome is TaskOutcome.SUCCESS:
             self.log("INFO", f"[taskResultCB] ({agent_id}) {task_id}({tname}) SUCCEEDED. Reallocating just in case...")
-            if st.task.type is TaskType.INSPECT and mine is not None and _partial(st, mine):
-                # A multi-agent inspection ends when every waypoint is done, not at the first
-                # inspector; one planned without waypoints withheld for an obstacle, when those are done too.
-                st = self.store.mark_done_waypoints(task_id, mine.waypoints or mine.task.waypoints) or st
-                left = [w for w in st.task.waypoints if w not in set(st.done)]
+            if st.task.type is TaskType.INSPECT:
+                # An inspection ends when every waypoint is done, not at its first inspector (one
+                # of several, or one planned without waypoints withheld for an obstacle). What
+                # this one imaged: its share of the queue the result is about; when that queue
+                # is not known (a GCS restarted since), only what its images said.
+                held = mine if current and mine is not None else self._sent_entry(agent_id, queue_version, task_id)
+                share = (held.waypoints or held.task.waypoints) if held is not None else ()
+                with self.store.transaction():
+                    if share:
+                        st = self.store.mark_done_waypoints(task_id, share) or st
+                    left = _undone(st)
+                    if left:
+                        self.journal.event("task_progress", id=task_id, agent=agent_id, remaining=len(left))
                 if left:
-                    self.journal.event("task_progress", id=task_id, agent=agent_id, remaining=len(left))
                     if current:
                         self._drop_from_queue(agent, task_id)
                     self.request_replan("task_succeeded")
@@ -372,6 +405,84 @@ class GcsService:
         # Unlike a success, the companion keeps a failed task (Code 4.5): the replan's new
         # queue (without it) is what removes it there.
         self.request_replan("task_failed")
+
+    def on_image(self, agent_id: str, task_id: str, waypoint: Sequence[float], position: Sequence[float] | None = None,
+                 *, queue_version: int | None = None) -> None:
+        """ACW_IMAGE_TAKEN: `agent_id` imaged `waypoint` of inspection `task_id` (docs/gcs.md,
+        "Inspection progress"). The waypoint (float32 on the wire) is the task's nearest one
+        within IMAGE_MATCH; it is stored done — committed before this returns — and journaled
+        (`image`), and no replan ever plans it again. Completing the set ends the task
+        SUCCEEDED here, whether its inspector's result comes or not. Anything else is
+        journaled `image_ignored` with the reason and changes nothing.
+
+        Why not a replan per image: the inspector moves on to its next waypoint by itself, and
+        a replan would only send it its own queue minus what it just did (and cost a planner
+        run per waypoint). A replan is asked for only when the image changes what somebody
+        would fly: the waypoint is planned for another agent, or for this one in a queue sent
+        after the image was taken (a companion that emptied its queue or restarted forgets its
+        images; the queue it holds may have been planned without this one)."""
+        st = self.store.get(task_id)
+        where = [float(c) for c in waypoint]
+        if st is None:
+            reason = "unknown task"
+        elif st.state.final:
+            reason = f"the task already {st.state.value}"
+        elif st.task.type is not TaskType.INSPECT:
+            reason = f"not an inspection ({st.task.type.value})"
+        else:
+            reason = ""
+        match = nearest_waypoint(st.task.waypoints, where, IMAGE_MATCH) if st is not None and not reason else None
+        if st is None or match is None:
+            reason = reason or f"no waypoint of the task within {IMAGE_MATCH:g} m"
+            # A finished task is the usual race (its result came first); anything else is a fault.
+            self.log("INFO" if st is not None and st.state.final else "WARN",
+                     f"[imageCB] ({agent_id}) image of {task_id} at ({_p(where)}) ignored: {reason}")
+            self.journal.event("image_ignored", agent=agent_id, task=task_id,
+                               waypoint=[c if math.isfinite(c) else None for c in where], reason=reason)
+            return
+        new = match not in st.done
+        seen_at = _finite(position)
+        with self.store.transaction():
+            if new:
+                st = self.store.mark_done_waypoints(task_id, [match]) or st
+            left = _undone(st)
+            replan = self._image_replans(agent_id, task_id, match, queue_version) if new and left else ""
+            self.journal.event("image", agent=agent_id, task=task_id, waypoint=list(match), position=seen_at,
+                               new=new, done=len(st.task.waypoints) - len(left), remaining=len(left),
+                               replan=replan)
+            if not left:
+                self.store.set_state(task_id, TaskState.SUCCEEDED)
+                self.journal.event("task_succeeded", id=task_id, agent=agent_id, by="images")
+        if new:  # else a waypoint already known done: a second image, or one after its inspector's result
+            self.log("INFO", f"[imageCB] ({agent_id}) {task_id}: waypoint ({_p(match)}) imaged, {len(left)} left")
+        if not left:
+            self.log("INFO", f"[imageCB] ({agent_id}) {task_id}(InspectTask) SUCCEEDED: every waypoint imaged. "
+                             "Reallocating...")
+            agent = self.registry.agents.get(agent_id)
+            mine = next((e for e in (agent.queue or ()) if e.id == task_id), None) if agent else None
+            if mine is not None and self._result_is_current(agent, queue_version):
+                # Its last image: the companion pops the task itself (its result follows, harmless).
+                self._drop_from_queue(agent, task_id)
+            self.request_replan("task_succeeded")
+        elif replan:
+            self.request_replan("image")
+
+    def _sent_entry(self, agent_id: str, version: int | None, task_id: str) -> Assignment | None:
+        """The entry for `task_id` of the queue `version` sent to `agent_id`, if remembered."""
+        queue = self._sent.get(agent_id, {}).get(version) if version is not None else None
+        return next((e for e in queue or () if e.id == task_id), None)
+
+    def _image_replans(self, agent_id: str, task_id: str, w: Vec3, queue_version: int | None) -> str:
+        """Why a new done waypoint changes what somebody flies ("": nobody would fly to it again)."""
+        for a in self.registry.connected():
+            for e in a.queue or ():
+                if e.id != task_id or w not in (e.waypoints or e.task.waypoints):
+                    continue
+                if a.id != agent_id:
+                    return f"planned for {a.id}"
+                if not self._result_is_current(a, queue_version):
+                    return f"{agent_id} was since sent queue version {a.queue_version}"
+        return ""
 
     @staticmethod
     def _result_is_current(agent: Agent | None, queue_version: int | None) -> bool:
@@ -881,6 +992,10 @@ class GcsService:
         for line in allocation_lines([(a.id, a.type, a.queue or ()) for a in agents]):
             self.log("INFO", line)
         for a in changed:
+            sent = self._sent.setdefault(a.id, {})
+            sent[a.queue_version] = a.queue or ()
+            for old in sorted(sent)[:-SENT_HISTORY]:
+                del sent[old]
             self.sent_queues += 1
             self.journal.event("queue_sent", id=a.id, version=a.queue_version, queue=queues[a.id])
             self.outbox.send_queue(a, a.queue_version, a.queue or ())
@@ -927,10 +1042,7 @@ class GcsService:
                 bt=a.bt if a else None,
                 autopilot_link=a.autopilot_link if a else "ok",
             ))
-        tasks_out = tuple(
-            TaskStatus(st.id, st.task.type, st.state, tuple(st.agents), st.arrival, st.reason, st.task.to_dict(),
-                       len(st.done))
-            for st in self.store.tasks(live_only=False))
+        tasks_out = tuple(self._task_status(st) for st in self.store.tasks(live_only=False))
         last = self.last_plan
         return StatusDocument(
             gcs=GcsInfo(self.policy, self.plan_version, self.mission_over, round(now, 3), self.replans,
@@ -945,6 +1057,15 @@ class GcsService:
             obstacles=tuple(self._obstacle_status(o) for o in self.obstacles),
         )
 
+    @staticmethod
+    def _task_status(st: StoredTask) -> TaskStatus:
+        done: tuple[Vec3, ...] = ()
+        if st.task.type is TaskType.INSPECT:
+            imaged = set(st.done)
+            done = tuple(w for w in st.task.waypoints if w in imaged)
+        return TaskStatus(st.id, st.task.type, st.state, tuple(st.agents), st.arrival, st.reason, st.task.to_dict(),
+                          len(st.task.waypoints) if st.task.type is TaskType.INSPECT else 0, len(done), done)
+
     def _obstacle_status(self, o: Obstacle) -> ObstacleStatus:
         withheld = {tid: tuple(w for w, by in ws.items() if o.sysid in by) for tid, ws in self.withheld.items()}
         return ObstacleStatus(o.sysid, _rounded(o.position), o.cause, o.blocks,
@@ -953,6 +1074,13 @@ class GcsService:
 
 def _rounded(p: Vec3) -> Vec3:
     return (round(p[0], 3), round(p[1], 3), round(p[2], 3))
+
+
+def _finite(p: Sequence[float] | None) -> list[float] | None:
+    """A position as a rounded [x, y, z], None when unknown (None, NaN)."""
+    if p is None or len(p) != 3 or not all(math.isfinite(c) for c in p):
+        return None
+    return [round(float(c), 3) for c in p]
 
 
 def _p(p: Sequence[float]) -> str:
@@ -965,10 +1093,10 @@ def _undone(st: StoredTask) -> tuple[Vec3, ...]:
     return tuple(w for w in st.task.waypoints if w not in done)
 
 
-def _partial(st: StoredTask, mine: Assignment) -> bool:
-    """Whether an inspector's success covers only part of what is left of its inspection: it
-    was one of several inspectors, or its plan lacked waypoints withheld for an obstacle (the
-    task it was given has strictly fewer of the waypoints still to do)."""
-    if mine.waypoints and len(mine.agents) > 1:
-        return True
-    return set(mine.task.waypoints) < set(_undone(st))
+def nearest_waypoint(waypoints: Sequence[Vec3], p: Sequence[float], within: float) -> Vec3 | None:
+    """The waypoint nearest to `p` if closer than `within` (metres); None otherwise, and for a
+    point that is not three finite numbers."""
+    if len(p) != 3 or not all(math.isfinite(c) for c in p):
+        return None
+    best = min(waypoints, key=lambda w: math.dist(w, p), default=None)
+    return best if best is not None and math.dist(best, p) <= within else None

@@ -135,9 +135,13 @@ class Store:
         result = merge_task(live.task if live else None, task)
         with self._tx():
             if result is IntakeResult.UPDATED and live:
+                # New parameters, the same progress: waypoints already imaged that the update
+                # keeps stay done (nobody flies to them again).
+                kept = set(task.waypoints)
+                done = [list(w) for w in live.done if w in kept]
                 self.db.execute(
-                    "UPDATE tasks SET data = ?, done = '[]', updated = ? WHERE id = ?",
-                    (json.dumps(task.to_dict()), now, task.id),
+                    "UPDATE tasks SET data = ?, done = ?, updated = ? WHERE id = ?",
+                    (json.dumps(task.to_dict()), json.dumps(done), now, task.id),
                 )
             else:
                 self.db.execute("DELETE FROM tasks WHERE id = ?", (task.id,))
@@ -156,10 +160,13 @@ class Store:
             )
 
     def mark_done_waypoints(self, task_id: str, waypoints: Iterable[Vec3]) -> StoredTask | None:
+        """Add `waypoints` to an inspection's done ones (committed when this returns, unless
+        inside an outer transaction); only waypoints of the task count, each once."""
         st = self.get(task_id)
         if st is None:
             return None
-        done = list(dict.fromkeys(list(st.done) + [tuple(w) for w in waypoints]))
+        planned = set(st.task.waypoints)
+        done = list(dict.fromkeys(list(st.done) + [w for w in (tuple(w) for w in waypoints) if w in planned]))
         with self._tx():
             self.db.execute("UPDATE tasks SET done = ?, updated = ? WHERE id = ?",
                             (json.dumps([list(w) for w in done]), time.time(), task_id))

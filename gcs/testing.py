@@ -4,7 +4,7 @@
 Why scripted: the GCS tests decide when a task ends, when a battery fails and when an
 agent dies, without depending on the onboard companion's flight timing. It beacons like
 the real one (ACW_AGENT_BEACON at 1 Hz), takes queues through the real list transfer,
-and reports results/battery/permission with acknowledged messages.
+and reports results/images/battery/permission with acknowledged messages.
 """
 
 from __future__ import annotations
@@ -196,6 +196,17 @@ class ScriptedCompanion:
         await self.ep.send_acked(codec.make("ACW_TASK_RESULT", target_system=GCS[0], target_component=GCS[1],
                                             task_id=task_id, queue_version=self.version, outcome=int(outcome),
                                             cause=cause))
+
+    async def image(self, task_id: str, waypoint: tuple[float, float, float],
+                    position: tuple[float, float, float] | None = None) -> None:
+        """Report an inspection waypoint imaged (ACW_IMAGE_TAKEN, as TakeImage does); returns once
+        the GCS acknowledged it."""
+        assert self.ep
+        x, y, z = position if position is not None else waypoint
+        await self.ep.send_acked(codec.make("ACW_IMAGE_TAKEN", target_system=GCS[0], target_component=GCS[1],
+                                            task_id=task_id, queue_version=self.version, wp_x=waypoint[0],
+                                            wp_y=waypoint[1], wp_z=waypoint[2], x=x, y=y, z=z,
+                                            time_usec=int(self.clock.now() * 1e6)))
 
     async def battery(self, enough: bool) -> None:
         assert self.ep

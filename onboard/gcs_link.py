@@ -2,8 +2,8 @@
 
 A client endpoint (acw.link) to the GCS port, sysid = the vehicle's sysid, compid 191.
 Inbound callbacks only write the blackboard (thesis §4.3.1); outbound messages are the
-agent beacon (1 Hz, with the state of the autopilot link: `autopilot_link_state`), BT status, and the acknowledged task results, battery-enough changes
-and permission requests — retried by the link layer, never blocking the tree.
+agent beacon (1 Hz, with the state of the autopilot link: `autopilot_link_state`), BT status, and the acknowledged task results, images taken,
+battery-enough changes and permission requests — retried by the link layer, never blocking the tree.
 """
 
 from __future__ import annotations
@@ -58,6 +58,9 @@ class GcsLink:
         self.xfer: ListTransfers | None = None
         self._pending: set[asyncio.Task] = set()
         self.on_bt_status_due: Callable[[], None] | None = None
+        # Set (and replaced by a fresh one) at every planner beacon: what a message given up
+        # on waits for before it is sent again.
+        self._heard = asyncio.Event()
 
     async def start(self) -> None:
         t = self.ctx.planner.timing
@@ -102,6 +105,8 @@ class GcsLink:
         if not self._from_gcs(msg):
             return
         planner_heard(self.ctx)
+        heard, self._heard = self._heard, asyncio.Event()
+        heard.set()
         if msg.mission_over and not self.ctx.mission_over:
             self._mission_over("planner beacon")
 
@@ -171,20 +176,29 @@ class GcsLink:
         for msg in codec.pack_bt_states(states, tree_hash, int(self.clock.now() * 1e6)):
             self.ep.send(msg)
 
-    def _acked(self, what: str, msg: Any) -> None:
+    def _acked(self, what: str, msg: Any, *, again_when_heard: bool = False) -> None:
+        """Send `msg` acknowledged in the background; `again_when_heard`: after the link layer
+        gave up on the GCS, send it again (a new ack_seq) at the next planner beacon."""
         if self.ep is None:
             return
         ep = self.ep
 
         async def send() -> None:
-            try:
-                await ep.send_acked(msg, GCS)
-            except (PeerLost, TimeoutError) as e:
-                self.ctx.log.event("uplink_lost", message=what, error=str(e))
-            except asyncio.CancelledError:
-                raise
-            except Exception as e:  # noqa: BLE001 - a send must never take the agent down
-                self.ctx.log.event("uplink_error", message=what, error=repr(e))
+            while True:
+                try:
+                    await ep.send_acked(msg, GCS)
+                    return
+                except (PeerLost, TimeoutError) as e:
+                    self.ctx.log.event("uplink_lost", message=what, error=str(e),
+                                       **({"again": "when the GCS is heard"} if again_when_heard else {}))
+                    if not again_when_heard:
+                        return
+                except asyncio.CancelledError:
+                    raise
+                except Exception as e:  # noqa: BLE001 - a send must never take the agent down
+                    self.ctx.log.event("uplink_error", message=what, error=repr(e))
+                    return
+                await self._heard.wait()
 
         task = asyncio.get_running_loop().create_task(send())
         self._pending.add(task)
@@ -204,6 +218,21 @@ class GcsLink:
         self._acked("ACW_BLOCKED", codec.make(
             "ACW_BLOCKED", task_id=task_id, blocker=blocker & 0xFF, x=float(goal[0]), y=float(goal[1]),
             z=float(goal[2]), held=float(held)))
+
+    def image_taken(self, task_id: str, waypoint: Any, position: Any) -> None:
+        """An inspection waypoint imaged (ACW_IMAGE_TAKEN): `waypoint` as the task plans it (the
+        GCS matches it to the task's own), `position` where the vehicle was (None: unknown).
+
+        Unlike the other acknowledged messages it outlives a lost GCS: the GCS stores every
+        image, so that nobody flies to the waypoint again, and this companion forgets its
+        images with its queue (emergency protocol, restart). Given up on (PeerLost), it is sent
+        again once the GCS is heard (its next planner beacon), until the link closes."""
+        x, y, z = position if position is not None else (codec.NAN, codec.NAN, codec.NAN)
+        msg = codec.make(
+            "ACW_IMAGE_TAKEN", task_id=task_id, queue_version=self.ctx.queue_version & 0xFFFFFFFF,
+            wp_x=float(waypoint[0]), wp_y=float(waypoint[1]), wp_z=float(waypoint[2]), x=float(x), y=float(y),
+            z=float(z), time_usec=int(self.clock.now() * 1e6))
+        self._acked("ACW_IMAGE_TAKEN", msg, again_when_heard=True)
 
     def permission_request(self, task_id: str, tool: str, human: str) -> None:
         self._acked("ACW_PERMISSION_REQUEST", codec.make(

@@ -49,6 +49,8 @@ class Uplink(Protocol):
 
     def blocked(self, task_id: str, blocker: int, goal: Vec3, held: float) -> None: ...
 
+    def image_taken(self, task_id: str, waypoint: Vec3, position: Vec3 | None) -> None: ...
+
 
 class NullUplink:
     """No GCS (unit tests, or before the link is up): messages are only journaled."""
@@ -66,4 +68,7 @@ class NullUplink:
         pass
 
     def blocked(self, task_id: str, blocker: int, goal: Vec3, held: float) -> None:
+        pass
+
+    def image_taken(self, task_id: str, waypoint: Vec3, position: Vec3 | None) -> None:
         pass

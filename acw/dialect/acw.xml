@@ -337,5 +337,21 @@
       <field type="float" name="z" units="m">Up.</field>
       <field type="float" name="held" units="s">Sim seconds held so far.</field>
     </message>
+    <!-- 46043: inspection progress (docs/gcs.md, "Inspection progress") -->
+    <message id="46043" name="ACW_IMAGE_TAKEN">
+      <description>Companion to GCS, acknowledged: an inspection waypoint was imaged. Sent for every image, the last one before the task's ACW_TASK_RESULT; the GCS stores the waypoint done (docs/gcs.md, "Inspection progress"), so nobody images it again. A companion that lost the GCS before the acknowledgement sends it again (a new ack_seq) once it hears the GCS.</description>
+      <field type="uint8_t" name="target_system">GCS.</field>
+      <field type="uint8_t" name="target_component">GCS.</field>
+      <field type="uint32_t" name="ack_seq">Acknowledged-message sequence number.</field>
+      <field type="char[24]" name="task_id">Inspect task.</field>
+      <field type="uint32_t" name="queue_version">The companion's queue version when it took the image.</field>
+      <field type="float" name="wp_x" units="m">The planned waypoint as the task has it, east (float32: the GCS matches it to the task's nearest waypoint within 1 mm).</field>
+      <field type="float" name="wp_y" units="m">Waypoint north.</field>
+      <field type="float" name="wp_z" units="m">Waypoint up.</field>
+      <field type="float" name="x" units="m">Where the vehicle was when it took the image, east (NaN: unknown).</field>
+      <field type="float" name="y" units="m">Vehicle north.</field>
+      <field type="float" name="z" units="m">Vehicle up.</field>
+      <field type="uint64_t" name="time_usec" units="us">Companion's sim time of the image.</field>
+    </message>
   </messages>
 </mavlink>

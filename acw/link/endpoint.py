@@ -367,9 +367,10 @@ class Endpoint:
             self.stats.not_for_us += 1
             return
         if not self.acks.incoming(msg):
-            return  # an acknowledgement, or a duplicate of an acknowledged message
+            return  # a duplicate of an acknowledged message (acknowledged again)
         self.stats.frames_in += 1
         self._dispatch(msg, mtype)
+        self.acks.acknowledge(msg)  # after the handlers: what they stored is stored
 
     def _for_us(self, msg: Any) -> bool:
         ts = getattr(msg, "target_system", 0)

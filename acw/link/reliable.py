@@ -165,7 +165,10 @@ class AckTracker:
                 fut.cancel()
 
     def incoming(self, msg: Any) -> bool:
-        """Handle the acknowledgement side of an incoming message; False = do not dispatch it."""
+        """Handle the acknowledgement side of an incoming message; False = do not dispatch it.
+        A new acknowledged message is acknowledged only after its dispatch (`acknowledge`):
+        what the handler stores is stored before the sender hears it was received. A
+        duplicate is acknowledged again at once (it was handled), and not dispatched."""
         msgid = msg.get_msgId()
         if msgid == mavlink.MAVLINK_MSG_ID_ACW_ACK:
             fut = self._pending.get((msg.acked_msgid, msg.ack_seq))
@@ -175,17 +178,24 @@ class AckTracker:
         if msgid not in ACKED_MESSAGE_IDS:
             return True
         src = (msg.get_srcSystem(), msg.get_srcComponent())
-        ack = mavlink.MAVLink_acw_ack_message(src[0], src[1], msgid, msg.ack_seq)
-        self.ep.send(ack, src)
         seen = self._seen.setdefault(src, OrderedDict())
         key = (msgid, msg.ack_seq)
         if key in seen:
             self.ep.stats.duplicates += 1
+            self.acknowledge(msg)
             return False
         seen[key] = None
         if len(seen) > DEDUP_WINDOW:
             seen.popitem(last=False)
         return True
+
+    def acknowledge(self, msg: Any) -> None:
+        """Send the ACW_ACK of an acknowledged message (after its dispatch); nothing for others."""
+        msgid = msg.get_msgId()
+        if msgid not in ACKED_MESSAGE_IDS:
+            return
+        src = (msg.get_srcSystem(), msg.get_srcComponent())
+        self.ep.send(mavlink.MAVLink_acw_ack_message(src[0], src[1], msgid, msg.ack_seq), src)
 
     def close(self) -> None:
         for fut in self._pending.values():

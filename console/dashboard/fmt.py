@@ -75,6 +75,17 @@ def task_state(state: str) -> Text:
     return Text(state, style=STATE_STYLES.get(state, ""))
 
 
+def progress(done: int, total: int, cells: int = 5) -> Text:
+    """An inspection's waypoints imaged: a small bar and the count, "██░░░ 2/5"; "" without waypoints."""
+    if total <= 0:
+        return Text("")
+    full = min(cells, cells * done // total)  # full only when every waypoint is done
+    t = Text("█" * full, style="green")
+    t.append("░" * (cells - full), style="grey50")
+    t.append(f" {done}/{total}", style="bold green" if done >= total else "")
+    return t
+
+
 def seconds(s: float | None) -> str:
     if s is None:
         return "–"

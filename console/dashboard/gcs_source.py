@@ -93,8 +93,8 @@ class GcsSource:
         return replace(snap, events=snap.events + tuple(events)) if events else snap
 
     async def _with_routes(self, snap: DashboardState) -> DashboardState:
-        """Each inspector's own waypoints, in flying order, from the saved plan (fetched again
-        only when the plan version changes)."""
+        """Each inspector's own waypoints still to image, in flying order, from the saved plan
+        (fetched again only when the plan version changes)."""
         if snap.plan_version != self._plan_version:
             try:
                 doc = await self._call(lambda c: c.query("plan"))
@@ -109,7 +109,9 @@ class GcsSource:
             if wps and not a.route:
                 # The GCS's plan document: each waypoint is [x, y, z].
                 route = cast(tuple[Vec3, ...], tuple(tuple(float(c) for c in w) for w in wps))
-                a = replace(a, route=route)
+                task = snap.task(a.current)
+                imaged = set(task.done) if task else set()  # images since the plan: not flown again
+                a = replace(a, route=tuple(w for w in route if w not in imaged))
             agents.append(a)
         return replace(snap, agents=tuple(agents))
 

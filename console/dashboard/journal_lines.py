@@ -41,12 +41,19 @@ FORMATS: dict[str, tuple[Severity, Callable[[Rec], str], str]] = {
                                               f"{r.get('outcome')}", "agent"),
     "task_progress": (Severity.DEBUG, lambda r: f"[taskResultCB] ({r.get('agent')}) {r.get('id')}: "
                                                 f"{r.get('remaining')} waypoints left", "agent"),
-    "task_succeeded": (Severity.INFO, lambda r: f"[taskResultCB] ({r.get('agent')}) {r.get('id')} SUCCEEDED. "
+    "task_succeeded": (Severity.INFO, lambda r: f"[taskResultCB] ({r.get('agent')}) {r.get('id')} SUCCEEDED"
+                                                f"{' by its images' if r.get('by') == 'images' else ''}. "
                                                 "Reallocating just in case...", "agent"),
     "task_failed": (Severity.WARNING, lambda r: f"[taskResultCB] ({r.get('agent')}) {r.get('id')} FAILED"
                                                 f"{': ' + str(r['cause']) if r.get('cause') else ''}", "agent"),
     "task_halted": (Severity.INFO, lambda r: f"[taskResultCB] ({r.get('agent')}) {r.get('id')} halted "
                                              f"({r.get('cause')})", "agent"),
+    "image": (Severity.INFO, lambda r: f"[imageCB] ({r.get('agent')}) {r.get('task')}: waypoint "
+                                       f"({', '.join(f'{c:g}' for c in r.get('waypoint', []))}) imaged, "
+                                       f"{r.get('done')}/{r.get('done', 0) + r.get('remaining', 0)}"
+                                       f"{' (again)' if r.get('new') is False else ''}", "agent"),
+    "image_ignored": (Severity.WARNING, lambda r: f"[imageCB] ({r.get('agent')}) image of {r.get('task')} "
+                                                  f"ignored: {r.get('reason')}", "agent"),
     "task_result_ignored": (Severity.DEBUG, lambda r: f"[taskResultCB] ({r.get('agent')}) {r.get('id')} ignored: "
                                                       f"{r.get('reason')}", "agent"),
     "permission_requested": (Severity.WARNING, lambda r: f"[DeliverTool] {r.get('agent')} waits for permission to "
@@ -102,4 +109,6 @@ def journal_event(rec: Rec) -> EventView:
         text = f"[{name}] " + " ".join(f"{k}={v}" for k, v in rec.items() if k not in _SKIP)
     if name == "battery_enough" and not rec.get("enough"):
         sev = Severity.WARNING
+    if name == "image_ignored" and str(rec.get("reason", "")).startswith("the task already"):
+        sev = Severity.INFO  # the usual race: the inspector's result came before its last image
     return EventView(seq, text, sev, agent, float(time) if isinstance(time, (int, float)) else None)

@@ -26,6 +26,7 @@ STYLES = {
     "tool": Style(color="yellow"),
     "tower": Style(color="white", bold=True),
     "waypoint": Style(color="cyan", bold=True),
+    "imaged": Style(color="green", dim=True),
     "human": Style(color="magenta", bold=True),
     "drone": Style(color="black", bgcolor="bright_white", bold=True),
     "landed": Style(color="black", bgcolor="grey62"),
@@ -33,7 +34,8 @@ STYLES = {
     "lost": Style(color="white", bgcolor="red", bold=True),
     "grid": Style(color="grey30"),
 }
-LEGEND = [("P", "pad"), ("S", "parking"), ("T", "tool"), ("#", "tower"), ("H", "human"), ("x", "waypoint")]
+LEGEND = [("P", "pad"), ("S", "parking"), ("T", "tool"), ("#", "tower"), ("H", "human"), ("x", "waypoint"),
+          ("o", "imaged")]
 
 
 @dataclass(frozen=True)
@@ -97,7 +99,7 @@ def _task_route(world: World, snap: DashboardState, task_id: str, held_tool: str
     if t is None:
         return []
     if t.waypoints:
-        return list(t.waypoints)
+        return list(t.open_waypoints)
     route: list[Vec3] = []
     tool = t.params.get("tool")
     if t.type == "deliver" and tool in world.tools and held_tool != tool:
@@ -152,8 +154,10 @@ def render_map(world: World, snap: DashboardState, width: int, height: int, sele
         put(t.position, "#", STYLES["tower"])
     for task in snap.tasks:
         if task.state not in ("succeeded", "cancelled", "failed"):
-            for w in task.waypoints:
-                put(w, "x", STYLES["waypoint"])
+            done = set(task.done)
+            for w in task.waypoints:  # imaged ones drawn apart: nobody flies there again
+                imaged = w in done
+                put(w, "o" if imaged else "x", STYLES["imaged" if imaged else "waypoint"])
     humans = dict(snap.humans) or dict(world.humans)
     for hid, p in humans.items():
         put(p, "H" + short_id(hid), STYLES["human"])

@@ -143,10 +143,19 @@ class DashboardTask:
     priority: int | None = None
     start: float | None = None  # planned start, sim seconds from the last replan (the plan's timeline)
     end: float | None = None
+    waypoints_total: int = 0  # inspections: the operator's waypoints and those imaged (acw.status)
+    waypoints_done: int = 0
+    done: tuple[Vec3, ...] = ()
 
     @property
     def waypoints(self) -> tuple[Vec3, ...]:
         return tuple(p for p in (_vec(w) for w in self.params.get("waypoints", ()) or ()) if p)
+
+    @property
+    def open_waypoints(self) -> tuple[Vec3, ...]:
+        """The waypoints not imaged yet."""
+        done = set(self.done)
+        return tuple(w for w in self.waypoints if w not in done)
 
     def describe_params(self) -> str:
         p = self.params
@@ -171,7 +180,7 @@ class DashboardTask:
     @classmethod
     def of(cls, t: TaskStatus, span: tuple[float, float] | None = None) -> DashboardTask:
         return cls(t.id, t.type.value, t.state.value, t.agents, dict(t.params), t.reason, t.type.priority,
-                   span[0] if span else None, span[1] if span else None)
+                   span[0] if span else None, span[1] if span else None, t.waypoints_total, t.waypoints_done, t.done)
 
 
 @dataclass(frozen=True)

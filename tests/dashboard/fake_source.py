@@ -45,9 +45,10 @@ def phase2_document() -> StatusDocument:
         agents=tuple(agents),
         tasks=(
             TaskStatus("task_1", TaskType.INSPECT, TaskState.RUNNING, ("uav_1",), 1, "",
-                       {"id": "task_1", "type": "inspect", "waypoints": [[0, 0, 2], [10, 10, 2]]}, 0),
+                       {"id": "task_1", "type": "inspect", "waypoints": [[0, 0, 2], [10, 10, 2]]},
+                       waypoints_total=2, waypoints_done=1, done=((10.0, 10.0, 2.0),)),
             TaskStatus("task_2", TaskType.DELIVER, TaskState.PENDING, (), 2, "no Physical-ACW with enough battery",
-                       {"id": "task_2", "type": "deliver", "tool": "hammer", "human": "human_target_1"}, 0),
+                       {"id": "task_2", "type": "deliver", "tool": "hammer", "human": "human_target_1"}),
         ),
         humans={"human_target_1": (0.0, 10.0, 1.85), "human_target_2": (-5.0, 15.0, 1.8),
                 "human_target_3": (5.0, 20.0, 1.8)},

@@ -101,7 +101,8 @@ async def test_task_through_form_is_assigned_and_bt_changes(system, tmp_path):
         await until(pilot, lambda: len(app.snapshot.agent(agent).route) > 0, 10, "route from the plan")
         assert set(app.snapshot.agent(agent).route) <= {(-4.0, 4.0, 3.0), (4.0, 4.0, 3.0)}
         row = app.tasks.get_row("dash_inspect")
-        assert agent in str(row[3]) and str(row[2]) in ("assigned", "running")
+        assert agent in str(row[4]) and str(row[2]) in ("assigned", "running")
+        assert str(row[3]).endswith("/2")  # its progress: waypoints imaged of 2
         await until(pilot, lambda: any(s.task == "dash_inspect" for s in app.snapshot.timeline), 10, "timeline")
         # The BT of the agent doing it: the inspect branch lights up (Groot: green/orange).
         select_agent(app, agent)

@@ -58,6 +58,14 @@ def test_journal_lines():
     assert "SUCCEEDED. Reallocating just in case..." in e.text
     e = journal_event({"seq": 7, "event": "something_new", "x": 1})
     assert e.text == "[something_new] x=1"
+    e = journal_event({"seq": 8, "event": "image", "agent": "uav_2", "task": "task_2", "waypoint": [10.0, 0.5, 2.0],
+                       "new": True, "done": 3, "remaining": 7})
+    assert e.text == "[imageCB] (uav_2) task_2: waypoint (10, 0.5, 2) imaged, 3/10" and e.agent == "uav_2"
+    e = journal_event({"seq": 9, "event": "image_ignored", "agent": "uav_2", "task": "task_9", "reason": "unknown task"})
+    assert e.severity is Severity.WARNING and e.text.endswith("ignored: unknown task")
+    e = journal_event({"seq": 10, "event": "image_ignored", "agent": "uav_2", "task": "task_2",
+                       "reason": "the task already succeeded"})
+    assert e.severity is Severity.INFO
 
 
 def test_derived_events_describe_changes():

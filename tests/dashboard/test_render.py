@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import asyncio
+from dataclasses import replace
 
-from fake_source import phase2_status
+from fake_source import phase2_document, phase2_status
 from rich.text import Text
 from screen_text import screen_text
 
@@ -13,7 +14,7 @@ from acw.config import load_world
 from console.dashboard.actions import ACTIONS
 from console.dashboard.bt_tree import parse_tree
 from console.dashboard.commands import DashboardCommands
-from console.dashboard.map_render import render_map
+from console.dashboard.map_render import _task_route, fit, legend, render_map, world_points
 from console.dashboard.model import DashboardState, NodeState
 from console.dashboard.screens.confirm import Confirm
 from console.dashboard.screens.help import HelpScreen
@@ -42,6 +43,21 @@ def test_map_scales_to_any_size():
             assert sym in text.plain, (w, h, sym)
     big = render_map(world, snap, 118, 30).plain
     assert "H1" in big and "·" in big and "x" in big  # human ids, uav_1's route, waypoints
+
+
+def test_map_draws_imaged_waypoints_apart_and_routes_to_the_open_ones():
+    world = load_world()
+    doc = phase2_document()
+    inspect = replace(doc.tasks[0], params={"id": "task_1", "type": "inspect", "waypoints": [[0, 0, 2], [4, 0, 2]]},
+                      done=((0.0, 0.0, 2.0),))
+    snap = DashboardState.of(replace(doc, tasks=(inspect, *doc.tasks[1:])))
+    assert snap.task("task_1").open_waypoints == ((4.0, 0.0, 2.0),)
+    proj = fit(world_points(world, snap), 118, 30)
+    lines = render_map(world, snap, 118, 30).plain.split("\n")
+    at = lambda p: lines[proj.cell(p)[1]][proj.cell(p)[0]]  # noqa: E731
+    assert at((0.0, 0.0, 2.0)) == "o" and at((4.0, 0.0, 2.0)) == "x"
+    assert _task_route(world, snap, "task_1", "") == [(4.0, 0.0, 2.0)]
+    assert "o imaged" in legend().plain
 
 
 def test_bt_structure_from_xml():
@@ -80,7 +96,9 @@ async def test_fleet_tasks_and_bt_fill(fake, make_app):
         tasks = app.query_one(TasksTable)
         assert tasks.row_count == 2
         assert tasks.get_row("task_2")[2].plain == "pending"
-        assert "no Physical-ACW" in tasks.get_row("task_2")[7].plain
+        assert "no Physical-ACW" in tasks.get_row("task_2")[8].plain
+        # An inspection's progress; nothing for a delivery.
+        assert tasks.get_cell("task_1", "done").plain == "██░░░ 1/2" and tasks.get_cell("task_2", "done").plain == ""
         bt = app.query_one(BTView)
         states = bt.states_by_name()
         assert states["GoNearWP"] is NodeState.RUNNING and states["MissionOver"] is NodeState.FAILURE
@@ -239,7 +257,7 @@ async def test_event_filters_and_timeline(fake, make_app):
         await pilot.press("f")
         assert len(shown()) == 4
         # The plan's timeline: in the tasks table, and one bar per agent below it.
-        assert str(app.tasks.get_row("task_1")[4]) == "0s→40s"
+        assert str(app.tasks.get_cell("task_1", "eta")) == "0s→40s"
         bars = app.timeline.render().plain.splitlines()
         assert bars[0].startswith("uav_1") and "task_1" in bars[0] and "recharge" in bars[0]
         assert len(bars) == 6 and bars[-1].strip().endswith("90 s")

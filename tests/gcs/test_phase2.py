@@ -53,8 +53,13 @@ async def test_phase2_through_the_cli(tmp_path, fleet, key_file, gcs_planner):
         assert "uav_3" in text and "queue: task_2 task_3" in text
         listing = await run("task", "list")
         assert "task_3" in listing and "uav_2, uav_3, uav_4, uav_5" in listing
+        assert "0/4 waypoints done" in text and "0/4 waypoints done" in listing
 
-        # Code 5.14: the inspection ends (each inspector reports its own half).
+        # Code 5.14: the inspection ends (each inspector reports its own half), images first.
+        mine = next(e for e in comps["uav_3"].queue if e.id == "task_2").waypoints
+        await comps["uav_3"].image("task_2", mine[0])
+        await gcs.wait_event("image", lambda e: e["replan"] == "")  # its own waypoint: no replan
+        assert "1/4 waypoints done" in await run("status")
         await comps["uav_3"].result("task_2")
         await comps["uav_3"].wait_queue(["task_3"])
         await comps["uav_2"].result("task_2")

@@ -20,7 +20,8 @@ MONITOR = {"id": "task_3", "type": "monitor", "human": "human_target_1", "distan
 AGENT_KEYS = ["id", "type", "connected", "sysid", "battery", "battery_enough", "queue", "queue_version",
               "held_version", "position", "landed_state", "armed", "mode", "telemetry_age", "holding",
               "last_beacon_age", "drain_ratio", "permission_waiting", "bt", "autopilot_link"]
-TASK_KEYS = ["id", "type", "state", "agents", "arrival", "reason", "params", "done_waypoints"]
+TASK_KEYS = ["id", "type", "state", "agents", "arrival", "reason", "params", "waypoints_total", "waypoints_done",
+             "done"]
 
 
 class Clock:
@@ -118,6 +119,25 @@ def test_a_document_without_autopilot_link_reads_ok(busy):
     assert doc.agent("uav_2") == replace(busy.status_document().agent("uav_2"), autopilot_link="ok")
 
 
+def test_inspection_progress_round_trips_and_an_older_document_reads(busy):
+    """Done waypoints are in the document (counts and the list, in the task's order); an older
+    GCS's document (only `done_waypoints`) still parses, its total read from the parameters."""
+    busy.on_image("uav_2", "task_2", (0.0, 10.0, 4.0))
+    busy.on_image("uav_2", "task_2", (0.0, 0.0, 2.0))
+    raw = json.loads(json.dumps(busy.status()))
+    task = next(t for t in raw["tasks"] if t["id"] == "task_2")
+    assert (task["waypoints_total"], task["waypoints_done"], task["done"]) == (4, 2, [[0.0, 0.0, 2.0], [0.0, 10.0, 4.0]])
+    assert all((t["waypoints_total"], t["waypoints_done"], t["done"]) == (0, 0, []) for t in raw["tasks"]
+               if t["type"] != "inspect")
+    doc = StatusDocument.from_dict(raw)
+    assert doc == busy.status_document() and doc.to_dict() == raw
+    for t in raw["tasks"]:
+        t["done_waypoints"] = t.pop("waypoints_done")
+        del t["waypoints_total"], t["done"]
+    old = StatusDocument.from_dict(raw).task("task_2")
+    assert (old.waypoints_total, old.waypoints_done, old.done) == (4, 2, ())
+
+
 def test_a_document_without_obstacles_reads_none(busy):
     """An older GCS's document (no `obstacles`) still parses."""
     raw = json.loads(json.dumps(busy.status()))
@@ -138,6 +158,8 @@ def test_a_document_without_obstacles_reads_none(busy):
     (lambda d: d["agents"][2].update(autopilot_link="meh"), "agents[2].autopilot_link: unknown value"),
     (lambda d: d["agents"][2].update(autopilot_link=True), "agents[2].autopilot_link: expected a string"),
     (lambda d: d["obstacles"][0].update(sysid="4"), "obstacles[0].sysid: expected an integer"),
+    (lambda d: d["tasks"][1].update(waypoints_done="2"), "tasks[1].waypoints_done: expected an integer"),
+    (lambda d: d["tasks"][1].update(done=[[1, 2]]), "tasks[1].done[0]: expected [x, y, z]"),
     (lambda d: d["obstacles"][0]["withheld"]["task_2"].append([1, 2]), "obstacles[0].withheld.task_2[1]: expected"),
     (lambda d: d.update(obstacles={}), "obstacles: expected a list"),
 ])

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import asyncio
+import math
 
 import pytest
 
@@ -25,6 +26,26 @@ async def test_acked_messages_arrive_exactly_once(make_endpoints, loss):
     assert sorted(got) == sorted([f"t{i}" for i in range(20)] + ["battery 0"])
     if loss:
         assert agent.stats.retries > 0
+
+
+async def test_images_taken_arrive_once_each_at_30_percent_loss(make_endpoints):
+    """ACW_IMAGE_TAKEN (companion → GCS, acknowledged): every image arrives exactly once, its
+    waypoint within a millimetre of the planned one (float32 on the wire)."""
+    gcs, (agent,), relay = await make_endpoints(loss_up=0.3, loss_down=0.3, seed=5)
+    beacons(gcs, [agent])
+    got: list[tuple] = []
+    gcs.subscribe("ACW_IMAGE_TAKEN", lambda m: got.append((codec.text(m, "task_id"), m.queue_version, m.time_usec,
+                                                           (m.wp_x, m.wp_y, m.wp_z), (m.x, m.y, m.z))))
+    planned = [(10.1 * i, -3.3 + i, 2.7) for i in range(12)]
+    sends = [agent.send_acked(codec.make("ACW_IMAGE_TAKEN", task_id="task_2", queue_version=7, time_usec=i,
+                                         wp_x=w[0], wp_y=w[1], wp_z=w[2], x=w[0] + 0.2, y=w[1], z=w[2]), GCS)
+             for i, w in enumerate(planned)]
+    await asyncio.wait_for(asyncio.gather(*sends), 60)
+    assert sorted(g[2] for g in got) == list(range(12))  # once each
+    for task, version, i, wp, pos in got:
+        assert (task, version) == ("task_2", 7)
+        assert math.dist(wp, planned[i]) < 1e-3 and math.dist(pos, (planned[i][0] + 0.2, *planned[i][1:])) < 1e-3
+    assert relay.dropped > 0 and agent.stats.retries > 0
 
 
 async def test_duplicates_after_retries_are_ignored(make_endpoints):
@@ -139,3 +160,23 @@ async def test_backoff_is_flat_then_grows_to_the_cap(make_endpoints):
     assert got[:FLAT_TRIES] == [base] * FLAT_TRIES
     assert got[FLAT_TRIES] == base * gcs.timings.backoff
     assert got[-1] == gcs.clock.wall(gcs.timings.retry_max)
+
+
+async def test_the_ack_goes_out_after_the_handler_has_run(make_endpoints):
+    """What a handler stores is stored before the sender hears the message arrived: the
+    receiver sends ACW_ACK only once its handlers are done (a kill -9 between the two loses
+    nothing the sender believes delivered). The GCS's sends are watched, not replaced."""
+    gcs, (agent,), relay = await make_endpoints(loss_up=0, loss_down=0, seed=1, timings=timings_for(0))
+    beacons(gcs, [agent])
+    order: list[str] = []
+    send = gcs.send
+
+    def watched(msg, *args, **kw):
+        if msg.get_type() == "ACW_ACK":
+            order.append("ack")
+        return send(msg, *args, **kw)
+
+    gcs.send = watched  # type: ignore[method-assign]
+    gcs.subscribe("ACW_TASK_RESULT", lambda m: order.append("handler"))
+    await asyncio.wait_for(agent.send_acked(codec.make("ACW_TASK_RESULT", task_id="t1", outcome=0), GCS), 30)
+    assert order[:2] == ["handler", "ack"]

@@ -14,7 +14,7 @@ from acw.simclock import SimClock
 from acw.tasks import Assignment
 
 RECORDED = ("ACW_AGENT_BEACON", "ACW_TASK_RESULT", "ACW_BATTERY_ENOUGH", "ACW_BT_STATUS", "ACW_PERMISSION_REQUEST",
-            "ACW_INTENT", "ACW_BLOCKED")
+            "ACW_INTENT", "ACW_BLOCKED", "ACW_IMAGE_TAKEN")
 
 
 class GcsStandIn:

@@ -1,7 +1,7 @@
-"""A queue that re-sends an inspection with only waypoints the drone has already imaged (the
-GCS learns images only at the task's end, and a replan may hand the rest to another drone):
-the companion reports the task done at once — it neither images a waypoint twice nor hovers
-at the last one for ever (a hovering drone blocks the others' separation)."""
+"""A queue that re-sends an inspection with only waypoints the drone has already imaged (a
+replan that hands the rest to another drone before the GCS heard of the last image): the
+companion reports the task done at once — it neither images a waypoint twice nor hovers at
+the last one for ever (a hovering drone blocks the others' separation)."""
 
 from __future__ import annotations
 

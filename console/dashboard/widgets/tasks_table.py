@@ -1,4 +1,5 @@
-"""The tasks: type, parameters, state (with why it is pending), priority, agents, timeline."""
+"""The tasks: type, parameters, state (with why it is pending), inspection progress, priority,
+agents, timeline."""
 
 from __future__ import annotations
 
@@ -10,8 +11,8 @@ from textual.widgets import DataTable
 from console.dashboard import fmt
 from console.dashboard.model import DashboardState
 
-COLUMNS = [("id", "Task"), ("type", "Type"), ("state", "State"), ("agents", "Agents"), ("eta", "Timeline"),
-           ("prio", "Pri"), ("params", "Parameters"), ("why", "Why")]
+COLUMNS = [("id", "Task"), ("type", "Type"), ("state", "State"), ("done", "Done"), ("agents", "Agents"),
+           ("eta", "Timeline"), ("prio", "Pri"), ("params", "Parameters"), ("why", "Why")]
 _ORDER = {"running": 0, "assigned": 1, "pending": 2, "failed": 3, "succeeded": 4, "cancelled": 5}
 
 
@@ -43,6 +44,7 @@ class TasksTable(DataTable):
                 Text(t.id, style="bold"),
                 t.type,
                 fmt.task_state(t.state),
+                fmt.progress(t.waypoints_done, t.waypoints_total),
                 " ".join(t.agents),
                 eta,
                 str(t.priority) if t.priority is not None else "",

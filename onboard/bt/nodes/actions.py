@@ -30,7 +30,7 @@ class GoNearWP(AsyncAction):
             entry = ctx.head()
             if entry is not None and entry.type is TaskType.INSPECT:
                 # A queue re-sent the task with only waypoints this drone has already imaged
-                # (the GCS learns images at the task's end): the task is done, say so — never
+                # (a GCS that restarted before it stored the last images): the task is done, say so — never
                 # hover at the last one waiting for a waypoint that will not come.
                 ctx.log.info(self.tag, "INSPECT TASK FINISHED (true): every assigned waypoint already imaged")
                 ctx.finish_task(entry, TaskOutcome.SUCCESS)
@@ -96,7 +96,11 @@ async def fly_over_pad(ctx, tag: str, pad: Vec3) -> None:
 
 
 class TakeImage(AsyncAction):
-    """Hover at the waypoint while the (faked) camera controller works; the last image ends the task."""
+    """Hover at the waypoint while the (faked) camera controller works; the last image ends the task.
+
+    Every image is reported to the GCS at once (ACW_IMAGE_TAKEN), the last one before the
+    task's result: the GCS stores the waypoint done, so that a halted, killed or recharging
+    inspector's images are not taken again by whoever gets its waypoints next."""
 
     async def run(self) -> bool:
         ctx = self.ctx
@@ -109,6 +113,7 @@ class TakeImage(AsyncAction):
         image = {"task": entry.id, "waypoint": list(wp), "position": list(ctx.position or wp), "t": ctx.clock.now()}
         ctx.images.append(image)
         ctx.log.event("image", **image)
+        ctx.uplink.image_taken(entry.id, wp, ctx.position)
         if ctx.next_waypoint() is None:
             ctx.log.info(self.tag, "INSPECT TASK FINISHED (true)")
             ctx.finish_task(entry, TaskOutcome.SUCCESS)
