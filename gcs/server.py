@@ -319,11 +319,17 @@ class GcsServer:
                                  "the companion cannot fly its vehicle")
             self.svc.journal.event("autopilot_link_failed", id=agent.id, state=state, was=was)
 
+    def _reporting_agent(self, msg: Any) -> str | None:
+        """Who sent a report (a result, an image): the registered agent, else — a retry across
+        a GCS restart reaches the new GCS before the companion's next beacon — the fleet
+        vehicle's agent its sysid names."""
+        a = self._agent_of(msg)
+        return a.id if a is not None else self._fleet_agent(msg)
+
     def _on_task_result(self, msg: Any) -> None:
         if self.svc is None:
             return
-        a = self._agent_of(msg)
-        agent_id = a.id if a is not None else self._fleet_agent(msg)
+        agent_id = self._reporting_agent(msg)
         if agent_id is None:
             return
         try:
@@ -342,8 +348,7 @@ class GcsServer:
         before this returns."""
         if self.svc is None:
             return
-        a = self._agent_of(msg)
-        agent_id = a.id if a is not None else self._fleet_agent(msg)
+        agent_id = self._reporting_agent(msg)
         if agent_id is None:
             return
         self.svc.on_image(agent_id, codec.text(msg, "task_id"), (float(msg.wp_x), float(msg.wp_y), float(msg.wp_z)),
