@@ -27,9 +27,10 @@ DEFAULT = [
     "phase1_nominal", "phase1_idle_recharge", "phase1_preemption", "phase1_reused_id",
     "phase1_battery", "phase1_gcs_killed", "phase1_mission_over", "phase2",
     "faults_gcs_restart", "faults_link_cut", "faults_rogue_intake",
-    "separation_stacked", "separation_hovering",
+    "separation_stacked",
 ]
-SLOW = ["phase2_default", "faults_packet_loss", "faults_agent_restart", "faults_all_low", "stress", "chaos"]
+SLOW = ["phase2_default", "faults_packet_loss", "faults_agent_restart", "faults_all_low", "stress", "chaos",
+        "separation_hovering"]
 _RUNS: dict[str, tuple[subprocess.CompletedProcess, dict, Path]] = {}
 WALL_LIMIT = {"stress": 3000, "faults_packet_loss": 900, "faults_all_low": 900, "phase2_default": 600, "chaos": 900}
 
