@@ -142,8 +142,11 @@ class AgentContext:
 
     def others(self) -> list[Traffic]:
         """Other airborne vehicles as last relayed by the GCS, if recent (separation)."""
-        return [Traffic(f"vehicle {e.sysid}", e.position, e.goal, e.state, e.priority, e.sysid)
-                for e in self.picture.fresh(self.clock.now(), TRAFFIC_STALE)]
+        return _traffic(self.picture.fresh(self.clock.now(), TRAFFIC_STALE))
+
+    def last_known_others(self) -> list[Traffic]:
+        """The last whole picture, however old: all there is to go by without a GCS."""
+        return _traffic(self.picture.entries)
 
     @property
     def holding(self) -> bool:
@@ -336,3 +339,7 @@ class AgentContext:
         self._flight_failures += 1
         if self._flight_failures >= MAX_FLIGHT_FAILURES:
             self.finish_task(h, TaskOutcome.FAILURE, f"flight: {error}"[:64])
+
+
+def _traffic(entries: list) -> list[Traffic]:
+    return [Traffic(f"vehicle {e.sysid}", e.position, e.goal, e.state, e.priority, e.sysid) for e in entries]

@@ -131,10 +131,10 @@ def checked_parts(ctx: AgentContext, legs: list[Vec3]) -> list[tuple[Vec3, Vec3]
     return [(a, b) for a, b in parts_to_check(pos, legs) if not _at_pad(ctx, a, b)]
 
 
-def blocker(ctx: AgentContext, legs: list[Vec3]) -> Traffic | None:
+def blocker(ctx: AgentContext, legs: list[Vec3], others: list[Traffic] | None = None) -> Traffic | None:
     """The other vehicle whose path comes too close to the rest of this leg in the last
-    picture, if any (the check before asking: no request while the way is visibly taken)."""
-    others = ctx.others()
+    picture (or in `others`), if any."""
+    others = ctx.others() if others is None else others
     for a, b in checked_parts(ctx, legs):
         other = first_blocker(a, b, others, ctx.planner.flight.clearance)
         if other is not None:
@@ -168,7 +168,8 @@ async def clear_to_fly(ctx: AgentContext, tag: str, legs: list[Vec3]) -> float:
       and keep holding — the GCS resolves it; again every max_hold.
 
     Without a GCS (never heard, or lost) nobody relays and nobody can confirm: the move is
-    flown on the layers alone, as the thesis's drones fly home (docs/companion.md)."""
+    flown when the last picture, however old, shows its way clear — on the layers alone if
+    there never was one, as the thesis's drones fly home (docs/companion.md)."""
     f, ap = ctx.planner.flight, ctx.autopilot
     start = ctx.clock.now()
     escalate_at = start + f.max_hold
@@ -178,10 +179,17 @@ async def clear_to_fly(ctx: AgentContext, tag: str, legs: list[Vec3]) -> float:
     while True:
         _guard(ctx, "separation")
         parts = checked_parts(ctx, legs)
-        if not ctx.gcs_connected or not parts:
+        if not parts:
             break
         now = ctx.clock.now()
-        step = talk.look(parts, ctx.others(), ctx.picture.echo, ctx.picture.rounds)
+        if ctx.gcs_connected:
+            step = talk.look(parts, ctx.others(), ctx.picture.echo, ctx.picture.rounds)
+        else:
+            # No GCS: nothing can confirm a move, and nothing says the others have gone: the
+            # last picture stands, however old. Fly when it shows the way clear, else hold —
+            # never go on into it (the battery failsafe lands the vehicle if no GCS returns).
+            talk.asked_seq, talk.blocker = None, blocker(ctx, legs, ctx.last_known_others())
+            step = Step.GO if talk.blocker is None else Step.HOLD
         if step is Step.GO:
             break
         if step is Step.ASK:
