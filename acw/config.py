@@ -11,7 +11,7 @@ This module parses and loads; the scene it builds is the domain model of acw.wor
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -63,10 +63,13 @@ class _Reader:
             return _Reader(self.file, default, self.sub(name))
         return _Reader(self.file, m[name], self.sub(name))
 
-    def no_extra(self, allowed: Iterable[str]) -> None:
+    def no_extra(self, allowed: Iterable[str], hint: Mapping[str, str] | None = None) -> None:
+        """Refuse keys not in `allowed`; `hint`: what to say of a key that moved."""
         extra = sorted(set(self.mapping()) - set(allowed))
         if extra:
-            raise self.fail(f"unknown key (allowed: {', '.join(sorted(allowed))})", self.sub(str(extra[0])))
+            moved = (hint or {}).get(str(extra[0]))
+            problem = f"unknown key: {moved}" if moved else f"unknown key (allowed: {', '.join(sorted(allowed))})"
+            raise self.fail(problem, self.sub(str(extra[0])))
 
     def number(self, *, min: float | None = None, max: float | None = None, strict_min: bool = False) -> float:
         v = self.data
@@ -423,8 +426,15 @@ class PlannerConfig:
     timing: Timing = field(default_factory=Timing)
     thresholds: Thresholds = field(default_factory=Thresholds)
     max_monitor_number: int = 8
-    max_inspectors: int = 3
+    max_inspectors: int = 8
+    # A Recharge charges to `recharge_target` ("full") or, with `recharge_mode` "needed", to
+    # what the rest of that agent's queue needs plus the reserve and `recharge_margin`, when
+    # that is less (docs/planner.md, "Recharges").
     recharge_target: float = 0.95
+    recharge_mode: str = "needed"
+    recharge_margin: float = 0.05
+    # Cut an inspection route around recharges (docs/planner.md, "Fragmentation").
+    fragment: bool = True
     source: str = "<memory>"
     flight: FlightLayers = field(default_factory=FlightLayers)
 
@@ -459,7 +469,7 @@ def _dataclass_from(r: _Reader, cls: type[DataclassInstance], optional: frozense
 def parse_planner(data: Any, source: str | Path = "<memory>") -> PlannerConfig:
     r = _Reader(source, data if data is not None else {})
     r.no_extra(["policy", "energy", "weights", "timing", "thresholds", "max_monitor_number", "max_inspectors",
-                "recharge_target", "flight"])
+                "recharge", "fragment", "flight"], hint={"recharge_target": "moved to recharge: {level: ...}"})
     policy = r.child("policy", "default").text()
     if policy not in POLICIES:
         raise r.child("policy").fail(f"unknown policy {policy!r} (choose from {', '.join(POLICIES)})")
@@ -482,11 +492,28 @@ def parse_planner(data: Any, source: str | Path = "<memory>") -> PlannerConfig:
         timing=timing,
         thresholds=_dataclass_from(r.child("thresholds", {}), Thresholds),
         max_monitor_number=r.child("max_monitor_number", 8).integer(min=1, max=64),
-        max_inspectors=r.child("max_inspectors", 3).integer(min=1, max=16),
-        recharge_target=r.child("recharge_target", 0.95).number(min=0.1, max=1.0),
+        max_inspectors=r.child("max_inspectors", 8).integer(min=1, max=16),
+        **_recharge(r.child("recharge", {}), energy),
+        fragment=r.child("fragment", True).boolean(),
         source=str(source),
         flight=_flight_layers(r.child("flight", {})),
     )
+
+
+RECHARGE_MODES = ("needed", "full")
+
+
+def _recharge(r: _Reader, energy: EnergyModel) -> dict[str, Any]:
+    """The `recharge:` section: how far a planned Recharge charges."""
+    r.no_extra(["target", "level", "margin"])
+    mode = r.child("target", "needed").text()
+    if mode not in RECHARGE_MODES:
+        raise r.child("target").fail(f"unknown recharge target {mode!r} (choose from {', '.join(RECHARGE_MODES)})")
+    level = r.child("level", 0.95).number(min=0.1, max=1.0)
+    if level <= energy.reserve:
+        raise r.child("level").fail(f"the full level ({level:g}) must be above the energy reserve ({energy.reserve:g})")
+    margin = r.child("margin", 0.05).number(min=0.0, max=0.5)
+    return {"recharge_target": level, "recharge_mode": mode, "recharge_margin": margin}
 
 
 def _flight_layers(r: _Reader) -> FlightLayers:

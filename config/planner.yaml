@@ -31,8 +31,18 @@ thresholds:
   takeoff_altitude: 3.0
 
 max_monitor_number: 8
-max_inspectors: 3
-recharge_target: 0.95
+# Code 4.7: 1 inspector up to 3 waypoints, 2 up to 6, 3 above; with fragmentation an inspection
+# of more batteries gets up to one inspector per battery it needs, at most this many.
+max_inspectors: 8
+# A planned Recharge charges to `level` (target: full), or (target: needed) only to what the
+# rest of that agent's queue needs plus the reserve and `margin`, when that is less: the
+# work then ends sooner (docs/planner.md, "Recharges"). Monitoring after a recharge always
+# gets the full level (it never ends: more battery is a longer watch).
+recharge: {target: needed, level: 0.95, margin: 0.05}
+# Cut an inspection route around recharges, so an inspection longer than the inspectors'
+# batteries completes (docs/planner.md, "Fragmentation"). false: the route of each
+# inspector must fit one battery (a longer inspection stays pending).
+fragment: true
 
 # Altitude-layered transit (docs/companion.md, "Flight scheme"): vehicle instance i cruises
 # at base + (i mod count) * spacing metres, climbing/descending vertically at the ends of a

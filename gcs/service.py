@@ -542,6 +542,17 @@ class GcsService:
             self.request_replan("task_failed")
         return True
 
+    def _standing_on(self, a: Agent) -> str:
+        """The pad the vehicle stands on now ("" if none): the planner books it until the vehicle
+        takes off (a pad holds one vehicle at a time)."""
+        t = self.registry.telemetry.get(a.sysid)
+        if t is None or t.position is None or t.landed != 1:
+            return ""
+        for name, p in self.world.charging_pads.items():
+            if horizontal_distance(t.position, p) <= ON_PAD:
+                return name
+        return ""
+
     def _held_pad(self, a: Agent) -> str:
         """The pad an agent holds now: the one of the Recharge at the front of its queue, else
         the one it stands on. The planner keeps it that agent's pad, so a replan never sends a
@@ -551,12 +562,7 @@ class GcsService:
         q = a.queue or ()
         if q and q[0].type is TaskType.RECHARGE and q[0].task.pad in self.world.charging_pads:
             return q[0].task.pad
-        t = self.registry.telemetry.get(a.sysid)
-        if t is not None and t.position is not None and t.landed == 1:
-            for name, p in self.world.charging_pads.items():
-                if horizontal_distance(t.position, p) <= ON_PAD:
-                    return name
-        return ""
+        return self._standing_on(a)
 
     @staticmethod
     def _running(a: Agent) -> str | None:
@@ -570,7 +576,8 @@ class GcsService:
         """The planner's input: `agents` in connection order, what is left of each live task."""
         states = tuple(
             AgentState(a.id, a.type, self.registry.position(a), self.registry.battery(a), a.battery_enough,
-                       a.queue or (), a.holding, self._drain_ratio(a), self._running(a), self._held_pad(a))
+                       a.queue or (), a.holding, self._drain_ratio(a), self._running(a), self._held_pad(a),
+                       self._standing_on(a))
             for a in agents)
         views = (self._planned_view(t) for t in live)
         return Snapshot(states, tuple(v for v in views if v is not None), self.world, self.config,
@@ -581,9 +588,14 @@ class GcsService:
         return t.drain_ratio if t is not None else 1.0
 
     def _drop_from_queue(self, agent: Agent | None, task_id: str) -> None:
-        """The companion removes a succeeded task itself; mirror it so the diff stays true."""
+        """The companion removes a finished entry itself; mirror it so the diff stays true. Only
+        the first entry of that id: an inspection may come in parts, a recharge between each
+        two, and the companion pops the part it finished (the first)."""
         if agent is not None and agent.queue is not None:
-            agent.queue = tuple(e for e in agent.queue if e.id != task_id)
+            q = agent.queue
+            i = next((n for n, e in enumerate(q) if e.id == task_id), None)
+            if i is not None:
+                agent.queue = q[:i] + q[i + 1:]
 
     def on_queue_held(self, agent_id: str, version: int) -> None:
         """The reliable transfer finished: the companion holds `version` whole."""

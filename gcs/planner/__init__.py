@@ -20,7 +20,8 @@ from acw.config import POLICIES  # defined once, with the planner config that na
 from acw.tasks import Assignment, TaskError, TaskType, validate_task
 from gcs.planner.model import AgentState, Plan, PlannedStep, Snapshot
 from gcs.planner.objective import objective
-from gcs.planner.sim import Context, make_context, replay, timeline
+from gcs.planner.pads import replay
+from gcs.planner.sim import Context, make_context
 
 __all__ = ["AgentState", "Plan", "Snapshot", "PlannedStep", "POLICIES", "plan", "evaluate"]
 
@@ -51,11 +52,6 @@ def _plan(snapshot: Snapshot, policy: str) -> Plan:
         from gcs.planner.default import plan_default
 
         cursors, pending, notes = plan_default(snapshot, ctx)
-        queues = {a.id: cursors[a.id].entries for a in snapshot.agents}
-        # Its queues are feasible by construction, so the timeline it built is the one a
-        # replay would give (tests check evaluate() agrees): no need to replay it.
-        steps = [s for a in snapshot.agents for s in timeline(cursors[a.id])]
-        return finish(snapshot, ctx, policy, queues, pending, notes, steps)
     queues = {a.id: cursors[a.id].entries for a in snapshot.agents}
     return finish(snapshot, ctx, policy, queues, pending, notes)
 
@@ -95,7 +91,7 @@ def evaluate(snapshot: Snapshot, queues: Mapping[str, Sequence[Assignment]], pol
 def finish(snapshot: Snapshot, ctx: Context, policy: str, queues: dict[str, tuple[Assignment, ...]],
            pending: list[tuple[str, str]], notes: list[tuple[str, str]], steps: list[PlannedStep] | None = None) -> Plan:
     if steps is None:
-        steps = replay(ctx, snapshot, queues)
+        steps = replay(ctx, snapshot, queues).steps
     total, parts = objective(snapshot, queues, steps)
     dropped = {s.task_id for s in steps if s.dropped and s.type is not TaskType.RECHARGE}
     notes = list(notes) + [(t, "an agent's battery cannot reach it (emergency recharge first)") for t in sorted(dropped)]

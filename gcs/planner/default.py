@@ -36,8 +36,18 @@ from acw.tasks import Assignment, Task, TaskType, can_execute
 from gcs.planner.bounds import Bounds, bound_key
 from gcs.planner.model import AgentState, Snapshot
 from gcs.planner.objective import ENERGY_WEIGHT, INTERRUPT_S, PENDING_S, WEIGHTS, objective
+from gcs.planner.pads import replay
 from gcs.planner.routes import Tour, balanced_split, chain
-from gcs.planner.sim import Context, Cursor, recharge_task, replay, start_cursor, step, step_with_recharge
+from gcs.planner.sim import (
+    Context,
+    Cursor,
+    recharge_task,
+    retarget,
+    start_cursor,
+    step,
+    step_fragmented,
+    step_with_recharge,
+)
 from gcs.planner.slots import best_slots, slot_points
 from gcs.planner.thesis import inspector_count
 
@@ -109,7 +119,10 @@ class Builder:
         for a in self.agents:
             for e in a.queue:
                 if e.id in live and e.type is live[e.id].type:
-                    self.prev.setdefault(e.id, {})[a.id] = e
+                    had = self.prev.setdefault(e.id, {})
+                    if a.id in had and e.type is TaskType.INSPECT:  # parts of one share, cut by recharges
+                        e = Assignment(e.task, had[a.id].agents, had[a.id].waypoints + e.waypoints)
+                    had[a.id] = e
         # Task id -> the agents that served it, in connection order (asked for every trial).
         self.prev_choices_: dict[str, Choice] = {
             tid: tuple(sorted(had, key=self.index.__getitem__)) for tid, had in self.prev.items()}
@@ -120,6 +133,7 @@ class Builder:
         self.capable: dict[TaskType, frozenset[str]] = {
             tt: frozenset(a.id for a in self.agents if can_execute(a.type, tt)) for tt in TaskType}
         self.tours: dict[str, tuple[Tour, list[int] | None]] = {}  # inspect task id -> tour()
+        self.battery_count: dict[str, int] = {}  # inspect task id -> batteries()
         # (task id, choice, each agent's start) -> entries: rebuilds (coordinate descent, the
         # no-churn plan) retry the same choice from the same cursors; a split costs O(n).
         self.shares: dict[tuple[object, ...], list[Assignment]] = {}
@@ -165,8 +179,25 @@ class Builder:
         return [a.id for a in self.agents if a.id in capable and not cursors[a.id].monitoring and a.id not in self.stranded]
 
     def max_inspectors(self, task: Task, n_able: int) -> int:
-        by_count = inspector_count(len(task.waypoints), n_able, self.snap.config.max_inspectors)
+        """Code 4.7's count (1, 2, 3 by waypoints); with fragmentation, an inspection of more
+        batteries than that gets up to one inspector per battery it needs (config caps it)."""
+        cap = self.snap.config.max_inspectors
+        by_count = inspector_count(len(task.waypoints), n_able, cap)
+        if self.ctx.fragment and by_count >= 3:
+            by_count = max(by_count, min(cap, n_able, self.batteries(task)))
         return max(1, min(by_count, len(task.waypoints), n_able))
+
+    def batteries(self, task: Task) -> int:
+        """How many charges (full level less the reserve) flying the inspection's tour takes,
+        without the flights to and from it: a low estimate, memoised per task."""
+        got = self.battery_count.get(task.id)
+        if got is None:
+            model = self.snap.config.energy
+            pts = self.tour(task)[0].points
+            e = len(pts) * model.hover(model.work_time) + sum(model.flight(a, b)[0] for a, b in zip(pts, pts[1:]))
+            usable = max(1e-6, self.ctx.recharge_target - model.reserve)
+            got = self.battery_count[task.id] = max(1, math.ceil(e / usable))
+        return got
 
     def all_options(self, task: Task, cursors: dict[str, Cursor]) -> list[Choice]:
         """Every choice (used by coordinate descent and the exhaustive solver)."""
@@ -211,9 +242,10 @@ class Builder:
             ranked = sorted(able, key=lambda a: (est(a), self.index[a]))
             kmax = self.max_inspectors(task, len(able))
             opts = [(a,) for a in ranked[: POOL - 1]]  # teams below add more
-            for k in range(2, kmax + 1):  # teams from the best few: 3 pairs, 1 trio
+            for k in range(2, min(kmax, 3) + 1):  # teams from the best few: 3 pairs, 1 trio
                 pool = ranked[: min(len(ranked), 3)]
                 opts += list(itertools.combinations(pool, k))
+            opts += [tuple(ranked[:k]) for k in range(4, kmax + 1)]  # a long inspection: the k best
             spare = [(a,) for a in ranked[POOL - 1 :]]
         else:
             human = self.ctx.humans[task.human]
@@ -328,6 +360,8 @@ class Builder:
         for aid, entry in zip(choice, self.entries(task, choice, cursors)):
             cur = cursors[aid]
             got = step_with_recharge(self.ctx, cur, entry)
+            if got is None and task.type is TaskType.INSPECT and self.ctx.fragment:
+                got = self.fragmented(task, choice, cur, entry)
             if got is None:
                 return None
             new[aid] = got
@@ -345,6 +379,20 @@ class Builder:
         out = dict(cursors)
         out.update(new)
         return out, term + ENERGY_WEIGHT * 100.0 * energy + bonus
+
+    def fragmented(self, task: Task, choice: Choice, cur: Cursor, entry: Assignment) -> Cursor | None:
+        """`entry`'s share cut around recharges (sim.step_fragmented), flown in the direction
+        that is done sooner: the one that ends near the agent's own pad needs no last recharge
+        far from it (and leaves no vehicle standing on a pad others need)."""
+        def part(wps: tuple[Vec3, ...]) -> Assignment:
+            return self.entry(task, choice, waypoints=wps)
+
+        best = None
+        for wps in (entry.waypoints, entry.waypoints[::-1]):
+            got = step_fragmented(self.ctx, cur, part(wps), part)
+            if got is not None and (best is None or got.time < best.time):
+                best = got
+        return best
 
     # -- search ------------------------------------------------------------------------
 
@@ -452,6 +500,11 @@ class Builder:
 
     def _lower_bound(self, task: Task, choice: Choice, cursors: dict[str, Cursor]) -> float:
         curs = [cursors[a] for a in choice]
+        if task.type is TaskType.INSPECT and self.ctx.fragment:
+            # Cut around recharges, any share is feasible and takes no less than flown in one
+            # go (every detour to a pad is a longer way, every charge adds time): the bound
+            # with a battery that never runs out.
+            curs = [c._replace(battery=math.inf) for c in curs]
         if task.type is TaskType.INSPECT:
             tour = self.tour(task)[0]
             if len(choice) == 1:
@@ -525,17 +578,25 @@ class Builder:
         return "no capable agent has battery enough, even after a recharge"
 
     def finish(self, cursors: dict[str, Cursor]) -> dict[str, Cursor]:
-        """Drop a leading recharge that no task follows: an idle companion charges anyway."""
+        """The queues as sent: a leading recharge that no task follows dropped (an idle
+        companion charges anyway), recharge targets lowered to what follows (retarget), and
+        the recharges given the pads where they are charged soonest (gcs.planner.pads)."""
         out = {}
         for aid, cur in cursors.items():
             if cur.entries and all(e.type is TaskType.RECHARGE for e in cur.entries):
                 cur = start_cursor(self.agents[self.index[aid]])
             out[aid] = cur
-        return out
+        if not any(e.type is TaskType.RECHARGE for c in out.values() for e in c.entries):
+            return out
+        # Pads first, at the full level (the longest bookings), then the targets lowered from
+        # where each recharge now is: a part that follows a moved recharge starts from its pad.
+        booked = replay(self.ctx, self.snap, {aid: c.entries for aid, c in out.items()}, choose=True)
+        return {aid: retarget(self.ctx, self.agents[self.index[aid]], c._replace(entries=booked.queues[aid]))
+                for aid, c in out.items()}
 
     def total(self, outcome: Outcome) -> float:
         queues = {aid: c.entries for aid, c in outcome.cursors.items()}
-        return objective(self.snap, queues, replay(self.ctx, self.snap, queues))[0]
+        return objective(self.snap, queues, replay(self.ctx, self.snap, queues).steps)[0]
 
     def improve(self, outcome: Outcome, budget: int) -> Outcome:
         """Coordinate descent: try every choice of every task, keep strict improvements.

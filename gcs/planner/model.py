@@ -36,6 +36,9 @@ class AgentState:
     # The pad it holds: claimed first (connection order) when free. The GCS passes the pad of
     # the Recharge it flies or charges on, else the pad it is landed on; "": the planner picks.
     home_pad: str = ""
+    # The pad it stands on now (landed within its charging area), "" if none: it holds that pad
+    # until its first entry starts, for ever when it has none (gcs.planner.pads).
+    on_pad: str = ""
 
     @property
     def running_id(self) -> str:
@@ -89,6 +92,7 @@ class PlannedStep:
     pad: str = ""  # recharge only
     dropped: str = ""  # non-empty: the agent cannot do it (battery); why
     end: Vec3 = (0.0, 0.0, 0.0)  # where the agent is when the entry ends
+    landed: float = 0.0  # recharge: when it touches down on its pad (it holds the pad until `finish`)
 
 
 @dataclass(frozen=True)
@@ -125,7 +129,8 @@ class Plan:
             "timeline": [
                 {"agent": s.agent, "id": s.task_id, "type": s.type.value, "start": round(s.start, 3),
                  "served": round(s.served, 3), "finish": round(s.finish, 3),
-                 "battery_after": round(s.battery_after, 4), **({"pad": s.pad} if s.pad else {}),
+                 "battery_after": round(s.battery_after, 4),
+                 **({"pad": s.pad, "landed": round(s.landed, 3)} if s.pad else {}),
                  **({"dropped": s.dropped} if s.dropped else {})}
                 for s in self.timeline
             ],

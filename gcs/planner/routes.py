@@ -214,10 +214,16 @@ def balanced_split(
             mid = agents[1]
             got = _every3(head[agents[0]], (fwd[mid], back[mid], prefix, work), tail[agents[2]], n,
                           best[:2] if best else None)
-        else:  # k > 3, which the planner never asks for: every cut
+        elif n <= EXHAUSTIVE_TOUR:  # k > 3 on a short tour: every cut
             got = min(score(agents, b) + (b,) for b in ((0, *c, n) for c in _cut_candidates(n, k_eff)))
+        else:  # k > 3 on a long tour (a long inspection): see _even_team
+            got = None
         if got is not None and (best is None or got[:2] < best[:2]):
             best = (got[0], got[1], agents, got[2])
+        if k_eff > 3 and n > EXHAUSTIVE_TOUR:
+            team, bounds = _even_team(prefix, reach, k_eff)
+            best = (*score(team, bounds), team, bounds)
+            break
     assert best is not None
     _, _, agents, bounds = best
     out = [()] * k
@@ -227,6 +233,35 @@ def balanced_split(
         rev = back[a][j] - prefix[i] < fwd[a][i] + prefix[j]
         out[a] = tuple(seg[::-1] if rev else seg)  # the tour is already short: keep its order
     return out
+
+
+def _even_team(prefix: list[float], reach: list[list[float]], k: int) -> tuple[tuple[int, ...], tuple[int, ...]]:
+    """Four or more inspectors on a long tour (a long inspection, cut around recharges
+    anyway): pieces of equal work along the tour, given in tour order to the agents in the
+    order of where they meet the tour first (the nearest point, by flight). Permutations of
+    four or more agents cost k! orders of O(n) cuts each; on such tours the work of a piece
+    is what decides its finish (its recharges grow with it), and equal pieces balance it."""
+    n, total = len(prefix), prefix[-1]
+    cuts = [0]
+    for s_ in range(1, k):
+        goal = total * s_ / k
+        c = max(cuts[-1] + 1, min(n - (k - s_), _first_at_least(prefix, goal)))
+        cuts.append(c)
+    cuts.append(n)
+    nearest = [min(range(n), key=lambda i: (row[i], i)) for row in reach]
+    team = tuple(sorted(range(len(reach)), key=lambda a: (nearest[a], a))[:k])
+    return team, tuple(cuts)
+
+
+def _first_at_least(prefix: list[float], goal: float) -> int:
+    lo, hi = 0, len(prefix) - 1
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if prefix[mid] < goal:
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo
 
 
 EXHAUSTIVE_TOUR = 12  # tours up to this long: every cut (C(11, 2) = 55 per agent order)

@@ -9,7 +9,8 @@ every policy's plan is judged by the same code (gcs.planner.objective).
 from __future__ import annotations
 
 import functools
-from collections.abc import Mapping, Sequence
+import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
@@ -60,9 +61,13 @@ class Context:
     world: World
     humans: dict[str, Vec3]
     models: dict[str, EnergyModel]  # per agent, scaled by its learned drain ratio
-    home_pads: dict[str, str]  # agents without one (more agents than pads) get no recharge
-    recharge_target: float
+    home_pads: dict[str, str]  # the pad each agent's battery checks fly to (pads may be shared in time)
+    recharge_target: float  # the full level a recharge charges to (see retarget for "needed")
     pad_at: dict[str, Vec3]  # home pad positions
+    fragment: bool = True  # inspection routes may be cut around recharges (step_fragmented)
+    recharge_mode: str = "full"  # "needed": retarget() lowers targets to what follows
+    recharge_margin: float = 0.0
+    standing: dict[str, str] = field(default_factory=dict)  # agent -> the pad it stands on at replan time
     # Energy estimates memoised within one plan() call: (id(entry), agent, start, holding,
     # battery for recharges) -> (entry, estimate, the trip to the pad by pad check), and the
     # recharge entries step_with_recharge adds. Searches retry the same entry from the same
@@ -76,13 +81,18 @@ def make_context(snap: Snapshot) -> Context:
     models = {a.id: (base if a.drain_ratio == 1.0 else base.scaled(max(0.05, a.drain_ratio))) for a in snap.agents}
     pads = home_pads(snap)
     at = {a: snap.world.charging_pads[p] for a, p in pads.items()}
-    return Context(snap.world, snap.human_positions(), models, pads, snap.config.recharge_target, at)
+    cfg = snap.config
+    standing = {a.id: a.on_pad for a in snap.agents if a.on_pad in snap.world.charging_pads}
+    return Context(snap.world, snap.human_positions(), models, pads, cfg.recharge_target, at, cfg.fragment,
+                   cfg.recharge_mode, cfg.recharge_margin, standing)
 
 
 def home_pads(snap: Snapshot) -> dict[str, str]:
-    """One pad per vehicle: an agent's own `home_pad` if nobody before it (connection
-    order) claimed it, else the nearest pad nobody has. With more agents than pads the
-    last ones get none: the planner never plans them a recharge (they would share a pad).
+    """The pad each agent's battery checks count on: its own `home_pad` if nobody before it
+    (connection order) claimed it, else the nearest pad nobody has; with more agents than pads
+    the last ones share the nearest pad. Sharing is safe: a pad is booked in time, one vehicle
+    at a time (gcs.planner.pads), and a recharge may be moved to another pad that is free
+    sooner.
     """
     pads = snap.world.charging_pads
     out: dict[str, str] = {}
@@ -91,9 +101,10 @@ def home_pads(snap: Snapshot) -> dict[str, str]:
             out[a.id] = a.home_pad
     taken: set[str] = set(out.values())
     for a in snap.agents:
-        if a.id in out or len(taken) == len(pads):
+        if a.id in out or not pads:
             continue
-        name = min((p for p in pads if p not in taken), key=lambda p: (squared_distance(a.position, pads[p]), p))
+        free = [p for p in pads if p not in taken] or list(pads)
+        name = min(free, key=lambda p: (squared_distance(a.position, pads[p]), p))
         taken.add(name)
         out[a.id] = name
     return out
@@ -114,12 +125,16 @@ def payload(ctx: Context, holding: str) -> float:
     return tool.mass if tool else 0.0
 
 
-def step(ctx: Context, cur: Cursor, entry: Assignment, *, pad_check: str | None = "home") -> Cursor | None:
+PadCheck = str | tuple[str, ...] | None  # see step()
+
+
+def step(ctx: Context, cur: Cursor, entry: Assignment, *, pad_check: PadCheck = "home") -> Cursor | None:
     """Advance `cur` by one entry. None when the battery cannot do it safely.
 
     Safe (docs/design.md §4) = after the entry the agent still reaches a pad with the reserve left;
     a recharge only needs to reach its pad. `pad_check`: "home" (planning: the agent's own
-    pad), "nearest" (judging any queue: the nearest pad, like the companion), None (no check).
+    pad), "nearest" (judging any queue: the nearest pad), a tuple of pad names (the nearest
+    of them: the companion's own pad and its next planned recharge's), None (no check).
     """
     task = entry.task
     charging = task.type is TaskType.RECHARGE
@@ -156,7 +171,7 @@ def step(ctx: Context, cur: Cursor, entry: Assignment, *, pad_check: str | None 
     ))
 
 
-def _cost(ctx: Context, cur: Cursor, entry: Assignment) -> tuple[Assignment, Estimate, dict[str | None, float]]:
+def _cost(ctx: Context, cur: Cursor, entry: Assignment) -> tuple[Assignment, Estimate, dict[PadCheck, float]]:
     """(entry, its estimate from `cur`, the _aux numbers by pad check so far), memoised by step():
     one memo entry serves every pad check, so a replay ("nearest") reuses the estimates the
     search ("home") made. The entry is kept so its id cannot be reused while the key exists."""
@@ -165,7 +180,7 @@ def _cost(ctx: Context, cur: Cursor, entry: Assignment) -> tuple[Assignment, Est
     return entry, est, {}
 
 
-def _aux(ctx: Context, cur: Cursor, est: Estimate, task: Task, model: EnergyModel, pad_check: str | None) -> float:
+def _aux(ctx: Context, cur: Cursor, est: Estimate, task: Task, model: EnergyModel, pad_check: PadCheck) -> float:
     """What step() needs besides the estimate, memoised with it: a recharge's flight to its
     pad, or the trip from the entry's end to the pad the check uses (0 without a check)."""
     if task.type is TaskType.RECHARGE:
@@ -174,6 +189,8 @@ def _aux(ctx: Context, cur: Cursor, est: Estimate, task: Task, model: EnergyMode
         return 0.0
     if pad_check == "home" and cur.agent in ctx.pad_at:
         pad = ctx.pad_at[cur.agent]
+    elif isinstance(pad_check, tuple):
+        pad = min((ctx.world.charging_pads[p] for p in pad_check), key=lambda p: squared_distance(est.end, p))
     else:
         pad = min(ctx.world.charging_pads.values(), key=lambda p: squared_distance(est.end, p))
     return model.flight(est.end, pad, payload(ctx, est.holding))[0]
@@ -185,43 +202,192 @@ def step_with_recharge(ctx: Context, cur: Cursor, entry: Assignment) -> Cursor |
     got = step(ctx, cur, entry)
     if got is not None:
         return got
-    if cur.agent not in ctx.home_pads or cur.battery >= ctx.recharge_target or (
-        cur.entries and cur.entries[-1].type is TaskType.RECHARGE
-    ):
+    charged = add_recharge(ctx, cur)
+    return None if charged is None else step(ctx, charged, entry)
+
+
+def can_recharge(ctx: Context, cur: Cursor) -> bool:
+    """Whether a recharge may come next: the agent has a pad, is below the full level, and
+    its queue does not already end with one."""
+    return cur.agent in ctx.home_pads and cur.battery < ctx.recharge_target and not (
+        cur.entries and cur.entries[-1].type is TaskType.RECHARGE)
+
+
+def add_recharge(ctx: Context, cur: Cursor, pad: str = "") -> Cursor | None:
+    """`cur` after a Recharge (full level) at `pad` (default: its own); None if it may not or
+    cannot reach it."""
+    if not can_recharge(ctx, cur):
         return None
-    taken = {e.id for e in cur.entries}
+    pad = pad or ctx.home_pads[cur.agent]
     n = sum(1 for e in cur.entries if e.type is TaskType.RECHARGE) + 1
+    taken = {e.id for e in cur.entries}
     while f"recharge_{n}" in taken:
         n += 1
-    rc = ctx.memo.get(("recharge", cur.agent, n))  # one object per plan() call: memo hits
+    rc = ctx.memo.get(("recharge", cur.agent, n, pad))  # one object per plan() call: memo hits
     if rc is None:
-        rc = Assignment(recharge_task(n, ctx.home_pads[cur.agent], ctx.recharge_target), agents=(cur.agent,))
-        ctx.memo[("recharge", cur.agent, n)] = rc
-    got = step(ctx, cur, rc)
-    return None if got is None else step(ctx, got, entry)
+        rc = Assignment(recharge_task(n, pad, ctx.recharge_target), agents=(cur.agent,))
+        ctx.memo[("recharge", cur.agent, n, pad)] = rc
+    return step(ctx, cur, rc)
 
 
-def replay(ctx: Context, snap: Snapshot, queues: Mapping[str, Sequence[Assignment]]) -> list[PlannedStep]:
-    """The timeline of finished queues. An entry the battery cannot do safely (nearest pad,
-    reserve) starts the companion's emergency protocol: it and everything after it is
-    dropped (thesis §4.3.1), so plans that ignore the battery pay for it in the objective.
-    Entries after a monitoring task never start (monitoring ends only when the operator
-    says so, §5.1) and are dropped too."""
-    steps: list[PlannedStep] = []
-    for a in snap.agents:
-        cur = start_cursor(a)
-        dropped = ""
-        for entry in queues.get(a.id, ()):
-            if not dropped and cur.monitoring:
-                dropped = "queued after a monitoring task, which never ends"
-            if dropped:
-                steps.append(PlannedStep(a.id, entry.id, entry.type, cur.time, cur.time, cur.time, cur.battery, 0.0, dropped=dropped, end=cur.pos))
-                continue
-            got = step(ctx, cur, entry, pad_check="nearest")
-            if got is None:
-                dropped = "battery not enough for this entry and the trip to a pad (emergency recharge)"
-                steps.append(PlannedStep(a.id, entry.id, entry.type, cur.time, cur.time, cur.time, cur.battery, 0.0, dropped=dropped, end=cur.pos))
-                continue
-            cur = got
-            steps.append(as_step(a.id, entry, cur.trace[-1]))
-    return steps
+def nearest_pad(ctx: Context, pos: Vec3) -> str:
+    pads = ctx.world.charging_pads
+    return min(pads, key=lambda p: (squared_distance(pos, pads[p]), p))
+
+
+def step_fragmented(ctx: Context, cur: Cursor, entry: Assignment,
+                    piece: Callable[[tuple[Vec3, ...]], Assignment]) -> Cursor | None:
+    """An inspection share one battery cannot fly: its route cut around recharges. Each part
+    is the longest run of the route, in its order, that the battery allows with the flight to
+    the pad nearest its end and the reserve kept; a Recharge on that pad follows it, and the
+    next part starts from there. The last part must leave the flight to the agent's own pad
+    (what the companion counts on when no recharge follows); when it cannot, a Recharge on
+    the pad nearest its end closes the share. `piece(waypoints)` makes a part's entry. None
+    when no waypoint fits even a charged battery (or the agent cannot recharge).
+
+    Why the longest runs: the route's order is kept (it is already short), so every cut adds
+    one trip to a pad and back; fewer, longer parts add the fewest trips and charge the same
+    energy in all. Why the nearest pad: along a power line the inspectors move away from
+    their own pads, and a pad along the way keeps the trips short (the pads are booked in
+    time, gcs.planner.pads)."""
+    wps = tuple(entry.waypoints or entry.task.waypoints)
+    if cur.agent not in ctx.home_pads or not wps or not ctx.world.charging_pads:
+        return None
+    c, i = cur, 0
+    while i < len(wps):
+        j = _longest_run(ctx, c, wps, i)
+        if j == i:  # not even the next waypoint: charge first (once)
+            charged = add_recharge(ctx, c, nearest_pad(ctx, c.pos))
+            if charged is None:
+                return None
+            c = charged
+            continue
+        part = piece(wps[i:j])
+        if j == len(wps):
+            done = step(ctx, c, part)  # the last part: its own pad within reach
+            if done is not None:
+                return done
+        got = step(ctx, c, part, pad_check="nearest")
+        if got is None:
+            return None
+        c, i = got, j
+        charged = add_recharge(ctx, c, nearest_pad(ctx, c.pos))
+        if charged is None:
+            return None
+        c = charged
+    return c
+
+
+def _longest_run(ctx: Context, cur: Cursor, wps: tuple[Vec3, ...], i: int) -> int:
+    """The largest j such that imaging wps[i:j] from `cur` leaves the reserve after the flight to
+    the pad nearest wps[j - 1] (i when none): acw.energy.estimate's sums, in its order (the
+    same floats step() will check), stopping once the images alone exceed the battery."""
+    model = ctx.models[cur.agent]
+    pads = ctx.world.charging_pads
+    held = payload(ctx, cur.holding)
+    rate = model.hover_per_s + model.per_kg_s * held
+    work_e = model.work_time * rate
+    spare = cur.battery - model.reserve + 1e-12
+    e, here, best = 0.0, cur.pos, i
+    for k in range(i, len(wps)):
+        length, dt = model._leg(here, wps[k])
+        e += model.per_metre * length + dt * rate + work_e
+        if e > spare:
+            break
+        name = nearest_pad(ctx, wps[k])
+        if e + model.flight(wps[k], pads[name], held)[0] + wait_allowance(ctx, cur.agent, name) <= spare:
+            best = k + 1
+        here = wps[k]
+    return best
+
+
+def wait_allowance(ctx: Context, agent: str, pad: str) -> float:
+    """What a part that ends at `pad` keeps to wait there: nothing on the agent's own pad when
+    nobody else counts on it, else the hover while another vehicle charges fully (from the
+    reserve to the full level). Why: parts of several inspectors may end at one pad at once
+    (the pads are booked in time, gcs.planner.pads, first come first served), and the one
+    that comes second must be able to wait over it with the reserve left."""
+    if ctx.home_pads.get(agent) == pad and sum(1 for p in ctx.home_pads.values() if p == pad) == 1:
+        return 0.0
+    model = ctx.models[agent]
+    return model.hover(model.charge_time(model.reserve, ctx.recharge_target))
+
+
+def companion_checks(ctx: Context, agent: str, entries: Sequence[Assignment]) -> list[PadCheck]:
+    """The pads the companion's battery check counts on before each entry: its own pad and
+    the pad of the next Recharge in its queue (the nearer of them), or only its own when no
+    recharge follows."""
+    home = ctx.home_pads.get(agent)
+    out: list[PadCheck] = []
+    nxt: str | None = None
+    for e in reversed(entries):
+        out.append("home" if nxt is None or home is None else (home, nxt))
+        if e.type is TaskType.RECHARGE:
+            nxt = e.task.pad
+    return out[::-1]
+
+
+def retarget(ctx: Context, agent: AgentState, cur: Cursor) -> Cursor:
+    """Recharge target "needed": each Recharge charges only to what the entries after it (up to
+    the next recharge) need — their drain, the flight to the pad the companion's check counts
+    after each (companion_checks), the reserve and the margin — when that is below the full
+    level. A recharge followed by monitoring keeps the full level (monitoring never ends: more
+    battery is a longer watch). Charging is the slowest part of a long inspection and the
+    battery charges at a fixed rate: charging less ends the work sooner. `cur` unchanged when
+    nothing is lowered or the queue does not pass the companion's checks."""
+    if ctx.recharge_mode != "needed" or not any(e.type is TaskType.RECHARGE for e in cur.entries):
+        return cur
+    entries = list(cur.entries)
+    checks = companion_checks(ctx, cur.agent, entries)
+    model = ctx.models[cur.agent]
+    pads = ctx.world.charging_pads
+    changed = False
+    walk = _walk(ctx, start_cursor(agent), entries, checks)
+    if walk is None:
+        return cur
+    for i, e in enumerate(entries):
+        if e.type is not TaskType.RECHARGE:
+            continue
+        end = next((k for k in range(i + 1, len(entries)) if entries[k].type is TaskType.RECHARGE), len(entries))
+        seg = entries[i + 1:end]
+        if not seg or any(x.type is TaskType.MONITOR for x in seg):
+            continue
+        # From the pad, as charged: where it is and what it holds, the drain counted from 0.
+        c: Cursor | None = walk[i]._replace(time=0.0, battery=1.0, energy=0.0, entries=(), trace=())
+        need = 0.0
+        for x, check in zip(seg, checks[i + 1:end]):
+            c = step(ctx, c, x, pad_check=None) if c is not None else None
+            if c is None:
+                break
+            names = (ctx.home_pads[cur.agent],) if check == "home" else check
+            assert isinstance(names, tuple)
+            trip = min(model.flight(c.pos, pads[p], payload(ctx, c.holding))[0] for p in names)
+            need = max(need, c.energy + trip)
+        if c is None:
+            continue
+        target = min(ctx.recharge_target, math.ceil((need + model.reserve + ctx.recharge_margin) * 100) / 100)
+        if target < e.task.target_level - 1e-9:
+            entries[i] = Assignment(recharge_task(recharge_number(e.id), e.task.pad, target), agents=e.agents)
+            changed = True
+    if not changed:
+        return cur
+    out = _walk(ctx, start_cursor(agent), entries, checks)
+    return cur if out is None else out[-1]
+
+
+def _walk(ctx: Context, cur: Cursor, entries: Sequence[Assignment], checks: Sequence[PadCheck]) -> list[Cursor] | None:
+    """The cursor after each entry, every entry checked as given (None: one fails)."""
+    out = []
+    for e, check in zip(entries, checks):
+        got = step(ctx, cur, e, pad_check=check)
+        if got is None:
+            return None
+        out.append(got)
+        cur = got
+    return out
+
+
+def recharge_number(recharge_id: str) -> int:
+    """n of "recharge_n" (1 for another id)."""
+    tail = recharge_id.rpartition("_")[2]
+    return int(tail) if tail.isdigit() else 1

@@ -19,21 +19,32 @@ def check_plan(snap: Snapshot, p: Plan, *, feasible: bool) -> None:
     holders: dict[str, list[str]] = {}
     for aid, q in p.queues.items():
         ids = [e.id for e in q]
-        assert len(ids) == len(set(ids)), f"{aid} has a task twice: {ids}"
+        # A task appears once, but an inspection may come in parts, a recharge between each two.
+        for n, e in enumerate(q):
+            later = [m for m in range(n + 1, len(q)) if q[m].id == e.id]
+            if later:
+                assert e.type is TaskType.INSPECT, f"{aid} has a task twice: {ids}"
+                assert any(q[m].type is TaskType.RECHARGE for m in range(n + 1, later[0])), \
+                    f"{aid}: parts of {e.id} with no recharge between: {ids}"
         ops = [e for e in q if e.type is not TaskType.RECHARGE]
         # Capabilities (thesis §3.1.3).
         for e in ops:
             assert e.task == tasks[e.id], "queue entries carry the snapshot's task"
             if e.type is TaskType.DELIVER:
                 assert types[aid] is AcwType.PHYSICAL
-            holders.setdefault(e.id, []).append(aid)
+            if aid not in holders.get(e.id, []):
+                holders.setdefault(e.id, []).append(aid)
         # Priorities: Deliver > Inspect > Monitor, first come first served within a type.
         keys = [(-e.task.priority, arrival[e.id]) for e in ops]
         assert keys == sorted(keys), f"{aid} queue out of priority order: {ids}"
         for e in q:
             if e.type is TaskType.RECHARGE:
                 assert e.task.pad in snap.world.charging_pads
-                assert e.task.target_level == snap.config.recharge_target
+                full = snap.config.recharge_target
+                if snap.config.recharge_mode == "full":
+                    assert e.task.target_level == full
+                else:  # charged to what follows, never above the full level
+                    assert snap.config.energy.reserve < e.task.target_level <= full
     # No task lost or duplicated beyond what multi-agent tasks need.
     for tid, t in tasks.items():
         assert (tid in holders) != (tid in pending), f"{tid} must be queued or pending, not both/neither"
@@ -70,3 +81,21 @@ def check_plan(snap: Snapshot, p: Plan, *, feasible: bool) -> None:
             agent = snap.agent(aid)
             if q and not agent.battery_enough:
                 assert q[0].type is TaskType.RECHARGE
+
+
+def assert_pad_slots_apart(p) -> None:
+    """One vehicle per pad at a time: the recharges of a plan's timeline, from touch-down to
+    take-off (for ever when nothing follows), never overlap on a pad."""
+    last = {}
+    for aid, q in p.queues.items():
+        if q:
+            last[aid] = q[-1].id
+    slots: dict[str, list[tuple[float, float, str]]] = {}
+    for s in p.timeline:
+        if s.type is TaskType.RECHARGE and not s.dropped:
+            end = float("inf") if last.get(s.agent) == s.task_id else s.finish
+            slots.setdefault(s.pad, []).append((s.landed, end, s.agent))
+    for pad, got in slots.items():
+        got.sort()
+        for (a0, a1, who), (b0, b1, other) in zip(got, got[1:]):
+            assert b0 >= a1 - 1e-6 or who == other, f"{pad}: {who} [{a0:.1f}, {a1:.1f}] and {other} [{b0:.1f}, {b1:.1f}] overlap"

@@ -12,6 +12,7 @@ from acw.tasks import AcwType, Task, TaskType
 from gcs.planner import AgentState, Snapshot, evaluate, plan
 from gcs.planner.routes import balanced_split, chain, round_robin, route_time
 from gcs.planner.sim import home_pads
+from tests.planner.invariants import assert_pad_slots_apart
 
 from .invariants import check_plan
 
@@ -29,7 +30,8 @@ def test_low_battery_gets_a_planned_recharge_before_the_task(world, planner_conf
     p = plan(snap, "default")
     q = p.queues["uav_1"]
     assert [e.type for e in q] == [TaskType.RECHARGE, TaskType.INSPECT]
-    assert q[0].task.pad == "charging_station_1" and q[0].task.target_level == planner_config.recharge_target
+    # Charged to what the inspection needs (recharge target "needed"), not full.
+    assert q[0].task.pad == "charging_station_1" and 0.2 < q[0].task.target_level < planner_config.recharge_target
     check_plan(snap, p, feasible=True)
     # The thesis policy only looks at the flag: it queues the task and the battery fails it.
     t = plan(snap, "thesis")
@@ -160,17 +162,23 @@ def test_an_unvalidated_bad_task_is_pending_not_raised(world, planner_config):
         assert p.queue_ids() == {"uav_1": ["i"]}
 
 
-def test_more_agents_than_pads_never_share_a_planned_pad(world, planner_config):
-    agents = tuple(AgentState(f"a{i}", AcwType.SAFETY, (float(i), 0.0, 5.0), battery=0.2) for i in range(8))
+def test_more_agents_than_pads_share_them_in_time(world, planner_config):
+    """8 vehicles at 22 %, 5 pads: every one recharges before its task, pads booked one vehicle
+    at a time (a vehicle waits for, or is sent to, a pad that is free when it arrives)."""
+    agents = tuple(AgentState(f"a{i}", AcwType.SAFETY, (float(i), 0.0, 5.0), battery=0.22) for i in range(8))
     tasks = tuple(Task(f"i{j}", TaskType.INSPECT, waypoints=((float(j), 30.0, 5.0),)) for j in range(8))
     snap = Snapshot(agents, tasks, world, planner_config)
     pads = home_pads(snap)
-    assert len(pads) == len(world.charging_pads) and len(set(pads.values())) == len(pads)
+    assert len(pads) == 8 and set(pads.values()) == set(world.charging_pads)  # shared by the last three
     p = plan(snap, "default")
     check_plan(snap, p, feasible=True)
+    assert not p.pending
     used = [(aid, e.task.pad) for aid, q in p.queues.items() for e in q if e.type is TaskType.RECHARGE]
-    assert used and all(pads[aid] == pad for aid, pad in used)
-    assert len({pad for _, pad in used}) == len(used)
+    assert len(used) == 8
+    assert_pad_slots_apart(p)
+    # Three vehicles had to wait for a pad or take another: some charge later than others.
+    charged = sorted(s.finish for s in p.timeline if s.type is TaskType.RECHARGE)
+    assert charged[-1] > charged[0] + 1.0
 
 
 def test_run_time_human_positions_move_the_slots(world, planner_config):

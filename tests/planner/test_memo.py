@@ -6,6 +6,8 @@ import math
 import random
 from dataclasses import replace
 
+import pytest
+
 import gcs.planner as P
 from acw.config import load_planner, load_world
 from acw.energy import EnergyModel
@@ -140,11 +142,15 @@ def test_lower_bound_is_below_every_trial(world, planner_config):
     assert checked > 100
 
 
-def test_lower_bound_holds_for_held_plans_tools_drains_and_long_tours(world, planner_config):
+@pytest.mark.parametrize("fragment", [True, False])
+def test_lower_bound_holds_for_held_plans_tools_drains_and_long_tours(world, planner_config, fragment):
     """Replans (previous choices, running tasks), payloads, learned drains, low and full
-    batteries, and tours past PAIR_BOUND_TOUR (pairs bounded the O(1) way)."""
+    batteries, and tours past PAIR_BOUND_TOUR (pairs bounded the O(1) way). With fragmentation
+    an inspection is never refused for its battery (it is cut around recharges): the bounds'
+    battery cases (inf) are those of deliveries and monitoring, and of every task without it."""
     from gcs.planner.default import PAIR_BOUND_TOUR
 
+    planner_config = replace(planner_config, fragment=fragment)
     rng = random.Random(78)
     snaps = []
     for i in range(40):
@@ -154,7 +160,7 @@ def test_lower_bound_holds_for_held_plans_tools_drains_and_long_tours(world, pla
             snap = replace(snap, agents=tuple(replace(a, queue=p.queues[a.id]) for a in snap.agents))
         snaps.append(snap)
     checked, infinite = _check_bounds(snaps)
-    assert checked > 300 and infinite > 0
+    assert checked > 300 and (infinite > 0 or fragment)
 
 
 def _plain_pick(self, task, cursors, options):
