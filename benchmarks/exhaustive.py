@@ -9,7 +9,7 @@ branch and bound on the partial objective. Written once here; tests/planner uses
 from __future__ import annotations
 
 from gcs.planner import Snapshot
-from gcs.planner.default import Builder, Outcome
+from gcs.planner.default import CUT_NOTE, Builder, Outcome
 from gcs.planner.objective import INTERRUPT_S, PENDING_S, WEIGHTS
 from gcs.planner.sim import make_context
 
@@ -32,7 +32,8 @@ def solve(snap: Snapshot) -> tuple[float, dict[str, tuple[str, ...]], int]:
             return
         if i == len(b.tasks):
             leaves[0] += 1
-            val = b.total(Outcome(b.finish(cursors), [], [], dict(choices)))
+            final, cut = b.finish(cursors)
+            val = b.total(Outcome(final, [], [(t, CUT_NOTE) for t in cut], dict(choices)))
             if val < best[0] - 1e-9:
                 best[0], best[1] = val, dict(choices)
             return

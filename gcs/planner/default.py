@@ -67,6 +67,7 @@ SEARCH_WORK = 2000
 POOL = 4  # greedy: exact trials of the best few agents by a cheap estimate
 PROBES = 8  # ... of an inspection: the flight to the nearest of its first, last and 6 more waypoints
 PAIR_BOUND_TOUR = 12  # tours up to this long: pairs bounded cut by cut (O(n) per agent), longer ones O(1)
+CUT_NOTE = "part left for a later plan: no pad free before the battery would fall below the reserve"
 KEEP_SLACK = 1e-6  # pick(): how clearly the kept choice must win when trials were skipped against it
 
 
@@ -421,7 +422,15 @@ class Builder:
             choices[task.id] = choice
             if task.type is TaskType.MONITOR and len(choice) < task.number:
                 notes.append((task.id, f"{len(choice)} of {task.number} requested agents available"))
-        return Outcome(self.finish(cursors), pending, notes, choices)
+        final, cut = self.finish(cursors)
+        queued = {e.id for c in final.values() for e in c.entries}
+        for tid in cut:
+            if tid in queued:  # some parts (waypoints, slots) kept
+                notes.append((tid, CUT_NOTE))
+            else:
+                pending.append((tid, CUT_NOTE))
+                choices.pop(tid, None)
+        return Outcome(final, pending, notes, choices)
 
     def pick(self, task: Task, cursors: dict[str, Cursor], options: Iterable[Choice]) -> Picked | None:
         """The best option by the objective's increase, or the previous choice if it is at most
@@ -577,26 +586,49 @@ class Builder:
             return "every agent already monitors another task"
         return "no capable agent has battery enough, even after a recharge"
 
-    def finish(self, cursors: dict[str, Cursor]) -> dict[str, Cursor]:
+    def finish(self, cursors: dict[str, Cursor]) -> tuple[dict[str, Cursor], list[str]]:
         """The queues as sent: a leading recharge that no task follows dropped (an idle
-        companion charges anyway), recharge targets lowered to what follows (retarget), and
-        the recharges given the pads where they are charged soonest (gcs.planner.pads)."""
+        companion charges anyway), the recharges given the pads where they are charged soonest
+        (gcs.planner.pads), recharge targets lowered to what follows (retarget). A queue the
+        joint replay cannot fly whole (a pad not free before the battery falls to the reserve)
+        is cut before the entry it cannot: never sent an entry it would fly unsafely, its task
+        waits for a later plan. Also the ids of the tasks so cut, in arrival order."""
         out = {}
         for aid, cur in cursors.items():
             if cur.entries and all(e.type is TaskType.RECHARGE for e in cur.entries):
                 cur = start_cursor(self.agents[self.index[aid]])
             out[aid] = cur
         if not any(e.type is TaskType.RECHARGE for c in out.values() for e in c.entries):
-            return out
+            return out, []
         # Pads first, at the full level (the longest bookings), then the targets lowered from
         # where each recharge now is: a part that follows a moved recharge starts from its pad.
         booked = replay(self.ctx, self.snap, {aid: c.entries for aid, c in out.items()}, choose=True)
-        return {aid: retarget(self.ctx, self.agents[self.index[aid]], c._replace(entries=booked.queues[aid]))
-                for aid, c in out.items()}
+        out = {aid: retarget(self.ctx, self.agents[self.index[aid]], c._replace(entries=booked.queues[aid]))
+               for aid, c in out.items()}
+        flown = replay(self.ctx, self.snap, {aid: c.entries for aid, c in out.items()})
+        first_drop: dict[str, int] = {}
+        seen: dict[str, int] = {}  # a replay has one step per queue entry, in queue order
+        for s in flown.steps:
+            n = seen[s.agent] = seen.get(s.agent, -1) + 1
+            if s.dropped and s.agent not in first_drop:
+                first_drop[s.agent] = n
+        cut: set[str] = set()
+        for aid, n in first_drop.items():
+            q = out[aid].entries
+            cut.update(e.id for e in q[n:] if e.type is not TaskType.RECHARGE)
+            kept = q[:n]
+            while kept and kept[-1].type is TaskType.RECHARGE and len(kept) > 1:
+                kept = kept[:-1]  # a recharge that nothing follows any more: idle, it charges anyway
+            out[aid] = out[aid]._replace(entries=kept)
+        return out, [t.id for t in self.tasks if t.id in cut]
 
     def total(self, outcome: Outcome) -> float:
+        """The plan's objective, a task cut by finish() counted as unserved (the replay sees
+        only the parts kept)."""
         queues = {aid: c.entries for aid, c in outcome.cursors.items()}
-        return objective(self.snap, queues, replay(self.ctx, self.snap, queues).steps)[0]
+        live = {t.id: t for t in self.tasks}
+        cut = sum(WEIGHTS[live[t].type] * PENDING_S for t, note in outcome.notes if note == CUT_NOTE and t in live)
+        return objective(self.snap, queues, replay(self.ctx, self.snap, queues).steps)[0] + cut
 
     def improve(self, outcome: Outcome, budget: int) -> Outcome:
         """Coordinate descent: try every choice of every task, keep strict improvements.

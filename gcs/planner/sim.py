@@ -68,6 +68,9 @@ class Context:
     recharge_mode: str = "full"  # "needed": retarget() lowers targets to what follows
     recharge_margin: float = 0.0
     standing: dict[str, str] = field(default_factory=dict)  # agent -> the pad it stands on at replan time
+    # Pads a vehicle with nothing queued stands on (it likely stays): no part is planned to
+    # end at them, unless they are the agent's own.
+    idle_pads: frozenset[str] = frozenset()
     # Energy estimates memoised within one plan() call: (id(entry), agent, start, holding,
     # battery for recharges) -> (entry, estimate, the trip to the pad by pad check), and the
     # recharge entries step_with_recharge adds. Searches retry the same entry from the same
@@ -83,8 +86,9 @@ def make_context(snap: Snapshot) -> Context:
     at = {a: snap.world.charging_pads[p] for a, p in pads.items()}
     cfg = snap.config
     standing = {a.id: a.on_pad for a in snap.agents if a.on_pad in snap.world.charging_pads}
+    idle = frozenset(a.on_pad for a in snap.agents if a.id in standing and not a.queue)
     return Context(snap.world, snap.human_positions(), models, pads, cfg.recharge_target, at, cfg.fragment,
-                   cfg.recharge_mode, cfg.recharge_margin, standing)
+                   cfg.recharge_mode, cfg.recharge_margin, standing, idle)
 
 
 def home_pads(snap: Snapshot) -> dict[str, str]:
@@ -230,9 +234,12 @@ def add_recharge(ctx: Context, cur: Cursor, pad: str = "") -> Cursor | None:
     return step(ctx, cur, rc)
 
 
-def nearest_pad(ctx: Context, pos: Vec3) -> str:
+def nearest_pad(ctx: Context, pos: Vec3, agent: str = "") -> str:
+    """The pad nearest `pos`, leaving out those an idle vehicle stands on (but `agent`'s own)."""
     pads = ctx.world.charging_pads
-    return min(pads, key=lambda p: (squared_distance(pos, pads[p]), p))
+    own = ctx.home_pads.get(agent)
+    names = [p for p in pads if p not in ctx.idle_pads or p == own] or list(pads)
+    return min(names, key=lambda p: (squared_distance(pos, pads[p]), p))
 
 
 def step_fragmented(ctx: Context, cur: Cursor, entry: Assignment,
@@ -257,7 +264,7 @@ def step_fragmented(ctx: Context, cur: Cursor, entry: Assignment,
     while i < len(wps):
         j = _longest_run(ctx, c, wps, i)
         if j == i:  # not even the next waypoint: charge first (once)
-            charged = add_recharge(ctx, c, nearest_pad(ctx, c.pos))
+            charged = add_recharge(ctx, c, nearest_pad(ctx, c.pos, c.agent))
             if charged is None:
                 return None
             c = charged
@@ -267,11 +274,11 @@ def step_fragmented(ctx: Context, cur: Cursor, entry: Assignment,
             done = step(ctx, c, part)  # the last part: its own pad within reach
             if done is not None:
                 return done
-        got = step(ctx, c, part, pad_check="nearest")
+        got = step(ctx, c, part, pad_check=(nearest_pad(ctx, wps[j - 1], c.agent),))
         if got is None:
             return None
         c, i = got, j
-        charged = add_recharge(ctx, c, nearest_pad(ctx, c.pos))
+        charged = add_recharge(ctx, c, nearest_pad(ctx, c.pos, c.agent))
         if charged is None:
             return None
         c = charged
@@ -294,7 +301,7 @@ def _longest_run(ctx: Context, cur: Cursor, wps: tuple[Vec3, ...], i: int) -> in
         e += model.per_metre * length + dt * rate + work_e
         if e > spare:
             break
-        name = nearest_pad(ctx, wps[k])
+        name = nearest_pad(ctx, wps[k], cur.agent)
         if e + model.flight(wps[k], pads[name], held)[0] + wait_allowance(ctx, cur.agent, name) <= spare:
             best = k + 1
         here = wps[k]

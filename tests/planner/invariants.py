@@ -7,6 +7,7 @@ from collections import Counter
 from acw.energy import nearest_pad, trip_to_pad
 from acw.tasks import AcwType, TaskType
 from gcs.planner import Plan, Snapshot
+from gcs.planner.default import CUT_NOTE
 
 
 def check_plan(snap: Snapshot, p: Plan, *, feasible: bool) -> None:
@@ -51,16 +52,27 @@ def check_plan(snap: Snapshot, p: Plan, *, feasible: bool) -> None:
         got = holders.get(tid, [])
         if t.type is TaskType.DELIVER:
             assert len(got) <= 1
-        elif t.type is TaskType.INSPECT and got:
+        # A queue its pads cannot serve in time is cut before the entry it cannot fly (noted):
+        # the task keeps the parts before the cut, the rest waits for a later plan.
+        cut = (tid, CUT_NOTE) in p.warnings
+        if t.type is TaskType.INSPECT and got:
             entries = [e for aid in got for e in p.queues[aid] if e.id == tid]
             assert len(got) <= snap.config.max_inspectors
-            assert Counter(w for e in entries for w in e.waypoints) == Counter(t.waypoints)
+            planned = Counter(w for e in entries for w in e.waypoints)
+            if cut:
+                assert not planned - Counter(t.waypoints)
+            else:
+                assert planned == Counter(t.waypoints)
             assert all(e.waypoints for e in entries)
-            assert all(set(e.agents) == set(got) for e in entries)
+            assert all(set(e.agents) >= set(got) if cut else set(e.agents) == set(got) for e in entries)
         elif t.type is TaskType.MONITOR and got:
             entries = [e for aid in got for e in p.queues[aid] if e.id == tid]
             assert len(got) <= t.number
-            assert sorted(e.slot for e in entries) == list(range(len(got)))
+            slots = sorted(e.slot for e in entries)
+            if cut:
+                assert len(set(slots)) == len(slots) and all(0 <= x < len(entries[0].agents) for x in slots)
+            else:
+                assert slots == list(range(len(got)))
     # Battery feasibility with the reserve, by the shared energy model.
     model = snap.config.energy
     if feasible:

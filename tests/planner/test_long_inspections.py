@@ -1,0 +1,161 @@
+"""Inspections longer than one battery (docs/planner.md, "Long inspections"): routes cut around
+recharges, recharges to the needed level, pads booked one vehicle at a time. Properties over
+random power lines (hypothesis): every plan flies safely in its own replay, covers every
+waypoint once (unless a part is noted for a later plan), never books a pad twice at once;
+and the same planner with fragmentation off leaves such inspections pending."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from acw.config import ConfigError, parse_planner
+from acw.geometry import GeoOrigin
+from acw.tasks import AcwType, Task, TaskType
+from acw.world import World
+from gcs.planner import AgentState, Snapshot, evaluate, plan
+
+from .invariants import assert_pad_slots_apart, check_plan
+
+SETTINGS = settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+
+
+def line_world(length: float, n_pads: int) -> World:
+    """A straight power line along x with `n_pads` pads spread along it, 5 m off the line."""
+    step = length / max(1, n_pads - 1)
+    pads = {f"pad_{i + 1}": (round(step * i, 3) if n_pads > 1 else 0.0, -5.0, 0.0) for i in range(n_pads)}
+    return World(GeoOrigin(0.0, 0.0, 0.0), (-50.0, -50.0, 0.0), (length + 50.0, 50.0, 40.0), pads,
+                 {"park_1": (0.0, -15.0, 0.0)}, {}, {}, {"worker": (0.0, 30.0, 1.8)})
+
+
+@st.composite
+def lines(draw, config):
+    """A line of 300-900 m with 2-4 pads, 1-5 inspectors on or near them, 10-150 waypoints."""
+    length = draw(st.sampled_from([300.0, 600.0, 900.0]))
+    n_pads = draw(st.integers(2, 4))
+    world = line_world(length, n_pads)
+    n_wps = draw(st.integers(10, 150))
+    wps = tuple((round(length * i / (n_wps - 1), 3), 0.0, 10.0) for i in range(n_wps))
+    pads = list(world.charging_pads.values())
+    agents = []
+    for i in range(draw(st.integers(1, 5))):
+        pad = pads[draw(st.integers(0, n_pads - 1))]
+        on_pad = draw(st.booleans())
+        pos = pad if on_pad else (pad[0] + 3.0 * i, pad[1] + 2.0, 0.0)
+        agents.append(AgentState(f"uav_{i + 1}", draw(st.sampled_from([AcwType.INSPECTION, AcwType.SAFETY])), pos,
+                                 battery=draw(st.floats(0.3, 1.0)), drain_ratio=draw(st.sampled_from([1.0, 1.3]))))
+    mode = draw(st.sampled_from(["needed", "full"]))
+    cfg = replace(config, recharge_mode=mode)
+    return Snapshot(tuple(agents), (Task("line", TaskType.INSPECT, waypoints=wps),), world, cfg)
+
+
+def test_long_inspections_are_safe_in_their_own_replay(planner_config):
+    """Battery feasibility with the reserve in the replay (no entry dropped), every waypoint
+    planned once, recharge targets within (reserve, full], pad slots apart, the timeline
+    what evaluate() replays."""
+
+    @SETTINGS
+    @given(lines(planner_config))
+    def run(snap):
+        p = plan(snap)
+        check_plan(snap, p, feasible=True)
+        assert_pad_slots_apart(p)
+        assert evaluate(snap, p.queues).timeline == p.timeline
+
+    run()
+
+
+def test_a_line_of_several_batteries_completes_with_recharges_and_fragment_off_leaves_it_pending(planner_config):
+    """120 waypoints along 1 km, 3 inspectors, 3 pads: about five batteries of work. Every
+    inspector flies parts with recharges between; without fragmentation it stays pending."""
+    world = line_world(1000.0, 3)
+    wps = tuple((1000.0 * i / 119, 0.0, 10.0) for i in range(120))
+    agents = tuple(AgentState(f"uav_{i + 1}", AcwType.INSPECTION, world.charging_pads[f"pad_{i + 1}"]) for i in range(3))
+    snap = Snapshot(agents, (Task("line", TaskType.INSPECT, waypoints=wps),), world, planner_config)
+    p = plan(snap)
+    check_plan(snap, p, feasible=True)
+    assert not p.pending
+    for aid, q in p.queues.items():
+        kinds = [e.type for e in q]
+        assert kinds.count(TaskType.RECHARGE) >= 1 and kinds.count(TaskType.INSPECT) >= 2, (aid, kinds)
+    # The completion counts the charging: the last image comes after every recharge before it.
+    last_image = max(s.served for s in p.timeline if s.task_id == "line")
+    assert last_image > max(s.finish for s in p.timeline if s.type is TaskType.RECHARGE and s.agent == "uav_1") - 1e-6
+    off = plan(replace(snap, config=replace(planner_config, fragment=False)))
+    assert [t for t, _ in off.pending] == ["line"]
+
+
+def test_needed_charges_less_than_full_and_ends_no_later(planner_config):
+    """50 waypoints along 100 m, one inspector: about two and a half batteries. The recharges
+    charge only what the parts after them need, and the inspection ends sooner than with
+    full charges."""
+    world = line_world(100.0, 2)
+    wps = tuple((100.0 * i / 49, 0.0, 10.0) for i in range(50))
+    agents = (AgentState("uav_1", AcwType.INSPECTION, world.charging_pads["pad_1"]),)
+    snap = Snapshot(agents, (Task("line", TaskType.INSPECT, waypoints=wps),), world, planner_config)
+    needed = plan(snap)
+    full = plan(replace(snap, config=replace(planner_config, recharge_mode="full")))
+    levels = [e.task.target_level for q in needed.queues.values() for e in q if e.type is TaskType.RECHARGE]
+    assert levels and min(levels) < planner_config.recharge_target
+    assert all(e.task.target_level == planner_config.recharge_target
+               for q in full.queues.values() for e in q if e.type is TaskType.RECHARGE)
+    done = lambda p: max(s.served for s in p.timeline if s.task_id == "line")  # noqa: E731
+    assert done(needed) < done(full) - 10.0
+    check_plan(snap, needed, feasible=True)
+
+
+def test_five_vehicles_two_pads_share_them_one_at_a_time(planner_config):
+    """More vehicles than pads: every vehicle recharges, no pad holds two at once, some wait
+    or go to the other pad."""
+    world = line_world(400.0, 2)
+    wps = tuple((400.0 * i / 99, 0.0, 10.0) for i in range(100))
+    agents = tuple(AgentState(f"uav_{i + 1}", AcwType.INSPECTION, (10.0 * i, -8.0, 0.0), battery=0.6) for i in range(5))
+    snap = Snapshot(agents, (Task("line", TaskType.INSPECT, waypoints=wps),), world, planner_config)
+    p = plan(snap)
+    check_plan(snap, p, feasible=True)
+    assert not p.pending
+    assert_pad_slots_apart(p)
+    recharges = [s for s in p.timeline if s.type is TaskType.RECHARGE]
+    assert len({s.agent for s in recharges}) >= 3 and {s.pad for s in recharges} == set(world.charging_pads)
+
+
+def test_a_vehicle_standing_idle_on_a_pad_keeps_it(planner_config):
+    """An idle vehicle on a pad holds it for ever: nobody is planned to land there."""
+    world = line_world(300.0, 2)
+    wps = tuple((300.0 * i / 59, 0.0, 10.0) for i in range(60))
+    # Its battery empty, it is given nothing (a vehicle out of order, or one the operator keeps).
+    idle = AgentState("uav_9", AcwType.PHYSICAL, world.charging_pads["pad_1"], battery=0.0, on_pad="pad_1")
+    worker = AgentState("uav_1", AcwType.INSPECTION, (2.0, -9.0, 0.0), battery=0.5)
+    snap = Snapshot((idle, worker), (Task("line", TaskType.INSPECT, waypoints=wps),), world, planner_config)
+    p = plan(snap)
+    check_plan(snap, p, feasible=True)
+    used = {e.task.pad for e in p.queues["uav_1"] if e.type is TaskType.RECHARGE}
+    assert used == {"pad_2"}
+
+
+@pytest.mark.parametrize("section, reason", [
+    ({"target": "half"}, "recharge.target: unknown recharge target 'half' (choose from needed, full)"),
+    ({"level": 0.1}, "recharge.level: the full level (0.1) must be above the energy reserve (0.15)"),
+    ({"level": 1.5}, "recharge.level: must be <= 1.0, got 1.5"),
+    ({"margin": -0.1}, "recharge.margin: must be >= 0.0, got -0.1"),
+    ({"margin": 0.6}, "recharge.margin: must be <= 0.5, got 0.6"),
+    ({"tagret": "full"}, "recharge.tagret: unknown key (allowed: level, margin, target)"),
+    ("full", "recharge: expected a mapping, got str"),
+])
+def test_partial_charge_settings_are_validated(section, reason):
+    with pytest.raises(ConfigError) as e:
+        parse_planner({"recharge": section}, "planner.yaml")
+    assert str(e.value) == f"planner.yaml: {reason}"
+
+
+def test_the_old_recharge_target_key_names_where_it_went():
+    with pytest.raises(ConfigError, match="recharge_target: unknown key: moved to recharge: {level: ...}"):
+        parse_planner({"recharge_target": 0.9}, "planner.yaml")
+
+
+def test_partial_charge_settings_are_read():
+    c = parse_planner({"recharge": {"target": "full", "level": 0.9, "margin": 0.1}, "fragment": False})
+    assert (c.recharge_mode, c.recharge_target, c.recharge_margin, c.fragment) == ("full", 0.9, 0.1, False)
