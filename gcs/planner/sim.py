@@ -236,10 +236,14 @@ def add_recharge(ctx: Context, cur: Cursor, pad: str = "") -> Cursor | None:
 
 def nearest_pad(ctx: Context, pos: Vec3, agent: str = "") -> str:
     """The pad nearest `pos`, leaving out those an idle vehicle stands on (but `agent`'s own)."""
-    pads = ctx.world.charging_pads
     own = ctx.home_pads.get(agent)
-    names = [p for p in pads if p not in ctx.idle_pads or p == own] or list(pads)
-    return min(names, key=lambda p: (squared_distance(pos, pads[p]), p))
+    key = ("nearest_pad", pos, own)  # memoised: a long route asks for every waypoint, many times
+    got = ctx.memo.get(key)
+    if got is None:
+        pads = ctx.world.charging_pads
+        names = [p for p in pads if p not in ctx.idle_pads or p == own] or list(pads)
+        got = ctx.memo[key] = min(names, key=lambda p: (squared_distance(pos, pads[p]), p))
+    return got
 
 
 def step_fragmented(ctx: Context, cur: Cursor, entry: Assignment,
