@@ -181,11 +181,12 @@ class Builder:
 
     def max_inspectors(self, task: Task, n_able: int) -> int:
         """Code 4.7's count (1, 2, 3 by waypoints); with fragmentation, an inspection of more
-        batteries than that gets up to one inspector per battery it needs (config caps it)."""
+        batteries than that gets up to one inspector more than the batteries its tour takes
+        (config caps it): a spare inspector shortens every part's trips."""
         cap = self.snap.config.max_inspectors
         by_count = inspector_count(len(task.waypoints), n_able, cap)
         if self.ctx.fragment and by_count >= 3:
-            by_count = max(by_count, min(cap, n_able, self.batteries(task)))
+            by_count = max(by_count, min(cap, n_able, self.batteries(task) + 1))
         return max(1, min(by_count, len(task.waypoints), n_able))
 
     def batteries(self, task: Task) -> int:
@@ -634,7 +635,10 @@ class Builder:
         """Coordinate descent: try every choice of every task, keep strict improvements.
         Each distinct set of forced choices is built once (a rebuild is deterministic)."""
         pairs = len(self.tasks) * len(self.agents)
-        size = pairs + sum(len(t.waypoints) for t in self.tasks)
+        # A long inspection's rebuilds cut its route around every recharge: it weighs its
+        # waypoints once per battery it needs.
+        size = pairs + sum(len(t.waypoints) * (self.batteries(t) if t.type is TaskType.INSPECT and self.ctx.fragment
+                                              and len(t.waypoints) > 6 else 1) for t in self.tasks)
         rebuilds = min(budget, SEARCH_WORK // max(1, size)) if pairs <= SMALL else 0
         if rebuilds <= 0:
             return outcome

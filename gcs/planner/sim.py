@@ -318,10 +318,16 @@ def wait_allowance(ctx: Context, agent: str, pad: str) -> float:
     reserve to the full level). Why: parts of several inspectors may end at one pad at once
     (the pads are booked in time, gcs.planner.pads, first come first served), and the one
     that comes second must be able to wait over it with the reserve left."""
-    if ctx.home_pads.get(agent) == pad and sum(1 for p in ctx.home_pads.values() if p == pad) == 1:
-        return 0.0
-    model = ctx.models[agent]
-    return model.hover(model.charge_time(model.reserve, ctx.recharge_target))
+    key = ("wait_allowance", agent, pad)
+    got = ctx.memo.get(key)
+    if got is None:
+        if ctx.home_pads.get(agent) == pad and sum(1 for p in ctx.home_pads.values() if p == pad) == 1:
+            got = 0.0
+        else:
+            model = ctx.models[agent]
+            got = model.hover(model.charge_time(model.reserve, ctx.recharge_target))
+        ctx.memo[key] = got
+    return got
 
 
 def companion_checks(ctx: Context, agent: str, entries: Sequence[Assignment]) -> list[PadCheck]:
