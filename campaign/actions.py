@@ -69,6 +69,7 @@ def _task(p: Parser, v: Any, line: int, *, change: bool = False) -> dict[str, An
         raise p.err(m.line_of("id"), f"change_task: unknown task {task.id!r}: no earlier step adds it (use add_task)")
     p.tasks.setdefault(task.id, task.type.value)
     p.tasks[task.id] = task.type.value
+    p.waypoints[task.id] = len(task.waypoints)
     return task.to_dict()
 
 
@@ -114,6 +115,7 @@ def _generate(p: Parser, action: str, v: Any, line: int) -> Expansion:
         task = task_from_dict(draw_task(p.rng, p.the_world, ttype, tid), p.the_world,
                               max_monitor_number=p.the_planner.max_monitor_number)
         p.tasks[tid] = ttype
+        p.waypoints[tid] = len(task.waypoints)
         args.append([task.to_dict()])
         names.append(tid)
     return Expansion("add_task", args, names, every)

@@ -163,6 +163,23 @@ def _holders(p: Parser, m: LDict, key: str, subject: str) -> int:
     return n
 
 
+def _waypoint_count(p: Parser, m: LDict, key: str, tid: str) -> int | str:
+    """A number of waypoints of the inspection, at most as many as it has, or `all`."""
+    n, line = m[key], m.line_of(key)
+    if n == ALL:
+        return ALL
+    if tid == ALL:
+        raise p.err(line, "waypoints_done: with task: all only `all` (every waypoint of every inspection)")
+    if isinstance(n, bool) or not isinstance(n, int) or n < 0:
+        raise p.err(line, f"waypoints_done: expected a number of waypoints or all, got {n!r}")
+    if p.tasks.get(tid) != "inspect":
+        raise p.err(line, f"waypoints_done: {tid!r} is not an inspection ({p.tasks.get(tid)})")
+    total = p.waypoints.get(tid, n)
+    if n > total:
+        raise p.err(line, f"waypoints_done: {tid} has {total} waypoints, got {n}")
+    return n
+
+
 def _event_name(p: Parser, m: LDict, key: str, subject: str) -> str:
     ev = m[key]
     if not isinstance(ev, str) or not ev:
@@ -222,6 +239,33 @@ def _task_is(c: Condition, obs: Observation, procs: Processes | None) -> Verdict
         if not good:
             bad.append(f"{tid} is {state}")
     return not bad and (obs.gcs_up or c.value == "absent"), "; ".join(bad) or f"{s} {c.value}"
+
+
+def inspections(scenario: Scenario) -> list[str]:
+    """The ids the timeline (or the chaos section) adds as inspections, by the type their last
+    add or change gave them."""
+    types: dict[str, str] = {}
+    for step in scenario.steps + (scenario.chaos.steps if scenario.chaos else []):
+        if step.action in ("add_task", "change_task"):
+            types.update({str(t["id"]): str(t["type"]) for t in step.args})
+    return [tid for tid, ttype in types.items() if ttype == "inspect"]
+
+
+def _waypoints_done(c: Condition, obs: Observation, procs: Processes | None) -> Verdict:
+    s = c.subject
+    ids = inspections(obs.scenario) if s == ALL else [s]
+    bad, seen = [], []
+    for tid in ids:
+        tv = obs.tasks.get(tid)
+        if tv is None or tv.state in ("", "absent"):
+            bad.append(f"{tid} not listed")
+            continue
+        want = tv.waypoints_total if c.value == ALL else c.value
+        seen.append(f"{tid} {tv.waypoints_done}/{tv.waypoints_total} waypoints done")
+        # all: a listed inspection with no waypoints counted yet is not complete.
+        if tv.waypoints_done < want or (c.value == ALL and tv.waypoints_total == 0):
+            bad.append(seen[-1])
+    return obs.gcs_up and not bad, "; ".join(bad) or "; ".join(seen) + ("" if obs.gcs_up else " (GCS down)")
 
 
 def _task_held(c: Condition, obs: Observation, procs: Processes | None) -> Verdict:
@@ -377,6 +421,8 @@ KINDS: dict[str, ConditionKind] = {k.name: k for k in (
     ConditionKind("task_state", "task", "state", _task_state, _task_is,
                   "the GCS lists the task (or every task added: all) in that state, or final, known, absent"),
     ConditionKind("task_assigned", "task", "assigned", _holders, _task_held, "that many agents hold the task in their queues"),
+    ConditionKind("waypoints_done", "task", "waypoints_done", _waypoint_count, _waypoints_done,
+                  "the GCS counts at least N waypoints of the inspection done (all: every one; task: all, every inspection)"),
     ConditionKind("executing", "agent", "executing", _task_id, _executing, "the companion's tree is executing that task"),
     ConditionKind("branch", "agent", "branch", _branch, _in_branch, "the companion's tree is in that branch (from its console)"),
     ConditionKind("connected", "agent", "connected", _flag, _connected, "the GCS sees the agent connected (or not)"),
@@ -439,11 +485,13 @@ def _queue_subject(p: Parser, m: LDict, cl: int) -> Condition:
 
 
 def _task_subject(p: Parser, m: LDict, cl: int) -> Condition:
-    p.only(m, {"task", "state", "assigned"}, "task condition")
+    kinds = kinds_of("task")
+    p.only(m, {"task", *kinds}, "task condition")
     tid = p.known_task(m["task"], cl, allow_all=True, allow_rogue=True)
-    if "assigned" in m and "state" in m:
-        raise p.err(m.line_of("assigned"), "task condition: give state or assigned, not both")
-    kind = kinds_of("task")["assigned" if "assigned" in m else "state"]
+    named = [k for k in m if k in kinds]
+    if len(named) > 1:
+        raise p.err(m.line_of(named[1]), f"task condition: give one of {', '.join(kinds)}, not {named[0]} and {named[1]}")
+    kind = kinds[named[0] if named else "state"]  # no key: state, succeeded by default
     assert kind.parse is not None
     return Condition(kind.name, tid, kind.parse(p, m, kind.key, tid), line=cl)
 

@@ -106,6 +106,9 @@ class Invariants:
     pad_radius: float = 2.0  # near a pad or station vehicles may be closer
     no_task_lost: bool = True
     clean_exit: bool = True
+    # No companion images a waypoint of an inspection after the GCS has recorded it done (a
+    # picture taken again, not the same picture reported again: campaign/images.py).
+    no_image_repeated: bool = True
     # No airborne vehicle comes closer (3-D) to a human than min_human_distance minus
     # human_tolerance, except the one delivering a tool to that human (while it delivers and
     # handover_grace seconds after). The loader fills the first two

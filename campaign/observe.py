@@ -9,17 +9,23 @@ Three sources, chosen so that every check still works while one process is down:
   process's console log (the thesis's readable lines, e.g. `[Recharge] Charging...`, from
   which the active tree branch of each companion is read);
 - vehicle telemetry from a passive listener on an extra stub output (telemetry.py).
+
+The journals also feed the report's own records: the inspection images (images.py, with the
+invariant no_image_repeated), the companions' charging and the stub's pad occupancy.
 """
 
 from __future__ import annotations
 
 import math
 import re
+import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
 from acw.geometry import Vec3, horizontal_distance
 from acw.status import BtStatus, StatusDocument
+from campaign.images import ImageLedger
 from campaign.model import Invariants, Scenario
 from campaign.telemetry import Telemetry
 
@@ -67,6 +73,8 @@ class ObservedTask:
     state: str = ""
     agents: list[str] = field(default_factory=list)
     reason: str = ""
+    waypoints_total: int = 0  # an inspection's progress, as the GCS counts it
+    waypoints_done: int = 0
 
 
 @dataclass
@@ -86,6 +94,18 @@ class Interval:
     start: float
     end: float | None = None
     outcome: str = ""
+
+
+@dataclass
+class PadStay:
+    """One vehicle standing on one charging pad, for the pad occupancy chart: from its landing
+    there (the stub's journal `landed` with `pad`; the run's start for a vehicle starting on
+    it) to its next take-off (None: still there)."""
+
+    vehicle: str
+    pad: str
+    start: float
+    end: float | None = None
 
 
 class Observation:
@@ -124,6 +144,23 @@ class Observation:
         # The chaos section's progress (set by the runner; done at once without one).
         self.chaos_done: bool = scenario.chaos is None
         self.chaos_progress: str = "no chaos section" if scenario.chaos is None else "chaos not started"
+        # Inspection images (companions' pictures, the GCS's reports of them), companions'
+        # charging (t, agent, pad) and who stands on which pad (the stub's landings).
+        self.images = ImageLedger()
+        self.charging: list[tuple[float, str, str]] = []
+        self.pad_stays: list[PadStay] = []
+        self._on_pad: dict[str, PadStay] = {}
+        radius = scenario.planner.thresholds.pad_radius
+        for v in scenario.fleet.vehicles:
+            pad = next((n for n, p in scenario.world.charging_pads.items() if horizontal_distance(v.start, p) <= radius), None)
+            if pad is not None:
+                self._on_pad[v.id] = PadStay(v.id, pad, 0.0)
+                self.pad_stays.append(self._on_pad[v.id])
+        # A journal record's own moment on this timeline: read a little after it was written
+        # (the files are followed a few times per wall second), so its wall stamp says how
+        # much earlier. The runner sets the speedup; None: the time it was read.
+        self.speedup: float | None = None
+        self.wall_clock: Callable[[], float] = time.time
 
     # ------------------------------------------------------------------ updates
     def on_status(self, t: float, st: dict[str, Any], asked: float | None = None) -> None:
@@ -155,6 +192,7 @@ class Observation:
             tv = self.tasks.setdefault(d.id, ObservedTask(d.id))
             tv.type, tv.state = d.type.value, d.state.value
             tv.agents, tv.reason = list(d.agents), d.reason
+            tv.waypoints_total, tv.waypoints_done = d.waypoints_total, d.waypoints_done
             seen.add(tv.id)
             if tv.state in ("succeeded", "failed", "cancelled"):
                 self.final_seen.add(tv.id)
@@ -168,9 +206,18 @@ class Observation:
     def on_gcs_down(self) -> None:
         self.gcs_up = False
 
+    def record_time(self, t: float, rec: dict[str, Any]) -> float:
+        """When a journal record read at `t` was written, on this timeline (its wall stamp)."""
+        wall = rec.get("wall")
+        if self.speedup is None or not isinstance(wall, (int, float)):
+            return t
+        return t - max(0.0, self.wall_clock() - wall) * self.speedup
+
     def on_gcs_event(self, t: float, rec: dict[str, Any]) -> None:
         self.gcs_events.append(rec)
         name = rec.get("event", "")
+        if name in ("image", "task_received", "task_succeeded"):
+            self.images.gcs_record(self.record_time(t, rec), rec)
         if name in ("agent_connected", "agent_lost", "battery_enough", "task_succeeded", "task_failed",
                     "mission_over", "gcs_started", "permission_granted"):
             who = rec.get("id") or rec.get("agent") or "gcs"
@@ -228,6 +275,24 @@ class Observation:
             self.events.append((t, agent, f"battery_enough={str(rec.get('enough')).lower()}"))
         elif name == "planner_lost":
             self.events.append((t, agent, "planner lost"))
+        elif name == "image":
+            self.images.picture(self.record_time(t, rec), agent, rec)
+        elif name == "charging":
+            self.charging.append((self.record_time(t, rec), agent, str(rec.get("pad", ""))))
+
+    def on_stub_event(self, t: float, rec: dict[str, Any]) -> None:
+        """The stub's journal: landings on a pad and take-offs, for the pad occupancy chart."""
+        name, vid = rec.get("event", ""), str(rec.get("vehicle", ""))
+        if name not in ("landed", "takeoff") or not vid:
+            return
+        at = self.record_time(t, rec)
+        stay = self._on_pad.pop(vid, None)
+        if stay is not None:  # a take-off, or a landing the take-off of was not journaled
+            stay.end = at
+        pad = rec.get("pad")
+        if name == "landed" and isinstance(pad, str) and pad:
+            self._on_pad[vid] = PadStay(vid, pad, at)
+            self.pad_stays.append(self._on_pad[vid])
 
     def agent_gone(self, t: float, agent: str) -> None:
         """The companion process died: it executes nothing any more."""
@@ -263,6 +328,14 @@ class Observation:
         if self.closest_human is not None:
             self.closest_human["t"] = round(self.closest_human["t"] - dt, 2)
         self._handing_over = {k: until - dt for k, until in self._handing_over.items()}
+        self.images.shift(dt)
+        self.charging = [(t - dt, who, pad) for t, who, pad in self.charging]
+        for stay in self.pad_stays:
+            # A vehicle standing on a pad from the start stands there from the timeline's 0
+            # (start-up, minutes at a high speedup, would only stretch the chart).
+            stay.start = max(0.0, stay.start - dt)
+            if stay.end is not None:
+                stay.end -= dt
 
     def note(self, t: float, who: str, what: str) -> None:
         self.events.append((t, who, what))
@@ -317,6 +390,9 @@ class Observation:
         for iv in self._open.values():
             iv.end = t
         self._open.clear()
+        for stay in self._on_pad.values():
+            stay.end = t
+        self._on_pad.clear()
 
     # ------------------------------------------------------------------ invariants
     def _check_lost(self, t: float, seen: set[str], asked: float) -> None:
@@ -332,6 +408,18 @@ class Observation:
                 continue
             self.violate(t, "no_task_lost", f"{tid} was acknowledged at {at:.1f} s but the GCS no longer lists it")
             self.final_seen.add(tid)  # report once
+
+    def check_images(self, t: float) -> None:
+        """no_image_repeated: a picture taken of a waypoint the GCS had already recorded done
+        (campaign/images.py says why a report the GCS journals `new: false` is not enough)."""
+        for p in self.images.check():
+            if not self.scenario.invariants.no_image_repeated:
+                continue
+            x, y, z = p.waypoint
+            later = f"{p.after_done * self.speedup:.1f} s" if self.speedup else f"{p.after_done:.2f} s wall"
+            self.violate(p.t, "no_image_repeated",
+                         f"{p.agent} imaged waypoint ({x:g}, {y:g}, {z:g}) of {p.task} again, {later} after "
+                         "the GCS had recorded it done")
 
     def check_vehicles(self, t: float) -> None:
         inv: Invariants = self.scenario.invariants

@@ -25,6 +25,7 @@ class Parser:
         self.world: World | None = None
         self.agents: list[str] = []
         self.tasks: dict[str, str] = {}  # id -> type, in order of first addition
+        self.waypoints: dict[str, int] = {}  # inspection id -> its number of waypoints (latest add or change)
         self.rogue: set[str] = set()  # ids only ever sent by rogue_intake (must stay unknown)
         self.humans: set[str] = set()
         self.planner: PlannerConfig | None = None

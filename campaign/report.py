@@ -1,4 +1,4 @@
-"""The report of one scenario run: report.json, report.md and three PNG plots.
+"""The report of one scenario run: report.json, report.md and the PNG plots.
 
 Written from what the runner recorded (telemetry samples, Gantt intervals, events, step
 verdicts), never from the processes' own claims, so a report can be trusted even when a
@@ -13,6 +13,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+from campaign.progress_plots import images_plot, pads_plot
 from campaign.scenario import Scenario
 
 TYPE_COLOURS = {"deliver": "#d62728", "inspect": "#1f77b4", "monitor": "#2ca02c", "recharge": "#9467bd"}
@@ -101,15 +102,37 @@ def write_report(out: Path, result: RunResult, scenario: Scenario, obs: Any) -> 
     data["passed_steps"], data["failed_steps"] = result.passed_steps, result.failed_steps
     data["gantt"] = [asdict(iv) for iv in obs.intervals]
     data["events"] = [{"t": round(t, 2), "who": w, "what": e} for t, w, e in obs.events]
+    images = getattr(obs, "images", None)
+    data["inspections"] = images.summary() if images is not None else {}
+    data["pad_stays"] = [asdict(s) for s in getattr(obs, "pad_stays", [])]
+    data["charging"] = [{"t": round(t, 2), "agent": a, "pad": p} for t, a, p in getattr(obs, "charging", [])]
     (out / "report.json").write_text(json.dumps(data, indent=2, default=str))
-    plots = []
-    try:
-        plots = _plots(out, scenario, obs)
-    except Exception as e:  # a plot must never hide the verdict
-        result.stats["plot_error"] = repr(e)
+    plots: list[Path] = []
+    errors = []
+    # Each plot on its own: a plot must never hide the verdict, nor cost the other plots.
+    for draw in (_plots, _one(images_plot), _one(pads_plot)):
+        try:
+            plots += draw(out, scenario, obs)
+        except Exception as e:
+            errors.append(f"{getattr(draw, '__name__', 'plot')}: {e!r}")
+    if errors:
+        result.stats["plot_error"] = "; ".join(errors)
+        data["stats"] = result.stats
+        (out / "report.json").write_text(json.dumps(data, indent=2, default=str))
     files += plots
     (out / "report.md").write_text(_markdown(result, scenario, obs, [p.name for p in plots]))
     return files
+
+
+def _one(draw: Any) -> Any:
+    """A plot function that draws one file or none, as one that returns a list."""
+
+    def plot(out: Path, sc: Scenario, obs: Any) -> list[Path]:
+        path = draw(out, sc, obs)
+        return [path] if path is not None else []
+
+    plot.__name__ = draw.__name__
+    return plot
 
 
 def record_closest(result: RunResult, obs: Any) -> None:
@@ -167,6 +190,7 @@ def _markdown(r: RunResult, sc: Scenario, obs: Any, plots: list[str]) -> str:
                      f"{inv.human_tolerance:g} m), except the vehicle delivering to that human (and "
                      f"{inv.handover_grace:g} s after) and vehicles on the ground{seen}")
     lines.append(f"- no acknowledged task lost: {'checked' if inv.no_task_lost else 'off'}")
+    lines.append(f"- no waypoint imaged again once the GCS had it done: {'checked' if inv.no_image_repeated else 'off'}")
     lines.append(f"- processes that should exit do so with code 0: {'checked' if inv.clean_exit else 'off'}")
     if r.violations:
         lines += ["", "| sim t (s) | invariant | detail |", "|---|---|---|"]
@@ -177,6 +201,15 @@ def _markdown(r: RunResult, sc: Scenario, obs: Any, plots: list[str]) -> str:
         for f in r.chaos:
             lines.append(f"| {f['number']} | {f['kind']} | {f['at']:.1f} | {_fmt_t(f['injected'])} | {_fmt_t(f['ended'])} "
                          f"| {f['what']} | {mark.get(f['verdict'], f['verdict'])} |")
+    images = getattr(obs, "images", None)
+    inspections = images.summary() if images is not None else {}
+    if inspections:
+        lines += ["", "## Inspections", "",
+                  "| task | waypoints done | pictures taken | reports | reported again | re-takes |", "|---|---|---|---|---|---|"]
+        for task, s in inspections.items():
+            total = "?" if s["waypoints_total"] is None else s["waypoints_total"]
+            lines.append(f"| {task} | {s['waypoints_done']}/{total} | {s['pictures']} | {s['reports']} "
+                         f"| {s['reported_again']} | {s['retakes']} |")
     lines += ["", "## Processes", "", "| process | starts | exit codes | log |", "|---|---|---|---|"]
     for p in r.processes:
         lines.append(f"| {p['name']} | {p['starts']} | {', '.join(p['exits'])} | `{p['log']}` |")

@@ -236,8 +236,10 @@ class Runner:
         stub = StubControl(self.fleet, lambda: telemetry.transport, key)
         telemetry.on_param = stub.on_param_value
         gcs_port = self.fleet.gcs_port
+        obs = Observation(self.sc, telemetry)
+        obs.speedup = self.speedup  # journal records are dated by their wall stamps
         return Rig(
-            clock=clock, telemetry=telemetry, stub=stub, obs=Observation(self.sc, telemetry),
+            clock=clock, telemetry=telemetry, stub=stub, obs=obs,
             relay=Relay(("127.0.0.1", gcs_port), seed=self.sc.seed),
             gcs=GcsControl("127.0.0.1", gcs_port, key, timeout=5.0),
             poller=GcsControl("127.0.0.1", gcs_port, key, timeout=2.0))
@@ -328,12 +330,16 @@ class Runner:
             for rec in tail.records():
                 obs.on_agent_event(t, a, rec)
         for rec in self._stub_journal.records():
+            obs.on_stub_event(t, rec)
             ev = rec.get("event", "")
             vid = rec.get("vehicle", "stub")
             if ev == "battery_dead" and self.sc.invariants.no_empty_battery:
                 obs.violate(t, "no_empty_battery", f"{vid} battery dead (stub journal: {rec})")
             elif ev in ("battery_critical", "battery_low", "link_cut", "link_restored", "revived"):
                 obs.note(t, vid, ev)
+        # After every journal is read up to now: a picture and the GCS's record that its
+        # waypoint was done, whichever journal was read first (campaign/images.py).
+        obs.check_images(t)
 
     async def _check_invariants(self) -> None:
         while True:

@@ -234,7 +234,7 @@ def _invariants(p: Parser, h: LDict, steps: list[ScenarioStep]) -> Invariants:
     kw: dict[str, Any] = {}
     m = p.mapping(h["invariants"], h.line_of("invariants"), "invariants") if "invariants" in h else LDict()
     p.only(m, set(Invariants.__dataclass_fields__), "invariants")
-    for k in ("no_empty_battery", "no_task_lost", "clean_exit", "clearance"):
+    for k in ("no_empty_battery", "no_task_lost", "clean_exit", "clearance", "no_image_repeated"):
         if k in m:
             if not isinstance(m[k], bool):
                 raise p.err(m.line_of(k), f"invariants.{k}: expected true or false, got {m[k]!r}")

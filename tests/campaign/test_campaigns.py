@@ -2,7 +2,8 @@
 
 The thesis's Phase I and Phase II and three fault campaigns are in the default suite; the
 longer ones are marked slow (`pytest -m slow`). The speedup is `$ACW_CAMPAIGN_SPEEDUP`
-(default 8, reliable on two shared cores), except for `stress`, which runs at its own 4x.
+(default 8, reliable on two shared cores), except for `stress` and `long_inspection`, which run
+at their own 4x and 5x.
 """
 
 from __future__ import annotations
@@ -19,8 +20,9 @@ from acw import paths
 
 SPEEDUP = os.environ.get("ACW_CAMPAIGN_SPEEDUP", "8")
 # Run at their file's own speedup, whatever $ACW_CAMPAIGN_SPEEDUP says: 20 drones (stress)
-# are sized for 4x on two cores, twice that starves the companions.
-OWN_SPEEDUP = {"stress"}
+# are sized for 4x on two cores, twice that starves the companions; long_inspection's
+# replans (107 waypoints cut around recharges) starve the beacons above 5x.
+OWN_SPEEDUP = {"stress", "long_inspection"}
 M = paths.MISSIONS_DIR
 
 DEFAULT = [
@@ -30,9 +32,10 @@ DEFAULT = [
     "separation_stacked",
 ]
 SLOW = ["phase2_default", "faults_packet_loss", "faults_agent_restart", "faults_all_low", "stress", "chaos",
-        "separation_hovering"]
+        "separation_hovering", "long_inspection"]
 _RUNS: dict[str, tuple[subprocess.CompletedProcess, dict, Path]] = {}
-WALL_LIMIT = {"stress": 3000, "faults_packet_loss": 900, "faults_all_low": 900, "phase2_default": 600, "chaos": 900}
+WALL_LIMIT = {"stress": 3000, "faults_packet_loss": 900, "faults_all_low": 900, "phase2_default": 600, "chaos": 900,
+              "long_inspection": 1200}
 
 
 def run_campaign(name: str, tmp_path: Path, *, allow: frozenset[str] = frozenset()) -> dict:
@@ -83,7 +86,14 @@ def test_campaign(name: str, tmp_path: Path) -> None:
 @pytest.mark.timeout(3600)
 @pytest.mark.parametrize("name", SLOW)
 def test_slow_campaign(name: str, tmp_path: Path) -> None:
-    run_campaign(name, tmp_path)
+    data = run_campaign(name, tmp_path)
+    if name == "long_inspection":
+        # Longer than the inspectors' batteries: done through recharges on three shared pads.
+        line = data["inspections"]["line_1"]
+        assert line["waypoints_done"] == line["waypoints_total"] == 107 and line["retakes"] == 0, line
+        assert len({s["vehicle"] for s in data["pad_stays"]}) > 1, data["pad_stays"]
+        for f in ("images.png", "pads.png"):
+            assert (tmp_path / "report" / name / f).exists(), f
 
 
 @pytest.mark.timeout(600)
@@ -149,20 +159,20 @@ def test_demo_headless(tmp_path: Path) -> None:
 
 
 def test_no_scene_puts_a_drone_onto_a_worker() -> None:
-    """The bundled world and the shipped inspections keep their points off the workers
+    """The worlds and the shipped inspections keep their points off the workers
     (min_human_distance is checked in every campaign): the thesis's waypoint over
-    human_target_1 flies 2.15 m above the head, parking station_5 is 3 m from human_target_3."""
+    human_target_1 flies 2.15 m above the head, parking station_5 is 3 m from human_target_3;
+    each scenario is checked against its own world (config/world_line.yaml for the power line)."""
     import math
 
-    from acw.config import load_world
     from campaign.scenario import load_scenario
 
-    w = load_world()
-    for h, hp in w.humans.items():
-        for name, spot in {**w.parking_stations, **w.charging_pads}.items():
-            assert math.dist(spot, hp) >= 1.5, (h, name)
     for f in sorted(M.glob("*.yaml")):
         sc = load_scenario(f)
+        w = sc.world
+        for h, hp in w.humans.items():
+            for name, spot in {**w.parking_stations, **w.charging_pads}.items():
+                assert math.dist(spot, hp) >= 1.5, (f.name, h, name)
         for step in sc.steps:
             for t in (step.args if isinstance(step.args, list) else [step.args]):
                 if isinstance(t, dict) and t.get("type") == "inspect":
