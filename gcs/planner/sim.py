@@ -291,25 +291,50 @@ def step_fragmented(ctx: Context, cur: Cursor, entry: Assignment,
 
 def _longest_run(ctx: Context, cur: Cursor, wps: tuple[Vec3, ...], i: int) -> int:
     """The largest j such that imaging wps[i:j] from `cur` leaves the reserve after the flight to
-    the pad nearest wps[j - 1] (i when none): acw.energy.estimate's sums, in its order (the
-    same floats step() will check), stopping once the images alone exceed the battery."""
+    the pad nearest wps[j - 1] (i when none): acw.energy.estimate's sums, term by term in its
+    order (the same floats step() will check), stopping once the images alone exceed the
+    battery. The legs between waypoints and the flights from each to its pad are computed
+    once per route and plan() call (_route_costs): a long route is scanned once per part, for
+    every trial."""
     model = ctx.models[cur.agent]
-    pads = ctx.world.charging_pads
+    legs, tails = _route_costs(ctx, cur.agent, cur.holding, wps)
     held = payload(ctx, cur.holding)
     rate = model.hover_per_s + model.per_kg_s * held
-    work_e = model.work_time * rate
     spare = cur.battery - model.reserve + 1e-12
-    e, here, best = 0.0, cur.pos, i
+    length, dt = model._leg(cur.pos, wps[i])
+    e = model.per_metre * length + dt * rate + model.work_time * rate
+    best = i
     for k in range(i, len(wps)):
-        length, dt = model._leg(here, wps[k])
-        e += model.per_metre * length + dt * rate + work_e
+        if k > i:
+            e += legs[k]
         if e > spare:
             break
-        name = nearest_pad(ctx, wps[k], cur.agent)
-        if e + model.flight(wps[k], pads[name], held)[0] + wait_allowance(ctx, cur.agent, name) <= spare:
+        if e + tails[k] <= spare:
             best = k + 1
-        here = wps[k]
     return best
+
+
+def _route_costs(ctx: Context, agent: str, holding: str, wps: tuple[Vec3, ...]) -> tuple[list[float], list[float]]:
+    """For a route: legs[k], estimate()'s term for flying wps[k - 1] -> wps[k] and imaging it;
+    tails[k], the flight from wps[k] to its pad (nearest_pad) and the wait allowance there."""
+    key = ("route_costs", id(wps), agent, holding)
+    got = ctx.memo.get(key)
+    if got is None or got[0] is not wps:
+        model = ctx.models[agent]
+        held = payload(ctx, holding)
+        rate = model.hover_per_s + model.per_kg_s * held
+        work_e = model.work_time * rate
+        pads = ctx.world.charging_pads
+        legs = [0.0] * len(wps)
+        tails = [0.0] * len(wps)
+        for k, w in enumerate(wps):
+            if k:
+                length, dt = model._leg(wps[k - 1], w)
+                legs[k] = model.per_metre * length + dt * rate + work_e
+            name = nearest_pad(ctx, w, agent)
+            tails[k] = model.flight(w, pads[name], held)[0] + wait_allowance(ctx, agent, name)
+        got = ctx.memo[key] = (wps, legs, tails)  # the route kept: its id is not reused meanwhile
+    return got[1], got[2]
 
 
 def wait_allowance(ctx: Context, agent: str, pad: str) -> float:
