@@ -31,7 +31,7 @@ test-slow: setup
 	$(BIN)/python -m pytest -q -m slow
 
 bench: setup
-	for b in bench_planner bench_link bench_gcs bench_stub; do $(BIN)/python -m benchmarks.$$b || exit 1; done
+	for b in bench_planner bench_long bench_link bench_gcs bench_stub; do $(BIN)/python -m benchmarks.$$b || exit 1; done
 
 clean:
 	rm -rf $(VENV) .pytest_cache .hypothesis

@@ -24,7 +24,7 @@ from acw import paths
 from acw.config import load_planner, load_world
 from acw.formations import formation_for
 from acw.tasks import AcwType, Assignment, Task, TaskType
-from benchmarks.common import command, header, load_average, percentile, write_results
+from benchmarks.common import command, header, keep_other_sections, load_average, percentile, write_results
 from benchmarks.exhaustive import solve
 from benchmarks.planner_instances import random_snapshot
 from gcs.planner import AgentState, Snapshot, plan
@@ -236,7 +236,7 @@ def main(argv: list[str] | None = None) -> int:
         f"| exhaustive search | {leaves} leaves in {q_time:.1f} s (with the two policies) |",
         "",
     ]
-    write_results(args.out, lines)
+    write_results(args.out, keep_other_sections(args.out, lines))
     return 0
 
 

@@ -67,6 +67,26 @@ def header(title: str, cmd: str, *, load_before: float | None = None, machine_no
             f"- command: `{cmd}`", *(f"- {n}" for n in notes), ""]
 
 
+def keep_other_sections(path: Path, lines: list[str]) -> list[str]:
+    """`lines` followed by the `## ` sections of the file at `path` that `lines` does not have
+    (by heading up to its first parenthesis or digit): another benchmark's results, and the
+    dated before/after comparisons, survive a rerun."""
+    def key(heading: str) -> str:
+        return heading.split("(")[0].rstrip(" 0123456789×").strip()
+
+    own = {key(x) for x in lines if x.startswith("## ")}
+    old = path.read_text().splitlines() if path.exists() else []
+    out, keep = list(lines), False
+    for line in old:
+        if line.startswith("## "):
+            keep = key(line) not in own
+            if keep and out and out[-1].strip():
+                out.append("")
+        if keep:
+            out.append(line)
+    return out
+
+
 def write_results(path: Path, lines: Sequence[str] | str) -> None:
     """Write a results markdown file (its folder made if needed) and say where."""
     path.parent.mkdir(parents=True, exist_ok=True)
