@@ -41,12 +41,12 @@ from gcs.planner.routes import Tour, balanced_split, chain
 from gcs.planner.sim import (
     Context,
     Cursor,
+    charge_first,
     recharge_task,
     retarget,
     start_cursor,
     step,
     step_fragmented,
-    step_with_recharge,
 )
 from gcs.planner.slots import best_slots, slot_points
 from gcs.planner.thesis import inspector_count
@@ -359,11 +359,21 @@ class Builder:
         served: list[float] = []
         energy = 0.0
         bonus = 0.0
+        busy: dict[str, list[tuple[float, float]]] | None = None
         for aid, entry in zip(choice, self.entries(task, choice, cursors)):
             cur = cursors[aid]
-            got = step_with_recharge(self.ctx, cur, entry)
-            if got is None and task.type is TaskType.INSPECT and self.ctx.fragment:
-                got = self.fragmented(task, choice, cur, entry)
+            got = step(self.ctx, cur, entry)
+            if got is None:  # a recharge first, or the route cut around recharges
+                if busy is None:  # the pads the others' recharges hold, this team's included as planned
+                    busy = self.pads_busy(cursors, choice)
+                got = self.charged_step(task, choice, cur, entry, busy)
+                if got is None:
+                    # No pad free in time by the plan so far (the others' later needs are not
+                    # known yet either): plan it as if the pads were free; the final joint replay
+                    # books them, first come first served, and cuts what it cannot serve.
+                    got = self.charged_step(task, choice, cur, entry, None)
+                if got is not None:
+                    _add_busy(busy, got, len(cur.entries))
             if got is None:
                 return None
             new[aid] = got
@@ -382,7 +392,26 @@ class Builder:
         out.update(new)
         return out, term + ENERGY_WEIGHT * 100.0 * energy + bonus
 
-    def fragmented(self, task: Task, choice: Choice, cur: Cursor, entry: Assignment) -> Cursor | None:
+    def charged_step(self, task: Task, choice: Choice, cur: Cursor, entry: Assignment,
+                     busy: dict[str, list[tuple[float, float]]] | None) -> Cursor | None:
+        """`entry` after a recharge on the agent's pad, or (an inspection) cut around recharges;
+        `busy`: the pads' bookings to charge around (None: the pads taken as free)."""
+        charged = charge_first(self.ctx, cur, busy)
+        got = step(self.ctx, charged, entry) if charged is not None else None
+        if got is None and task.type is TaskType.INSPECT and self.ctx.fragment:
+            got = self.fragmented(task, choice, cur, entry, busy)
+        return got
+
+    def pads_busy(self, cursors: dict[str, Cursor], choice: Choice) -> dict[str, list[tuple[float, float]]]:
+        """Pad -> (from, to) of the recharges planned so far for the agents not in `choice`."""
+        busy: dict[str, list[tuple[float, float]]] = {}
+        for aid, c in cursors.items():
+            if aid not in choice:
+                _add_busy(busy, c, 0)
+        return busy
+
+    def fragmented(self, task: Task, choice: Choice, cur: Cursor, entry: Assignment,
+                   busy: dict[str, list[tuple[float, float]]] | None = None) -> Cursor | None:
         """`entry`'s share cut around recharges (sim.step_fragmented), flown in the direction
         that is done sooner: the one that ends near the agent's own pad needs no last recharge
         far from it (and leaves no vehicle standing on a pad others need)."""
@@ -391,7 +420,7 @@ class Builder:
 
         best = None
         for wps in (entry.waypoints, entry.waypoints[::-1]):
-            got = step_fragmented(self.ctx, cur, part(wps), part)
+            got = step_fragmented(self.ctx, cur, part(wps), part, busy)
             if got is not None and (best is None or got.time < best.time):
                 best = got
         return best
@@ -589,8 +618,8 @@ class Builder:
 
     def finish(self, cursors: dict[str, Cursor]) -> tuple[dict[str, Cursor], list[str]]:
         """The queues as sent: a leading recharge that no task follows dropped (an idle
-        companion charges anyway), the recharges given the pads where they are charged soonest
-        (gcs.planner.pads), recharge targets lowered to what follows (retarget). A queue the
+        companion charges anyway), recharge targets lowered to what follows (retarget), the
+        recharges given the pads where they are charged soonest (gcs.planner.pads). A queue the
         joint replay cannot fly whole (a pad not free before the battery falls to the reserve)
         is cut before the entry it cannot: never sent an entry it would fly unsafely, its task
         waits for a later plan. Also the ids of the tasks so cut, in arrival order."""
@@ -601,11 +630,11 @@ class Builder:
             out[aid] = cur
         if not any(e.type is TaskType.RECHARGE for c in out.values() for e in c.entries):
             return out, []
-        # Pads first, at the full level (the longest bookings), then the targets lowered from
-        # where each recharge now is: a part that follows a moved recharge starts from its pad.
+        # Targets first (the shortest bookings), then the pads: a recharge moved to another pad
+        # charges to the full level there (gcs.planner.pads).
+        out = {aid: retarget(self.ctx, self.agents[self.index[aid]], c) for aid, c in out.items()}
         booked = replay(self.ctx, self.snap, {aid: c.entries for aid, c in out.items()}, choose=True)
-        out = {aid: retarget(self.ctx, self.agents[self.index[aid]], c._replace(entries=booked.queues[aid]))
-               for aid, c in out.items()}
+        out = {aid: c._replace(entries=booked.queues[aid]) for aid, c in out.items()}
         flown = replay(self.ctx, self.snap, {aid: c.entries for aid, c in out.items()})
         first_drop: dict[str, int] = {}
         seen: dict[str, int] = {}  # a replay has one step per queue entry, in queue order
@@ -672,6 +701,13 @@ class Builder:
                             best, best_val, improved = cand, val, True
                             break
         return best
+
+
+def _add_busy(busy: dict[str, list[tuple[float, float]]], cur: Cursor, since: int) -> None:
+    """Add the recharges of `cur`'s entries from index `since` on to `busy`."""
+    for e, tr in zip(cur.entries[since:], cur.trace[since:]):
+        if e.type is TaskType.RECHARGE:
+            busy.setdefault(e.task.pad, []).append((tr[0], tr[2]))
 
 
 def plan_default(

@@ -161,7 +161,10 @@ def _recharge(ctx: Context, w: _Walk, entry: Assignment, free_at: dict[str, floa
         ok = level >= 0.0 if (pad == given and wait == 0.0) else level >= model.reserve - 1e-9
         if not ok:
             continue
-        departure = arrival + wait + model.charge_time(level, entry.task.target_level)
+        # A moved recharge charges to the full level: the level lowered for what follows was
+        # counted from its own pad (retarget), and the part after it now starts elsewhere.
+        target = entry.task.target_level if pad == given else ctx.recharge_target
+        departure = arrival + wait + model.charge_time(level, target)
         if pad == given and wait == 0.0:
             best = (departure, pad, wait, hover)
             break  # free on arrival: never moved (no churn)
@@ -175,7 +178,7 @@ def _recharge(ctx: Context, w: _Walk, entry: Assignment, free_at: dict[str, floa
         return
     _, pad, wait, hover = best
     if pad != given:
-        entry = Assignment(recharge_task(recharge_number(entry.id), pad, entry.task.target_level), agents=entry.agents)
+        entry = Assignment(recharge_task(recharge_number(entry.id), pad, ctx.recharge_target), agents=entry.agents)
     waited = cur if wait == 0.0 else cur._replace(time=cur.time + wait, battery=cur.battery - hover,
                                                   energy=cur.energy + hover)
     got = step(ctx, waited, entry, pad_check=pad_check)
@@ -198,7 +201,7 @@ def _recharge(ctx: Context, w: _Walk, entry: Assignment, free_at: dict[str, floa
 def _safe_after(ctx: Context, cur: Cursor, entry: Assignment, pad: str, following: Assignment,
                 pad_check: PadCheck) -> bool:
     """Whether `following` is still safe after `entry` moved to `pad` (it starts from there)."""
-    moved = Assignment(recharge_task(recharge_number(entry.id), pad, entry.task.target_level), agents=entry.agents)
+    moved = Assignment(recharge_task(recharge_number(entry.id), pad, ctx.recharge_target), agents=entry.agents)
     there = step(ctx, cur, moved, pad_check=pad_check)
     return there is not None and step(ctx, there, following, pad_check=pad_check) is not None
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
@@ -246,8 +246,11 @@ def nearest_pad(ctx: Context, pos: Vec3, agent: str = "") -> str:
     return got
 
 
+Busy = Mapping[str, Sequence[tuple[float, float]]]  # pad -> (from, to) of other vehicles' recharges on it
+
+
 def step_fragmented(ctx: Context, cur: Cursor, entry: Assignment,
-                    piece: Callable[[tuple[Vec3, ...]], Assignment]) -> Cursor | None:
+                    piece: Callable[[tuple[Vec3, ...]], Assignment], busy: Busy | None = None) -> Cursor | None:
     """An inspection share one battery cannot fly: its route cut around recharges. Each part
     is the longest run of the route, in its order, that the battery allows with the flight to
     the pad nearest its end and the reserve kept; a Recharge on that pad follows it, and the
@@ -255,6 +258,11 @@ def step_fragmented(ctx: Context, cur: Cursor, entry: Assignment,
     (what the companion counts on when no recharge follows); when it cannot, a Recharge on
     the pad nearest its end closes the share. `piece(waypoints)` makes a part's entry. None
     when no waypoint fits even a charged battery (or the agent cannot recharge).
+
+    `busy`: the other vehicles' recharges planned so far. A part's recharge goes to the
+    nearest pad free when it arrives (another one within the reserve), else waits at the
+    nearest until it is free, if the battery allows the hover (the final joint replay,
+    gcs.planner.pads, books them all again, first come first served).
 
     Why the longest runs: the route's order is kept (it is already short), so every cut adds
     one trip to a pad and back; fewer, longer parts add the fewest trips and charge the same
@@ -268,7 +276,7 @@ def step_fragmented(ctx: Context, cur: Cursor, entry: Assignment,
     while i < len(wps):
         j = _longest_run(ctx, c, wps, i)
         if j == i:  # not even the next waypoint: charge first (once)
-            charged = add_recharge(ctx, c, nearest_pad(ctx, c.pos, c.agent))
+            charged = _charge_between(ctx, c, busy)
             if charged is None:
                 return None
             c = charged
@@ -282,11 +290,65 @@ def step_fragmented(ctx: Context, cur: Cursor, entry: Assignment,
         if got is None:
             return None
         c, i = got, j
-        charged = add_recharge(ctx, c, nearest_pad(ctx, c.pos, c.agent))
+        charged = _charge_between(ctx, c, busy)
         if charged is None:
             return None
         c = charged
     return c
+
+
+def _charge_between(ctx: Context, cur: Cursor, busy: Busy | None) -> Cursor | None:
+    """A recharge between two parts: see step_fragmented."""
+    pads = ctx.world.charging_pads
+    names = sorted((p for p in pads if p not in ctx.idle_pads or p == ctx.home_pads.get(cur.agent)),
+                   key=lambda p: (squared_distance(cur.pos, pads[p]), p))
+    return charge_at(ctx, cur, busy, [nearest_pad(ctx, cur.pos, cur.agent)] + [p for p in names
+                                       if p != nearest_pad(ctx, cur.pos, cur.agent)])
+
+
+def charge_first(ctx: Context, cur: Cursor, busy: Busy | None) -> Cursor | None:
+    """A recharge on the agent's own pad before an entry its battery cannot do (step_with_recharge
+    with the pad's bookings: it waits over the pad while another vehicle charges)."""
+    return charge_at(ctx, cur, busy, [ctx.home_pads[cur.agent]]) if cur.agent in ctx.home_pads else None
+
+
+def charge_at(ctx: Context, cur: Cursor, busy: Busy | None, names: Sequence[str]) -> Cursor | None:
+    """`cur` after a recharge on one of `names`: the first while it is free when the vehicle
+    arrives, else the one where the charge ends soonest, waiting over it until it is free, among
+    those reached with the reserve left after the wait; None when none is (or it may not
+    recharge)."""
+    first = names[0]
+    if not busy or not can_recharge(ctx, cur):
+        return add_recharge(ctx, cur, first)
+    model = ctx.models[cur.agent]
+    pads = ctx.world.charging_pads
+    held = payload(ctx, cur.holding)
+    best: tuple[float, str, float, float] | None = None  # (charged at, pad, wait, its hover)
+    for name in names:
+        drain, flight = model.flight(cur.pos, pads[name], held)
+        level = cur.battery - drain
+        arrival = free = cur.time + flight
+        for a, b in sorted(busy.get(name, ())):  # the first gap the whole charge fits in
+            if a < free + model.charge_time(level, ctx.recharge_target) and b > free:
+                free = b
+        wait = free - arrival
+        hover = model.hover(wait, held)
+        if wait == 0.0 and name == first:
+            return add_recharge(ctx, cur, first)  # reaching it is enough: the entry before kept the reserve
+        if level - hover < model.reserve - 1e-9:
+            continue
+        done = free + model.charge_time(level - hover, ctx.recharge_target)
+        if best is None or done < best[0] - 1e-9:
+            best = (done, name, wait, hover)
+    if best is None:
+        return None
+    _, name, wait, hover = best
+    waited = cur._replace(time=cur.time + wait, battery=cur.battery - hover, energy=cur.energy + hover)
+    got = add_recharge(ctx, waited, name)
+    if got is None:
+        return None
+    start, served, finish, lvl, drained, end = got.trace[-1]
+    return got._replace(trace=got.trace[:-1] + ((cur.time, served, finish, lvl, drained + hover, end),))
 
 
 def _longest_run(ctx: Context, cur: Cursor, wps: tuple[Vec3, ...], i: int) -> int:
