@@ -10,12 +10,9 @@
 #     each climbing to a transit layer (3.5-8.3 m)
 #     and descending from it
 #   the tour alone                                   3.15 batteries, 2243 s of flight and hover
-# without the flights from the stations and to the pads. The planner sends at most three
-# inspectors to one task (max_inspectors); three full batteries above the 0.15 reserve are
-# 2.55, so the inspection can only complete if its route is cut around recharges — about
-# four charges of 0.80 (to the 0.95 level) in all — and the three pads are shared by the
-# drones that need them. Until the default policy cuts routes (planner fragment: true) the
-# GCS leaves such a task pending ("no capable agent has battery enough").
+# without the flights from the stations and to the pads. The default policy shares it among
+# the five drones and cuts four of the shares around a recharge (docs/planner.md, "Long
+# inspections"), booking the three pads for the five drones one vehicle at a time.
 #
 # Under faults: 15 % loss on every companion ↔ GCS link for the whole mission; the companion
 # of uav_5 (the only drone at the east end) killed with -9 mid-route and restarted; the GCS
