@@ -277,8 +277,8 @@ class AgentContext:
 
     def finish_task(self, entry: Assignment, outcome: TaskOutcome, cause: str = "") -> None:
         """The head task ended: report it and take it off the queue."""
-        if self.queue and self.queue[0] is entry:
-            self.queue.pop(0)
+        if self.queue and (self.queue[0] is entry or (self.queue[0].id, self.queue[0].type) == (entry.id, entry.type)):
+            self.queue.pop(0)  # the head: this entry, or the same task's in a queue received meanwhile
         elif entry in self.queue:
             self.queue.remove(entry)
         if self._started == (entry.id, entry.type.value):

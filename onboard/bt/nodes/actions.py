@@ -109,6 +109,11 @@ class TakeImage(AsyncAction):
             return False
         ctx.log.info(self.tag, "Calling Lower-level controllers...")
         await ctx.clock.sleep(_controller_time(ctx))
+        # A new queue may have come during the hover: the same task's entry (a replan keeps it,
+        # as a new object) is the one this image belongs to and the one to finish.
+        head = ctx.head()
+        if head is not None and head is not entry and (head.id, head.type) == (entry.id, entry.type):
+            entry = head
         ctx.visited.setdefault((entry.id, entry.type.value), []).append(wp)
         image = {"task": entry.id, "waypoint": list(wp), "position": list(ctx.position or wp), "t": ctx.clock.now()}
         ctx.images.append(image)
