@@ -9,18 +9,12 @@ import asyncio
 
 from acw.tasks import Assignment, Task, TaskOutcome, TaskType
 from onboard.bt.nodes.actions import TakeImage
-from tests.onboard.test_blackboard import ctx  # noqa: F401  (the fixture)
+from tests.onboard.test_blackboard import RecordingUplink, ctx  # noqa: F401  (the fixture)
 
 
-class Uplink:
-    def __init__(self) -> None:
-        self.sent: list[tuple] = []
-
+class Uplink(RecordingUplink):
     def image_taken(self, *a) -> None:
         self.sent.append(("image", *a))
-
-    def task_result(self, *a) -> None:
-        self.sent.append(("task_result", *a))
 
 
 def test_a_queue_received_during_the_hover_keeps_the_image_and_pops_the_new_entry(ctx):  # noqa: F811
