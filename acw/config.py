@@ -435,6 +435,10 @@ class PlannerConfig:
     recharge_margin: float = 0.05
     # Cut an inspection route around recharges (docs/planner.md, "Fragmentation").
     fragment: bool = True
+    # Pads shared in time between vehicles (docs/planner.md, "Pads"): off, each vehicle
+    # recharges only on a pad of its own, as a companion that does not yet check a pad is
+    # free before it lands needs.
+    shared_pads: bool = False
     source: str = "<memory>"
     flight: FlightLayers = field(default_factory=FlightLayers)
 
@@ -469,7 +473,7 @@ def _dataclass_from(r: _Reader, cls: type[DataclassInstance], optional: frozense
 def parse_planner(data: Any, source: str | Path = "<memory>") -> PlannerConfig:
     r = _Reader(source, data if data is not None else {})
     r.no_extra(["policy", "energy", "weights", "timing", "thresholds", "max_monitor_number", "max_inspectors",
-                "recharge", "fragment", "flight"], hint={"recharge_target": "moved to recharge: {level: ...}"})
+                "recharge", "fragment", "shared_pads", "flight"], hint={"recharge_target": "moved to recharge: {level: ...}"})
     policy = r.child("policy", "default").text()
     if policy not in POLICIES:
         raise r.child("policy").fail(f"unknown policy {policy!r} (choose from {', '.join(POLICIES)})")
@@ -495,6 +499,7 @@ def parse_planner(data: Any, source: str | Path = "<memory>") -> PlannerConfig:
         max_inspectors=r.child("max_inspectors", 8).integer(min=1, max=16),
         **_recharge(r.child("recharge", {}), energy),
         fragment=r.child("fragment", True).boolean(),
+        shared_pads=r.child("shared_pads", False).boolean(),
         source=str(source),
         flight=_flight_layers(r.child("flight", {})),
     )

@@ -552,7 +552,7 @@ def markdown(rows: list[Row], names: dict[str, PlannerConfig], timing: Timing, h
         "(Inspection/Safety ACWs, batteries 0.5-1, on their pads or up to 4 m from one in the air), 50-500",
         "waypoints around a field of towers (2-4 faces × 2-4 levels 3 m apart) or on a lawnmower grid (4-6 m",
         "apart, one altitude), cut into ceil(agents/3) or one more inspections, 1-5 pads among the waypoints;",
-        "the shipped planner config (`config/planner.yaml`). *Makespan*: when the last waypoint is imaged,",
+        "the shipped planner config (`config/planner.yaml`) with `shared_pads: true`. *Makespan*: when the last waypoint is imaged,",
         "from the plan's timeline (only where every waypoint is; *complete* counts those plans). *Idle*: the",
         "share of the inspectors' time until the makespan that comes after their own last image (mean over",
         "the complete plans): uneven shares, which the bound does not count.",
@@ -668,7 +668,9 @@ def main(argv: list[str] | None = None) -> int:
     def log(msg: str) -> None:
         print(msg, file=sys.stderr, flush=True)
 
-    config = load_planner()
+    # Pads shared in time (the capability measured here; the shipped default keeps them apart
+    # until the companion checks a pad is free before it lands).
+    config = replace(load_planner(), shared_pads=True)
     load_before, started = load_average(), utc_date()
     cmd = command("benchmarks.bench_long", argv)
     log(f"{cmd}: {n_inst} instances, {n_replans} replan snapshots; {machine()}")

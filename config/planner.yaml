@@ -43,6 +43,11 @@ recharge: {target: needed, level: 0.95, margin: 0.05}
 # batteries completes (docs/planner.md, "Fragmentation"). false: the route of each
 # inspector must fit one battery (a longer inspection stays pending).
 fragment: true
+# Pads shared in time (docs/planner.md, "Pads"): more vehicles than pads, recharges on the pad
+# nearest a part's end. Off (the default): each vehicle recharges only on a pad of its own,
+# vehicles beyond the pads get no planned recharge — the companion does not yet check that a
+# pad is free before it lands, so a plan never sends one to a pad another vehicle may hold.
+shared_pads: false
 
 # Altitude-layered transit (docs/companion.md, "Flight scheme"): vehicle instance i cruises
 # at base + (i mod count) * spacing metres, climbing/descending vertically at the ends of a

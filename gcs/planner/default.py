@@ -241,7 +241,9 @@ class Builder:
                 flights = tour.flights(c.pos)
                 return c.time + (min(flights) if probes is None else min([flights[i] for i in probes]))
 
-            ranked = sorted(able, key=lambda a: (est(a), self.index[a]))
+            # An inspection longer than a battery: the agents that can recharge (a pad of their own) first.
+            padless = self.ctx.fragment and self.batteries(task) > 1
+            ranked = sorted(able, key=lambda a: (padless and a not in self.ctx.home_pads, est(a), self.index[a]))
             kmax = self.max_inspectors(task, len(able))
             opts = [(a,) for a in ranked[: POOL - 1]]  # teams below add more
             for k in range(2, min(kmax, 3) + 1):  # teams from the best few: 3 pairs, 1 trio

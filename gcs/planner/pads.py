@@ -143,7 +143,8 @@ def _recharge(ctx: Context, w: _Walk, entry: Assignment, free_at: dict[str, floa
     cur, given = w.cur, entry.task.pad
     model = ctx.models[cur.agent]
     held = payload(ctx, cur.holding)
-    candidates = [given] + (sorted(p for p in ctx.world.charging_pads if p != given) if choose else [])
+    candidates = [given] + (sorted(p for p in ctx.world.charging_pads if p != given)
+                            if choose and ctx.shared_pads else [])
     best: tuple[float, str, float, float] | None = None  # (departure, pad, wait, wait drain)
     for pad in candidates:
         at = ctx.world.charging_pads.get(pad)

@@ -71,6 +71,7 @@ class Context:
     # Pads a vehicle with nothing queued stands on (it likely stays): no part is planned to
     # end at them, unless they are the agent's own.
     idle_pads: frozenset[str] = frozenset()
+    shared_pads: bool = False  # False: every recharge on the agent's own pad, pads never shared
     # Energy estimates memoised within one plan() call: (id(entry), agent, start, holding,
     # battery for recharges) -> (entry, estimate, the trip to the pad by pad check), and the
     # recharge entries step_with_recharge adds. Searches retry the same entry from the same
@@ -88,7 +89,7 @@ def make_context(snap: Snapshot) -> Context:
     standing = {a.id: a.on_pad for a in snap.agents if a.on_pad in snap.world.charging_pads}
     idle = frozenset(a.on_pad for a in snap.agents if a.id in standing and not a.queue)
     return Context(snap.world, snap.human_positions(), models, pads, cfg.recharge_target, at, cfg.fragment,
-                   cfg.recharge_mode, cfg.recharge_margin, standing, idle)
+                   cfg.recharge_mode, cfg.recharge_margin, standing, idle, cfg.shared_pads)
 
 
 def home_pads(snap: Snapshot) -> dict[str, str]:
@@ -105,8 +106,8 @@ def home_pads(snap: Snapshot) -> dict[str, str]:
             out[a.id] = a.home_pad
     taken: set[str] = set(out.values())
     for a in snap.agents:
-        if a.id in out or not pads:
-            continue
+        if a.id in out or not pads or (len(taken) == len(pads) and not snap.config.shared_pads):
+            continue  # pads not shared: the last agents get none, and no planned recharge
         free = [p for p in pads if p not in taken] or list(pads)
         name = min(free, key=lambda p: (squared_distance(a.position, pads[p]), p))
         taken.add(name)
@@ -237,6 +238,8 @@ def add_recharge(ctx: Context, cur: Cursor, pad: str = "") -> Cursor | None:
 def nearest_pad(ctx: Context, pos: Vec3, agent: str = "") -> str:
     """The pad nearest `pos`, leaving out those an idle vehicle stands on (but `agent`'s own)."""
     own = ctx.home_pads.get(agent)
+    if not ctx.shared_pads and own is not None:
+        return own  # pads not shared: its own, wherever it is
     key = ("nearest_pad", pos, own)  # memoised: a long route asks for every waypoint, many times
     got = ctx.memo.get(key)
     if got is None:
@@ -302,8 +305,8 @@ def _charge_between(ctx: Context, cur: Cursor, busy: Busy | None) -> Cursor | No
     pads = ctx.world.charging_pads
     names = sorted((p for p in pads if p not in ctx.idle_pads or p == ctx.home_pads.get(cur.agent)),
                    key=lambda p: (squared_distance(cur.pos, pads[p]), p))
-    return charge_at(ctx, cur, busy, [nearest_pad(ctx, cur.pos, cur.agent)] + [p for p in names
-                                       if p != nearest_pad(ctx, cur.pos, cur.agent)])
+    near = nearest_pad(ctx, cur.pos, cur.agent)
+    return charge_at(ctx, cur, busy, [near] + ([p for p in names if p != near] if ctx.shared_pads else []))
 
 
 def charge_first(ctx: Context, cur: Cursor, busy: Busy | None) -> Cursor | None:

@@ -167,9 +167,11 @@ def test_more_agents_than_pads_share_them_in_time(world, planner_config):
     at a time (a vehicle waits for, or is sent to, a pad that is free when it arrives)."""
     agents = tuple(AgentState(f"a{i}", AcwType.SAFETY, (float(i), 0.0, 5.0), battery=0.22) for i in range(8))
     tasks = tuple(Task(f"i{j}", TaskType.INSPECT, waypoints=((float(j), 30.0, 5.0),)) for j in range(8))
-    snap = Snapshot(agents, tasks, world, planner_config)
+    snap = Snapshot(agents, tasks, world, replace(planner_config, shared_pads=True))
     pads = home_pads(snap)
     assert len(pads) == 8 and set(pads.values()) == set(world.charging_pads)  # shared by the last three
+    # Not shared (the shipped default): the last three get no pad, and no planned recharge.
+    assert len(home_pads(replace(snap, config=planner_config))) == len(world.charging_pads)
     p = plan(snap, "default")
     check_plan(snap, p, feasible=True)
     assert not p.pending

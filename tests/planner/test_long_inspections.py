@@ -48,7 +48,7 @@ def lines(draw, config):
         agents.append(AgentState(f"uav_{i + 1}", draw(st.sampled_from([AcwType.INSPECTION, AcwType.SAFETY])), pos,
                                  battery=draw(st.floats(0.3, 1.0)), drain_ratio=draw(st.sampled_from([1.0, 1.3]))))
     mode = draw(st.sampled_from(["needed", "full"]))
-    cfg = replace(config, recharge_mode=mode)
+    cfg = replace(config, recharge_mode=mode, shared_pads=draw(st.booleans()))
     return Snapshot(tuple(agents), (Task("line", TaskType.INSPECT, waypoints=wps),), world, cfg)
 
 
@@ -113,7 +113,8 @@ def test_five_vehicles_two_pads_share_them_one_at_a_time(planner_config):
     world = line_world(400.0, 2)
     wps = tuple((400.0 * i / 99, 0.0, 10.0) for i in range(100))
     agents = tuple(AgentState(f"uav_{i + 1}", AcwType.INSPECTION, (10.0 * i, -8.0, 0.0), battery=0.6) for i in range(5))
-    snap = Snapshot(agents, (Task("line", TaskType.INSPECT, waypoints=wps),), world, planner_config)
+    snap = Snapshot(agents, (Task("line", TaskType.INSPECT, waypoints=wps),), world,
+                    replace(planner_config, shared_pads=True))
     p = plan(snap)
     check_plan(snap, p, feasible=True)
     assert not p.pending
@@ -129,7 +130,8 @@ def test_a_vehicle_standing_idle_on_a_pad_keeps_it(planner_config):
     # Its battery empty, it is given nothing (a vehicle out of order, or one the operator keeps).
     idle = AgentState("uav_9", AcwType.PHYSICAL, world.charging_pads["pad_1"], battery=0.0, on_pad="pad_1")
     worker = AgentState("uav_1", AcwType.INSPECTION, (2.0, -9.0, 0.0), battery=0.5)
-    snap = Snapshot((idle, worker), (Task("line", TaskType.INSPECT, waypoints=wps),), world, planner_config)
+    snap = Snapshot((idle, worker), (Task("line", TaskType.INSPECT, waypoints=wps),), world,
+                    replace(planner_config, shared_pads=True))
     p = plan(snap)
     check_plan(snap, p, feasible=True)
     used = {e.task.pad for e in p.queues["uav_1"] if e.type is TaskType.RECHARGE}
@@ -159,3 +161,23 @@ def test_the_old_recharge_target_key_names_where_it_went():
 def test_partial_charge_settings_are_read():
     c = parse_planner({"recharge": {"target": "full", "level": 0.9, "margin": 0.1}, "fragment": False})
     assert (c.recharge_mode, c.recharge_target, c.recharge_margin, c.fragment) == ("full", 0.9, 0.1, False)
+
+
+def test_pads_not_shared_keep_every_recharge_on_a_pad_of_its_own(planner_config):
+    """The shipped default (shared_pads: false): every recharge on the agent's own pad, no two
+    agents ever planned on one pad, the agents beyond the pads planned no recharge."""
+
+    @SETTINGS
+    @given(lines(replace(planner_config, shared_pads=False)))
+    def run(snap):
+        snap = replace(snap, config=replace(snap.config, shared_pads=False))
+        p = plan(snap)
+        check_plan(snap, p, feasible=True)
+        used: dict[str, set[str]] = {}
+        for aid, q in p.queues.items():
+            for e in q:
+                if e.type is TaskType.RECHARGE:
+                    used.setdefault(e.task.pad, set()).add(aid)
+        assert all(len(who) == 1 for who in used.values()), used
+
+    run()
