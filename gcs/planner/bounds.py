@@ -36,7 +36,7 @@ class Start(NamedTuple):
 
     time: float  # the cursor's time
     home: Vec3 | None  # its home pad: where the check after an entry flies (None: the nearest)
-    pad: bool  # whether step_with_recharge may plan a recharge at the home pad first
+    pad: bool  # whether a recharge at the home pad may come first (sim.charge_first)
     pad_delay: float  # flight to the pad and the charge there (acw.energy's recharge estimate)
     pad_drain: float  # ... and that flight's drain
     spare: float  # what one entry and the flight to the pad after it may drain (+ SPARE_SLACK)
@@ -55,7 +55,7 @@ def flight_rate(model: EnergyModel, held: float) -> float:
 def start_of(ctx: Context, cur: Cursor, held: float) -> Start:
     """`cur` as a Start, drains counted with `held` kg. A recharge comes first only if the agent
     has a pad, is below the recharge target, can reach the pad and its queue does not end with
-    one (sim.step and step_with_recharge's rules); after it the battery is at the target at least."""
+    one (sim.step and sim.can_recharge's rules); after it the battery is at the target at least."""
     model = ctx.models[cur.agent]
     home = ctx.pad_at.get(cur.agent)
     pad, delay, drain, pad_spare = False, math.inf, math.inf, -math.inf

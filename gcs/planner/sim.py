@@ -74,7 +74,7 @@ class Context:
     shared_pads: bool = False  # False: every recharge on the agent's own pad, pads never shared
     # Energy estimates memoised within one plan() call: (id(entry), agent, start, holding,
     # battery for recharges) -> (entry, estimate, the trip to the pad by pad check), and the
-    # recharge entries step_with_recharge adds. Searches retry the same entry from the same
+    # recharge entries add_recharge makes. Searches retry the same entry from the same
     # point many times (a long inspection costs one flight per waypoint); the memo holds the
     # entry, so its id cannot be reused by another object while the key exists.
     memo: dict[tuple[object, ...], Any] = field(default_factory=dict, compare=False, repr=False)
@@ -201,16 +201,6 @@ def _aux(ctx: Context, cur: Cursor, est: Estimate, task: Task, model: EnergyMode
     return model.flight(est.end, pad, payload(ctx, est.holding))[0]
 
 
-def step_with_recharge(ctx: Context, cur: Cursor, entry: Assignment) -> Cursor | None:
-    """Append `entry`, first planning a Recharge at the agent's pad if the battery needs one
-    (the thesis's future work, §3.2). None when even a recharged battery is not enough."""
-    got = step(ctx, cur, entry)
-    if got is not None:
-        return got
-    charged = add_recharge(ctx, cur)
-    return None if charged is None else step(ctx, charged, entry)
-
-
 def can_recharge(ctx: Context, cur: Cursor) -> bool:
     """Whether a recharge may come next: the agent has a pad, is below the full level, and
     its queue does not already end with one."""
@@ -310,8 +300,8 @@ def _charge_between(ctx: Context, cur: Cursor, busy: Busy | None) -> Cursor | No
 
 
 def charge_first(ctx: Context, cur: Cursor, busy: Busy | None) -> Cursor | None:
-    """A recharge on the agent's own pad before an entry its battery cannot do (step_with_recharge
-    with the pad's bookings: it waits over the pad while another vehicle charges)."""
+    """A recharge on the agent's own pad before an entry its battery cannot do, around the pad's
+    bookings (it waits over the pad while another vehicle charges)."""
     return charge_at(ctx, cur, busy, [ctx.home_pads[cur.agent]]) if cur.agent in ctx.home_pads else None
 
 
