@@ -28,7 +28,7 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from enum import IntEnum
 
-from acw.geometry import Vec3
+from acw.geometry import Vec3, horizontal_distance
 
 
 @dataclass(frozen=True)
@@ -47,6 +47,17 @@ class MoveState(IntEnum):
     HOLDING = 1  # holding where it is: the set-point is its own position
     REQUESTING = 2  # wants to fly to the set-point, waits for the GCS's relay and a clear picture
     NO_COMPANION = 3  # relay only: airborne, companion silent — an obstacle going where it was last sent
+    # Relay only: standing on the ground (its autopilot says landed). Below every transit layer,
+    # so no cruise meets it; in the way of a descent onto where it stands (a shared pad).
+    LANDED = 4
+
+
+class HoldReason(IntEnum):
+    """Why a companion reports a hold that lasts (the dialect's ACW_BLOCKED_REASON)."""
+
+    SEPARATION = 0  # another vehicle's path is in the way of a move
+    PAD_OCCUPIED = 1  # the pad to land on is taken: holding beside it at the transit layer
+    NO_FREE_PAD = 2  # battery not enough, no pad free: landed at the parking station, not charging
 
 
 @dataclass(frozen=True)
@@ -125,6 +136,21 @@ def conflicts(a0: Vec3, a1: Vec3, b0: Vec3, b1: Vec3, clearance: Clearance) -> b
     gap = segment_gap_2d(_point(a0, a1, wa[0]), _point(a0, a1, wa[1]),
                          _point(b0, b1, wb[0]), _point(b0, b1, wb[1]))
     return gap < clearance.horizontal
+
+
+def spot_taken(spot: Vec3, others: Iterable[Traffic], clearance: Clearance, below: float) -> Traffic | None:
+    """Who has a landing spot (a pad) now, if anyone: the first vehicle standing on it, taking
+    off from it or landing on it (within `clearance.horizontal` of the spot and lower than
+    `below`, the lowest transit layer), or whose set-point is over it at any height (going
+    down onto it, holding over it, climbing out of it). A vehicle only cruising across the
+    spot's column at its layer does not take the spot: it is judged, like any other path,
+    when a descent onto the spot is asked for (`judge`)."""
+    for other in others:
+        low = other.position[2] < below and horizontal_distance(other.position, spot) < clearance.horizontal
+        over = other.goal is not None and horizontal_distance(other.goal, spot) < clearance.horizontal
+        if low or over:
+            return other
+    return None
 
 
 def first_blocker(start: Vec3, goal: Vec3, others: Iterable[Traffic], clearance: Clearance) -> Traffic | None:

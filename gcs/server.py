@@ -445,7 +445,13 @@ class GcsServer:
 
     def _on_blocked(self, msg: Any) -> None:
         """A companion held longer than max_hold (acknowledged by the link layer, like every
-        message with an ack_seq; a retry is acknowledged again and not dispatched)."""
+        message with an ack_seq; a retry is acknowledged again and not dispatched).
+
+        A report about a pad (reason PAD_OCCUPIED: it holds beside a pad another vehicle
+        stands on; NO_FREE_PAD: it waits landed at its parking station, not charging) goes to
+        `GcsService.on_pad_blocked(agent, task, pad, reason, blocker, goal, held)` when the
+        service has it — the plan gives the agent another pad or a later slot. Until then it
+        is journaled (`pad_blocked`) and handled as any blockage."""
         a = self._agent_of(msg)
         if a is None or self.svc is None:
             return
@@ -453,8 +459,18 @@ class GcsServer:
         if not all(math.isfinite(c) for c in goal):  # type: ignore[union-attr]
             goal = None  # garbled: journaled, judged unresolved
         held = float(msg.held)
-        self.svc.on_blocked(a.id, codec.text(msg, "task_id"), int(msg.blocker), goal,
-                            held if math.isfinite(held) else 0.0)
+        held = held if math.isfinite(held) else 0.0
+        task, blocker = codec.text(msg, "task_id"), int(msg.blocker)
+        reason = _BLOCKED_REASONS.get(int(getattr(msg, "reason", 0) or 0), "separation")
+        if reason != "separation":
+            pad = codec.text(msg, "pad")
+            on_pad = getattr(self.svc, "on_pad_blocked", None)
+            if on_pad is not None:
+                on_pad(a.id, task, pad, reason, blocker, goal, held)
+                return
+            self.svc.journal.event("pad_blocked", agent=a.id, task=task, pad=pad, reason=reason, blocker=blocker,
+                                   goal=list(goal) if goal is not None else None, held=round(held, 3))
+        self.svc.on_blocked(a.id, task, blocker, goal, held)
 
     def _on_human_pose(self, msg: Any) -> None:
         """From a tool, a human pose is a move request (`acw human move`), answered like an intake."""
@@ -576,6 +592,15 @@ class GcsServer:
         t = self._transfers.pop(agent.id, None)
         if t:
             t.cancel()
+
+
+# ACW_BLOCKED.reason on the wire → the name the service and the journal use (an unknown
+# value is read as a separation hold: the one every GCS handles).
+_BLOCKED_REASONS = {
+    mavlink.ACW_BLOCKED_REASON_SEPARATION: "separation",
+    mavlink.ACW_BLOCKED_REASON_PAD_OCCUPIED: "pad_occupied",
+    mavlink.ACW_BLOCKED_REASON_NO_FREE_PAD: "no_free_pad",
+}
 
 
 def _px4_mode(hb: Any) -> str | None:

@@ -10,9 +10,14 @@ those relays to one per event-loop turn).
 What the picture holds, and why:
 - Every airborne vehicle heard from in the last `SEEN_WITHIN` (30 s). A vehicle whose
   telemetry is late is still somewhere in the air; leaving it out would tell the others the
-  way is clear. Landed vehicles stand on a pad or a station, where separation does not
-  apply — except one whose companion is *requesting* a move: a move from the ground must
-  be seen by everyone before it starts, like any other request.
+  way is clear.
+- Every vehicle standing on the ground heard from in that time, as LANDED at its position
+  (no set-point), with or without a companion: pads are shared, and a companion must see
+  who stands on the pad it wants to land on (docs/companion.md, "Pads"). The ground is
+  below every transit layer, so a LANDED entry is in the way of a descent onto where it
+  stands and of no cruise. A landed vehicle whose companion is *requesting* a move is
+  relayed as requesting instead: a move from the ground must be seen by everyone before it
+  starts, like any other request.
 - With its companion's move state and priority, or, when no connected agent flies that
   vehicle (its companion dead, restarting, never connected: the registry's beacon time-out
   decides, the one notion of a live agent), the state NO_COMPANION with the last set-point it announced: PX4 keeps flying to the last goto
@@ -99,11 +104,13 @@ class TrafficBoard:
         return i.seq if i is not None else 0
 
     def picture(self, vehicles: Iterable[Telemetry], now: float, live: Collection[int]) -> list[TrafficEntry]:
-        """Every airborne vehicle (and every landed one whose companion requests a move),
-        by sysid. `live`: the sysids flown by a connected agent."""
+        """Every vehicle heard from within SEEN_WITHIN, by sysid: airborne ones with their
+        companion's intent (NO_COMPANION without a live one), landed ones as LANDED (or as
+        requesting, when their companion asks to move). `live`: the sysids flown by a
+        connected agent."""
         out: list[TrafficEntry] = []
         for t in sorted(vehicles, key=lambda v: v.sysid):
-            if t.position is None:
+            if t.position is None or t.last_seen is None or now - t.last_seen > SEEN_WITHIN:
                 continue
             intent = self.intents.get(t.sysid)
             # The companion is alive while the GCS holds it connected (its beacons, the one
@@ -112,7 +119,8 @@ class TrafficBoard:
             fresh = intent is not None and t.sysid in live
             if not airborne(t, now):
                 requesting = fresh and intent is not None and intent.state is MoveState.REQUESTING
-                if not requesting or t.last_seen is None or now - t.last_seen > SEEN_WITHIN:
+                if not requesting:
+                    out.append(TrafficEntry(t.sysid, t.position, None, MoveState.LANDED, 0))
                     continue
             if intent is None:
                 out.append(TrafficEntry(t.sysid, t.position, None, MoveState.NO_COMPANION, 0))

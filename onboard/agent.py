@@ -31,13 +31,13 @@ from acw.world import World
 from onboard.autopilot import MavsdkAutopilot
 from onboard.bt.loader import default_tree_path, load_tree
 from onboard.bt.nodes import registry
-from onboard.bt.nodes.actions import fly_over_pad
 from onboard.bt.status import StatusTracker
 from onboard.context import AgentContext
 from onboard.emergency import check_battery, check_failsafe, check_planner_beacon
 from onboard.flight import land_here
 from onboard.gcs_link import GcsLink
 from onboard.log import AgentLog, TransitionLog
+from onboard.pads import claim_pad
 from onboard.ports import AutopilotPort, FlightError
 
 # However high the speedup, the tree is not ticked faster than this (wall seconds).
@@ -46,8 +46,10 @@ MIN_TICK_WALL = 0.02
 BT_STATUS_MIN_WALL = 0.1
 # Unchanged status is repeated every sim second, but not more often than this (wall seconds).
 BT_STATUS_REPEAT_WALL = 0.5
-# Mission over: a vehicle not parked within this many sim seconds (BackToStation failing again
-# and again, a failsafe that keeps it in the air) is landed where it is, so the process ends.
+# Mission over: a vehicle not parked within this many sim seconds more than the flight to its
+# station takes (BackToStation failing again and again, a failsafe that keeps it in the air)
+# is landed where it is, so the process ends. The flight counts: pads are shared, and the one
+# a vehicle charged on may be far from its station (a long line, docs/scenarios.md).
 MISSION_OVER_LIMIT = 90.0
 # Sim seconds a companion started in the air waits for the GCS's traffic picture before it
 # takes the vehicle home on the layers alone.
@@ -203,7 +205,8 @@ class Agent:
         """A companion (re)started while its vehicle flies — after a crash of the previous
         one, PX4 hovering it where it was left — first takes it somewhere safe: up to its own
         layer, across, down onto its pad (each part negotiated like any other, so it crosses
-        nobody's path), and lands. Only then does the tree take tasks."""
+        nobody's path; the pad only once it is free, else its parking station), and lands.
+        Only then does the tree take tasks."""
         ctx, log, ap = self.ctx, self.log, self.ctx.autopilot
         if not ap.in_air or ctx.vehicle_failsafe():
             return
@@ -215,13 +218,16 @@ class Agent:
         while not (ctx.gcs_connected and ctx.picture.rounds > 0) and self.clock.now() < deadline:
             await asyncio.sleep(self.clock.wall(0.2))
         try:
-            await fly_over_pad(ctx, "recover", ctx.world.charging_pads[ctx.home_pad])
-            await land_here(ctx, "recover")
+            # Its pad only once it is free (onboard.pads); taken, its parking station instead.
+            got = await claim_pad(ctx, "recover")
+            if got is not None:
+                await land_here(ctx, "recover")
         except FlightError as e:
             log.error("AgentNode", f"Could not take the vehicle to its pad: {e}")
             log.event("recover_failed", error=str(e))
             return
-        log.event("recovered", pad=ctx.home_pad, position=list(ap.position or ()))
+        log.event("recovered", pad=got[0] if got else "", station="" if got else ctx.parking,
+                  position=list(ap.position or ()))
 
     async def _connect_autopilot(self, ap: MavsdkAutopilot) -> None:
         log = self.log
@@ -233,11 +239,13 @@ class Agent:
         period = max(1.0 / (self.opts.tick_rate * self.opts.speedup), MIN_TICK_WALL)
         last_sent_wall, last_sent_sim = 0.0, -1e9
         over_since: float | None = None
+        over_limit = MISSION_OVER_LIMIT
         while not self._stop.is_set():
             if ctx.mission_over:
-                over_since = self.clock.now() if over_since is None else over_since
-                if self.clock.now() - over_since > MISSION_OVER_LIMIT:
-                    await self._land_where_it_is()
+                if over_since is None:
+                    over_since, over_limit = self.clock.now(), self._mission_over_limit()
+                if self.clock.now() - over_since > over_limit:
+                    await self._land_where_it_is(over_limit)
                     return
             grounded = check_failsafe(ctx)
             if grounded:
@@ -268,13 +276,21 @@ class Agent:
             except TimeoutError:
                 pass
 
-    async def _land_where_it_is(self) -> None:
+    def _mission_over_limit(self) -> float:
+        """Sim seconds mission over may take: MISSION_OVER_LIMIT plus the flight from here to
+        the parking station (acw.energy's flight time)."""
+        ctx = self.ctx
+        pos = ctx.position
+        station = ctx.parking_station()[1]
+        return MISSION_OVER_LIMIT + (ctx.planner.energy.flight_time(pos, station) if pos is not None else 0.0)
+
+    async def _land_where_it_is(self, limit: float = MISSION_OVER_LIMIT) -> None:
         """Mission over took too long: stop the tree and land here; exit 3 if that fails too.
         Bounded (LAND_IN_PLACE_LIMIT sim s) and ended at once by SIGTERM/SIGINT."""
         ctx, log = self.ctx, self.log
         self.tree.root.stop(Status.INVALID)
         ap = ctx.autopilot
-        log.warn("AgentNode", f"Mission over: not parked after {MISSION_OVER_LIMIT:.0f} s, landing where the vehicle is")
+        log.warn("AgentNode", f"Mission over: not parked after {limit:.0f} s, landing where the vehicle is")
         if ap.in_air and ctx.vehicle_failsafe():
             # The vehicle's own failsafe (or a lost autopilot) owns it: wait, never fight it.
             landing = wait_until_landed(ctx, LAND_IN_PLACE_LIMIT)

@@ -36,6 +36,9 @@ MAX_FLIGHT_FAILURES = 3
 FLIGHT_RETRY_DELAY = 5.0
 # Touch-downs off the pad's charging area before Recharge gives up (a BT failure, no more climbs back).
 MAX_PAD_LANDINGS = 3
+# How far (m) beyond the pad's charging area a grounded position estimate may drift while the
+# vehicle stands on the pad (PX4 SIH: 0.7 → 1.1 m in 5 s).
+LANDED_DRIFT = 1.0
 # Relayed traffic older than this (sim seconds) is not trusted: the GCS sends it every second.
 TRAFFIC_STALE = 3.0
 
@@ -83,6 +86,16 @@ class AgentContext:
     # position estimate keeps drifting on the ground (PX4 SIH: 0.7 → 1.1 m off in 5 s), while
     # the vehicle itself does not move.
     landed_on_pad: str = ""
+    # Shared pads (onboard.pads, docs/companion.md "Pads"): the pad this companion chose itself
+    # in a battery emergency because the one it was to use is taken (charging_pad follows it
+    # until the vehicle takes off with the emergency over, or the planner names another pad),
+    # the pad found taken that led to it, the pad it holds beside waiting for it to be free,
+    # and the pad it waits for landed at its parking station (none free).
+    pad_choice: str = ""
+    pad_refused: str = ""
+    pad_hold: str = ""  # the pad chosen is taken, but the only one it reaches: it holds beside it
+    waiting_for_pad: str = ""
+    parked_for_pad: str = ""
     _started: tuple[str, str] | None = None  # (id, type) of the head task once a node worked on it
     _flight_failures: int = 0
     _background: set = field(default_factory=set)
@@ -147,6 +160,11 @@ class AgentContext:
     def last_known_others(self) -> list[Traffic]:
         """The last whole picture, however old: all there is to go by without a GCS."""
         return _traffic(self.picture.entries)
+
+    def known_others(self) -> list[Traffic]:
+        """The picture to decide by: the recent one while the GCS is heard, else the last
+        whole one, however old (as `onboard.flight.clear_to_fly` judges without a GCS)."""
+        return self.others() if self.gcs_connected else self.last_known_others()
 
     @property
     def holding(self) -> bool:
@@ -227,11 +245,16 @@ class AgentContext:
         return (s[0], s[1], z)
 
     def charging_pad(self) -> tuple[str, Vec3]:
-        """The planner's pad for a Recharge task, else this agent's own pad."""
+        """The pad this companion chose in a battery emergency (its pad was taken), else the
+        planner's pad for a Recharge task, else `idle_pad`: the pad it stands on, or its own."""
+        pads = self.world.charging_pads
+        if self.pad_choice in pads:
+            return self.pad_choice, pads[self.pad_choice]
         h = self.head()
-        if h is not None and h.type is TaskType.RECHARGE and h.task.pad in self.world.charging_pads:
-            return h.task.pad, self.world.charging_pads[h.task.pad]
-        return self.home_pad, self.world.charging_pads[self.home_pad]
+        if h is not None and h.type is TaskType.RECHARGE and h.task.pad in pads:
+            return h.task.pad, pads[h.task.pad]
+        idle = self.idle_pad()
+        return idle, pads[idle]
 
     def off_pad(self, pad: Vec3) -> float | None:
         """How far (horizontally, m) the vehicle is from `pad`; None without a position."""
@@ -248,8 +271,38 @@ class AgentContext:
         return self.parking, self.world.parking_stations[self.parking]
 
     def free_pads(self) -> list[str]:
-        """Pads the energy check may count on: the agent's own (others may be taken)."""
-        return [self.home_pad]
+        """Pads the energy check may count on (the nearer counts): the pad of the next Recharge
+        in the queue — the planner books it for this vehicle, on pads other vehicles use at
+        other times — and the pad it charges on when idle (`idle_pad`); no other, any other may
+        be taken. The planner budgets the same two (docs/planner.md, "Recharges"). In an
+        emergency, while it flies there, the pad it chose."""
+        pads = self.world.charging_pads
+        if self.pad_choice in pads:
+            return [self.pad_choice]
+        out = [e.task.pad for e in self.queue if e.type is TaskType.RECHARGE and e.task.pad in pads][:1]
+        return out + [p for p in (self.idle_pad(),) if p not in out]
+
+    def idle_pad(self) -> str:
+        """Where the vehicle charges with nothing to do: the pad it stands on (a planner
+        Recharge with nothing after it leaves it there, and the planner books the pad to it),
+        else its own pad."""
+        return self.standing_on() or self.home_pad
+
+    def standing_on(self) -> str:
+        """The pad a touch-down was judged on (`landed_on_pad`) while the vehicle is still on
+        the ground there: within the pad's charging area plus LANDED_DRIFT of it, however its
+        grounded estimate drifts ("" otherwise — a judgement left over from before a take-off
+        the companion did not see through, a vehicle landed elsewhere since)."""
+        pad = self.world.charging_pads.get(self.landed_on_pad)
+        off = self.off_pad(pad) if pad is not None else None
+        if off is None or self.autopilot.in_air or off > self.planner.thresholds.pad_radius + LANDED_DRIFT:
+            return ""
+        return self.landed_on_pad
+
+    def forget_pad_choice(self) -> None:
+        """The emergency's own pad choice ends (it took off charged, or the planner named
+        another pad)."""
+        self.pad_choice = self.pad_refused = self.pad_hold = ""
 
     def nearest_pad(self) -> tuple[str, Vec3] | None:
         pos = self.position
@@ -315,6 +368,10 @@ class AgentContext:
         self.queue = list(entries)
         self.queue_version = version
         self.pad_given_up = ""  # a new plan: the pad may be tried again
+        self.parked_for_pad = ""  # and a vehicle parked for want of a pad goes by it
+        head = entries[0] if entries else None
+        if head is not None and head.type is TaskType.RECHARGE and head.task.pad != self.pad_refused:
+            self.forget_pad_choice()  # the planner chose a pad other than the one found taken: follow it
         self.log.info("newTaskList", f"Received a NewTaskList ({len(entries)} tasks, version {version})")
         self.log.event("queue", version=version, tasks=[e.to_dict() for e in entries])
         if entries:

@@ -3,8 +3,8 @@
 - Battery: with the shared energy model (acw.energy, the planner's very numbers), can the ACW
   finish its current task and still reach its pad with the reserve? If not: flag false, tell
   the GCS, empty the queue — the tree then flies to the pad (the halt comes from `Idle`, not
-  from `IsBatteryEnough`, as §5.1 notes). Flag true again once charged to the planner's
-  recharge target.
+  from `IsBatteryEnough`, as §5.1 notes), a free one if that is taken (onboard.pads). Flag
+  true again once charged to the planner's recharge target.
 - Planner beacon silent for `timing.beacon_timeout`: empty the queue (recharge meanwhile);
   the GCS heard again → rejoin (the link callback sets gcs_connected) and take the new queue.
 - The vehicle's own failsafe (PX4 RTL/LAND on critical battery, an empty battery, a lost
@@ -38,7 +38,11 @@ def check_battery(ctx: AgentContext) -> None:
         return
     head = ctx.head()
     if ctx.battery_enough:
-        ok = battery_enough(ctx.planner.energy, head, pos, b, ctx.world, holding=ctx.held_tool,
+        # Holding beside a taken pad, a Recharge is no longer a flight that ends on a charge:
+        # the battery must keep the trip down and the reserve, as with no task at all — below
+        # that the emergency flight goes to a free pad or the parking station (onboard.pads).
+        judged = None if ctx.waiting_for_pad else head
+        ok = battery_enough(ctx.planner.energy, judged, pos, b, ctx.world, holding=ctx.held_tool,
                             free_pads=ctx.free_pads(), humans=ctx.humans)
         if ok:
             return
@@ -54,6 +58,7 @@ def check_battery(ctx: AgentContext) -> None:
         # the battery just at the target, let the GCS resend a task this check refuses again
         # at once — a queue storm seen on PX4 SIH. Landed, the next refusal is a recharge away.
         ctx.battery_enough = True
+        ctx.pad_refused = ""  # the emergency is over (the pad it chose stays its pad until it takes off)
         ctx.log.warn("isBatteryEnough", "Advertising that battery_enough_ = true")
         ctx.log.event("battery_enough", enough=True, battery=round(b, 4), required=0.0, task="")
         ctx.uplink.battery_enough(True, head.id if head else "", b, 0.0)

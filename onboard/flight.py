@@ -25,7 +25,7 @@ import math
 from collections.abc import Callable
 
 from acw.geometry import Vec3, distance, horizontal_distance
-from acw.separation import MoveState, Negotiation, Step, Traffic, first_blocker
+from acw.separation import Clearance, MoveState, Negotiation, Step, Traffic, first_blocker
 from onboard.context import AgentContext
 from onboard.ports import FlightError
 
@@ -95,8 +95,11 @@ async def command(ctx: AgentContext, point: Vec3, state: MoveState = MoveState.M
 
 
 # Vertical moves within this many metres (horizontally) of a pad or parking station are not
-# held: vehicles take off and land there on spots of their own (one pad per vehicle,
-# docs/design.md §4), and a hold over a shared spot could only deadlock two vehicles stacked above it.
+# held here: take-offs and the climbs out of them, and landings at a parking station (one per
+# vehicle); a hold over a spot could only deadlock two vehicles stacked above it. Pads are
+# shared, so a landing on a pad is judged by its own protocol (onboard.pads: wait beside the
+# pad, never over it, and ask for the descent), which keeps every waiting vehicle out of the
+# column a vehicle climbs out of.
 PAD_ZONE = 2.0
 
 
@@ -135,8 +138,12 @@ def blocker(ctx: AgentContext, legs: list[Vec3], others: list[Traffic] | None = 
     """The other vehicle whose path comes too close to the rest of this leg in the last
     picture (or in `others`), if any."""
     others = ctx.others() if others is None else others
-    for a, b in checked_parts(ctx, legs):
-        other = first_blocker(a, b, others, ctx.planner.flight.clearance)
+    return _first_in_the_way(checked_parts(ctx, legs), others, ctx.planner.flight.clearance)
+
+
+def _first_in_the_way(parts: list[tuple[Vec3, Vec3]], others: list[Traffic], clearance: Clearance) -> Traffic | None:
+    for a, b in parts:
+        other = first_blocker(a, b, others, clearance)
         if other is not None:
             return other
     return None
@@ -156,7 +163,15 @@ def _guard(ctx: AgentContext, what: str) -> None:
         raise FlightError(f"{what}: autopilot lost")
 
 
-async def clear_to_fly(ctx: AgentContext, tag: str, legs: list[Vec3]) -> float:
+# What a hold that lasts reports: (sim seconds held, the vehicle in the way or None).
+Escalation = Callable[[float, Traffic | None], None]
+
+
+async def clear_to_fly(ctx: AgentContext, tag: str, legs: list[Vec3], *,
+                       parts: Callable[[], list[tuple[Vec3, Vec3]]] | None = None,
+                       escalate: Escalation | None = None,
+                       stop: Callable[[Step, Traffic | None], bool] | None = None,
+                       holding_for: str = "separation") -> float | None:
     """Return once the first part of the leg may be flown (the caller flies it); the sim
     seconds it held. The rules are acw.separation's (`judge`, driven by a `Negotiation`);
     this is the protocol around them:
@@ -169,7 +184,14 @@ async def clear_to_fly(ctx: AgentContext, tag: str, legs: list[Vec3]) -> float:
 
     Without a GCS (never heard, or lost) nobody relays and nobody can confirm: the move is
     flown when the last picture, however old, shows its way clear — on the layers alone if
-    there never was one, as the thesis's drones fly home (docs/companion.md)."""
+    there never was one, as the thesis's drones fly home (docs/companion.md).
+
+    Landing on a shared pad (onboard.pads) uses the same protocol with its own `parts` (the
+    segments to judge, read at every look; default `checked_parts`, which leaves out vertical
+    moves at pads and stations), its own report (`escalate`) and `stop`: asked at every look
+    that does not clear the move, with the step and the vehicle in the way; True ends the
+    wait without the move — None is returned, the vehicle holding where it is, no request up.
+    `holding_for` names what the hold is for in its console line."""
     f, ap = ctx.planner.flight, ctx.autopilot
     start = ctx.clock.now()
     escalate_at = start + f.max_hold
@@ -178,20 +200,26 @@ async def clear_to_fly(ctx: AgentContext, tag: str, legs: list[Vec3]) -> float:
     hold_logged = False
     while True:
         _guard(ctx, "separation")
-        parts = checked_parts(ctx, legs)
-        if not parts:
+        judged = parts() if parts is not None else checked_parts(ctx, legs)
+        if not judged:
             break
         now = ctx.clock.now()
         if ctx.gcs_connected:
-            step = talk.look(parts, ctx.others(), ctx.picture.echo, ctx.picture.rounds)
+            step = talk.look(judged, ctx.others(), ctx.picture.echo, ctx.picture.rounds)
         else:
             # No GCS: nothing can confirm a move, and nothing says the others have gone: the
             # last picture stands, however old. Fly when it shows the way clear, else hold —
             # never go on into it (the battery failsafe lands the vehicle if no GCS returns).
-            talk.asked_seq, talk.blocker = None, blocker(ctx, legs, ctx.last_known_others())
+            talk.asked_seq = None
+            talk.blocker = _first_in_the_way(judged, ctx.last_known_others(), f.clearance)
             step = Step.GO if talk.blocker is None else Step.HOLD
         if step is Step.GO:
             break
+        if stop is not None and stop(step, talk.blocker if step is Step.HOLD else None):
+            if talk.asked_seq is not None or ctx.move_state is not MoveState.HOLDING:
+                if ap.position is not None:
+                    await command(ctx, ap.position, MoveState.HOLDING)  # withdraws a request that is up
+            return None
         if step is Step.ASK:
             if ap.position is not None and ctx.setpoint is not None and distance(ap.position, ctx.setpoint) > LEG_TOLERANCE:
                 await command(ctx, ap.position, MoveState.HOLDING)  # at rest before asking
@@ -202,14 +230,17 @@ async def clear_to_fly(ctx: AgentContext, tag: str, legs: list[Vec3]) -> float:
                 await command(ctx, ap.position, MoveState.HOLDING)
             if not hold_logged and talk.blocker is not None:
                 hold_logged = True
-                ctx.log.info(tag, f"Holding for separation: {talk.blocker.name} in the way to {_fmt(legs[-1])}")
+                ctx.log.info(tag, f"Holding for {holding_for}: {talk.blocker.name} in the way to {_fmt(legs[-1])}")
                 ctx.log.event("separation_hold", blocker=talk.blocker.name, goal=list(legs[-1]))
         elif talk.asked_seq is not None and now - asked_at >= REQUEST_REPEAT:
             asked_at = now
             ctx.uplink.intent(legs[0], MoveState.REQUESTING, talk.asked_seq, ctx.right_of_way_priority())
         if now >= escalate_at:
             escalate_at = now + f.max_hold
-            _escalate(ctx, tag, legs, talk.blocker, now - start)
+            if escalate is not None:
+                escalate(now - start, talk.blocker)
+            else:
+                _escalate(ctx, tag, legs, talk.blocker, now - start)
         await asyncio.sleep(max(0.005, min(POLL, ctx.clock.wall(0.2))))
     held = ctx.clock.now() - start
     if hold_logged:
@@ -248,6 +279,8 @@ async def ensure_airborne(ctx: AgentContext, tag: str) -> None:
     await retry_pause(ctx)
     ctx.log.info(tag, "Calling take_off")
     ctx.landed_on_pad = ""  # leaving the pad: nearness is judged from the position again
+    if ctx.battery_enough:
+        ctx.forget_pad_choice()  # an emergency's own pad was its pad until it leaves it
     alt = ctx.planner.thresholds.takeoff_altitude
     ground = ap.position[2] if ap.position else 0.0
     not_in_failsafe(ctx, "take-off")
@@ -288,7 +321,7 @@ async def fly_to(
         """Wait until the rest of the leg is clear, then fly its first part (the deadline
         moves with holds)."""
         nonlocal deadline
-        deadline += await clear_to_fly(ctx, tag, legs)
+        deadline += await clear_to_fly(ctx, tag, legs) or 0.0  # no `stop`: never None
         await command(ctx, legs[0])
 
     legs = transit_path(layer, direct, ap.position, goal)

@@ -16,6 +16,7 @@ from typing import Any
 from acw.dialect import mavlink
 from acw.link import COMPANION_COMPID, GCS_COMPID, GCS_SYSID, Endpoint, LinkTimings, ListTransfers, PeerLost, codec
 from acw.link.transfer import QUEUE
+from acw.separation import HoldReason
 from acw.simclock import SimClock
 from acw.tasks import TaskOutcome
 from onboard.context import AgentContext
@@ -214,10 +215,13 @@ class GcsLink:
             "ACW_BATTERY_ENOUGH", enough=int(enough), task_id=task_id, remaining=float(remaining),
             required=float(required)))
 
-    def blocked(self, task_id: str, blocker: int, goal: Any, held: float) -> None:
+    def blocked(self, task_id: str, blocker: int, goal: Any, held: float,
+                reason: HoldReason = HoldReason.SEPARATION, pad: str = "") -> None:
+        """A hold that lasts (ACW_BLOCKED): for separation, for an occupied pad, or landed at
+        the parking station for want of a free pad (`reason`, `pad`: docs/companion.md)."""
         self._acked("ACW_BLOCKED", codec.make(
             "ACW_BLOCKED", task_id=task_id, blocker=blocker & 0xFF, x=float(goal[0]), y=float(goal[1]),
-            z=float(goal[2]), held=float(held)))
+            z=float(goal[2]), held=float(held), reason=int(reason), pad=pad.encode()[:24]))
 
     def image_taken(self, task_id: str, waypoint: Any, position: Any) -> None:
         """An inspection waypoint imaged (ACW_IMAGE_TAKEN): `waypoint` as the task plans it (the

@@ -11,7 +11,7 @@ from __future__ import annotations
 from typing import Protocol
 
 from acw.geometry import Vec3
-from acw.separation import MoveState
+from acw.separation import HoldReason, MoveState
 from acw.tasks import TaskOutcome
 
 
@@ -47,7 +47,8 @@ class Uplink(Protocol):
 
     def intent(self, goal: Vec3 | None, state: MoveState, seq: int, priority: int) -> None: ...
 
-    def blocked(self, task_id: str, blocker: int, goal: Vec3, held: float) -> None: ...
+    def blocked(self, task_id: str, blocker: int, goal: Vec3, held: float,
+                reason: HoldReason = HoldReason.SEPARATION, pad: str = "") -> None: ...
 
     def image_taken(self, task_id: str, waypoint: Vec3, position: Vec3 | None) -> None: ...
 
@@ -67,7 +68,8 @@ class NullUplink:
     def intent(self, goal: Vec3 | None, state: MoveState, seq: int, priority: int) -> None:
         pass
 
-    def blocked(self, task_id: str, blocker: int, goal: Vec3, held: float) -> None:
+    def blocked(self, task_id: str, blocker: int, goal: Vec3, held: float,
+                reason: HoldReason = HoldReason.SEPARATION, pad: str = "") -> None:
         pass
 
     def image_taken(self, task_id: str, waypoint: Vec3, position: Vec3 | None) -> None:

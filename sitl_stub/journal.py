@@ -15,6 +15,7 @@ from acw.journal import JournalFile
 log = logging.getLogger("acw.sitl")
 
 _QUIET = {"param", "partner"}  # journaled, but only debug on the console
+_LOUD = {"pad_shared"}  # two vehicles on one pad: a warning on the console
 
 
 class Journal:
@@ -29,7 +30,8 @@ class Journal:
         if len(self.events) > 10000:
             del self.events[:5000]
         self._file.write(rec)
-        level = logging.DEBUG if event.get("event") in _QUIET else logging.INFO
+        kind = event.get("event")
+        level = logging.DEBUG if kind in _QUIET else logging.WARNING if kind in _LOUD else logging.INFO
         if log.isEnabledFor(level):
             log.log(level, "%s", readable(rec))
 

@@ -190,6 +190,16 @@ class Stub:
     def vehicles(self) -> list[SimVehicle]:
         return [ap.vehicle for ap in self.autopilots]
 
+    def pads(self) -> dict[str, list[SimVehicle]]:
+        """Every charging pad of the world → the vehicles standing on it now (landed within
+        SIM_BAT_PAD_R), in fleet order; [] for a free pad. More than one is a shared pad —
+        journaled as `pad_shared`, which a run with enough pad slots must never see."""
+        out: dict[str, list[SimVehicle]] = {name: [] for name in self.cfg.world.charging_pads}
+        for v in self.vehicles:
+            if v.standing_pad is not None:
+                out.setdefault(v.standing_pad, []).append(v)
+        return out
+
     async def wait_until(self, predicate: Callable[[], bool], timeout: float | None = 30.0) -> None:
         """Wait (wall seconds; None: forever) until predicate() holds after the sim steps of a
         loop turn; TimeoutError otherwise."""
@@ -207,6 +217,18 @@ class Stub:
     # ------------------------------------------------------------------ the loop
 
     def _on_event(self, e: dict) -> None:
+        kind = e.get("event")
+        if kind in ("pad_arrived", "pad_left"):
+            # Who stands on the pad after this change: the vehicles' state after the whole
+            # step (events are drained after every vehicle stepped), not a running count.
+            on_it = self.pads().get(e["pad"], [])
+            e = {**e, "occupants": [v.id for v in on_it]}
+            self.journal.write(self.sim_time, e)
+            if kind == "pad_arrived" and len(on_it) > 1:
+                self.journal.write(self.sim_time, {"event": "pad_shared", "pad": e["pad"],
+                                                   "occupants": [v.id for v in on_it],
+                                                   "sysids": [v.sysid for v in on_it]})
+            return
         self.journal.write(self.sim_time, e)
 
     def _error(self, vid: str, where: str) -> None:
@@ -275,4 +297,4 @@ class Stub:
     def print_status(self, out=None) -> None:
         out = out or sys.stdout
         links = {ap.vehicle.id: self.link_summary(ap) for ap in self.autopilots}
-        print(table(self.sim_time, self.vehicles, links, self.lag), file=out, flush=True)
+        print(table(self.sim_time, self.vehicles, links, self.lag, self.pads()), file=out, flush=True)

@@ -89,12 +89,18 @@ class SimVehicle:
     _crit_latched: bool = False
     _metres: float = 0.0
     _land_from: tuple[float, float, float] | None = None  # where the current LAND descent began
+    # The charging pad the vehicle stands on (landed within SIM_BAT_PAD_R of it), None if
+    # none; journaled as pad_arrived / pad_left when it changes (the server adds who else
+    # stands there: sitl_stub.server, Stub.pads).
+    standing_pad: str | None = None
+    _pad_ground: bool | None = None  # on the ground when standing_pad was last decided
 
     def __post_init__(self) -> None:
         self.params = Params(self.energy)
         self.pos = list(self.start)
         self.home = (self.start[0], self.start[1], self.start[2])
         self.level = self.params["SIM_BAT_LEVEL"]
+        self._update_pad()
 
     # ------------------------------------------------------------------ queries
 
@@ -112,6 +118,22 @@ class SimVehicle:
             if horizontal_distance(self.pos, p) <= r and abs(self.pos[2] - p[2]) <= 0.3:
                 return name
         return None
+
+    def _update_pad(self, force: bool = False) -> None:
+        """Decide standing_pad again when the vehicle touched down or lifted off (on the
+        ground it does not move), or when `force`d (SIM_BAT_PAD_R changed); journal a change."""
+        on_ground = self.landed_state == ON_GROUND
+        if on_ground == self._pad_ground and not force:
+            return
+        self._pad_ground = on_ground
+        pad = self.on_pad() if on_ground else None
+        if pad == self.standing_pad:
+            return
+        if self.standing_pad is not None:
+            self._event("pad_left", pad=self.standing_pad, sysid=self.sysid, pos=self._pos())
+        self.standing_pad = pad
+        if pad is not None:
+            self._event("pad_arrived", pad=pad, sysid=self.sysid, pos=self._pos())
 
     def loss_time(self) -> float:
         return max(self.params["COM_OF_LOSS_T"], self.min_loss_time)
@@ -295,6 +317,8 @@ class SimVehicle:
         if name.startswith("SIM_"):
             shown = BAT_MODE_NAMES.get(int(v), v) if name == "SIM_BAT_MODE" else v
             self._event("param", name=name, value=shown)
+        if name == "SIM_BAT_PAD_R":
+            self._update_pad(force=True)  # a larger or smaller pad: standing on it or not
         return v
 
     # ------------------------------------------------------------------ simulation
@@ -309,6 +333,7 @@ class SimVehicle:
         if self._metres > 1e-6 and math.hypot(self.vel[0], self.vel[1]) > 0.2:
             self.yaw = math.atan2(self.vel[0], self.vel[1])
         self._detect_landing(now)
+        self._update_pad()
         self._auto_disarm(now)
         self._battery(dt)
 

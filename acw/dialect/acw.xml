@@ -80,6 +80,13 @@
       <entry value="1" name="ACW_MOVE_STATE_HOLDING"><description>Holding where it is (the set-point is its own position) for another vehicle to pass.</description></entry>
       <entry value="2" name="ACW_MOVE_STATE_REQUESTING"><description>Wants to fly to the set-point; does not move until a picture that echoes the request (built after the GCS had it, so shown to everyone from then on) shows no path of another vehicle crossing it.</description></entry>
       <entry value="3" name="ACW_MOVE_STATE_NO_COMPANION"><description>Relay only: an airborne vehicle whose companion is silent (dead, restarting, not yet connected): an obstacle going where it was last sent.</description></entry>
+      <entry value="4" name="ACW_MOVE_STATE_LANDED"><description>Relay only: a vehicle standing on the ground (its autopilot's landed state), companion or not: below every transit layer, so no cruise meets it, but in the way of a descent onto where it stands (a pad it occupies). No set-point.</description></entry>
+    </enum>
+    <enum name="ACW_BLOCKED_REASON">
+      <description>Why a companion reports a hold (ACW_BLOCKED).</description>
+      <entry value="0" name="ACW_BLOCKED_REASON_SEPARATION"><description>Another vehicle's path is in the way of a move (also what a report without the field means).</description></entry>
+      <entry value="1" name="ACW_BLOCKED_REASON_PAD_OCCUPIED"><description>The pad it is to land on (pad) is taken by another vehicle (blocker): it holds beside the pad at its transit layer, and keeps holding.</description></entry>
+      <entry value="2" name="ACW_BLOCKED_REASON_NO_FREE_PAD"><description>Battery not enough and no pad free: it landed at its parking station (x, y, z), where it is safe but does not charge, and waits for a pad (pad: the one it could not have).</description></entry>
     </enum>
     <enum name="ACW_BT_NODE_STATUS">
       <description>Groot's node states, 2 bits each in ACW_BT_STATUS.states.</description>
@@ -307,7 +314,7 @@
       <field type="uint8_t" name="priority">Right of way: the priority of the task the vehicle performs (acw.tasks; 0 none).</field>
     </message>
     <message id="46041" name="ACW_TRAFFIC">
-      <description>GCS to each companion, 1 Hz and at once to a companion that requests a move: up to 8 airborne vehicles per message (several messages for larger fleets), where each is (autopilot telemetry), its set-point and move state (its ACW_INTENT), local ENU. Sent even with no other vehicle, for its echo_seq.</description>
+      <description>GCS to each companion, 1 Hz and at once to a companion that requests a move: up to 8 vehicles per message (several messages for larger fleets) — every airborne one and every one standing on the ground (state LANDED) — where each is (autopilot telemetry), its set-point and move state (its ACW_INTENT), local ENU. Sent even with no other vehicle, for its echo_seq.</description>
       <field type="uint8_t" name="target_system">Agent's system id.</field>
       <field type="uint8_t" name="target_component">Agent's component id.</field>
       <field type="uint64_t" name="time_usec" units="us">GCS sim time.</field>
@@ -326,16 +333,19 @@
       <field type="uint16_t" name="echo_seq">The recipient's last ACW_INTENT.seq the GCS had when it built this picture: the picture was built after that set-point reached the GCS, and every picture built since shows it to the others.</field>
     </message>
     <message id="46042" name="ACW_BLOCKED">
-      <description>Companion to GCS, acknowledged: it has held for separation longer than flight.max_hold and will keep holding; the GCS resolves the blockage (docs/gcs.md, "Blockages"). Repeated every max_hold while the hold lasts.</description>
+      <description>Companion to GCS, acknowledged: it has held for separation or for an occupied pad (reason) longer than flight.max_hold and will keep holding, or it could find no free pad and waits landed at its parking station; the GCS resolves the blockage (docs/gcs.md, "Blockages"). Repeated every max_hold while it lasts.</description>
       <field type="uint8_t" name="target_system">GCS.</field>
       <field type="uint8_t" name="target_component">GCS.</field>
       <field type="uint32_t" name="ack_seq">Acknowledged-message sequence number.</field>
       <field type="char[24]" name="task_id">The task the blocked move is for, empty if none (a flight home).</field>
-      <field type="uint8_t" name="blocker">System id of the vehicle in the way.</field>
-      <field type="float" name="x" units="m">Where the blocked move goes, east.</field>
+      <field type="uint8_t" name="blocker">System id of the vehicle in the way (or on the pad; 0: none seen).</field>
+      <field type="float" name="x" units="m">Where the blocked move goes (the pad for PAD_OCCUPIED, the parking station it waits at for NO_FREE_PAD), east.</field>
       <field type="float" name="y" units="m">North.</field>
       <field type="float" name="z" units="m">Up.</field>
       <field type="float" name="held" units="s">Sim seconds held so far.</field>
+      <extensions/>
+      <field type="uint8_t" name="reason" enum="ACW_BLOCKED_REASON">MAVLink 2 extension: what blocks it (0 SEPARATION when absent).</field>
+      <field type="char[24]" name="pad">MAVLink 2 extension: the pad it waits for (PAD_OCCUPIED, NO_FREE_PAD), empty otherwise.</field>
     </message>
     <!-- 46043: inspection progress (docs/gcs.md, "Inspection progress") -->
     <message id="46043" name="ACW_IMAGE_TAKEN">

@@ -118,7 +118,9 @@
     </ReactiveSequence>
   </BehaviorTree>
 
-  <!-- Emergency protocol and idle time (§4.3.1): fly to the charging pad, land, charge. -->
+  <!-- Emergency protocol and idle time (§4.3.1): fly to the charging pad, land, charge. Pads are
+       shared: GoNearChargingPad waits beside a taken pad (or lands at the parking station
+       instead), Recharge lands only once the descent is cleared (docs/companion.md, "Pads"). -->
   <BehaviorTree ID="RechargeTree">
     <ReactiveSequence name="RechargeSequence">
       <Fallback name="ReachPad">

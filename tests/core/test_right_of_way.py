@@ -213,6 +213,30 @@ def test_a_vehicle_without_companion_is_an_obstacle_on_its_last_path() -> None:
     assert talk.blocker == ghost
 
 
+@pytest.mark.parametrize("sysids", [(1, 2), (2, 1)])
+def test_two_landings_on_one_pad_the_second_never_comes_down_on_the_first(sysids: tuple[int, int]) -> None:
+    """Two vehicles over one pad, a layer apart, each asking to land on it: the lower one may
+    go (the upper one is above its path); once down it stands there, relayed LANDED, and the
+    upper one's descent is never flown — it holds, the lander named (reported to the GCS)."""
+
+    class Pad(World):
+        def arrive(self, x: Vehicle) -> None:
+            super().arrive(x)
+            if x.target is not None and x.target[2] == 0.0:  # touched down: on the pad
+                self.intents[x.sysid] = (None, MoveState.LANDED, x.seq, x.priority)
+
+    pad = (0.0, 0.0, 0.0)
+    lo, hi = sysids  # either may have the right of way
+    for seed in range(40):
+        world = Pad([Vehicle(lo, 0, (0.2, 0, 4.1), pad), Vehicle(hi, 0, (-0.2, 0, 4.7), pad)], random.Random(seed), 0.2)
+        for _ in range(1500):
+            world.step()
+            world.check_safety()
+        low, high = world.v[lo], world.v[hi]
+        assert low.done, seed
+        assert not high.flew and high.talk.blocker is not None and high.talk.blocker.sysid == lo, seed
+
+
 # ---------------------------------------------------------------- three vehicles
 
 def test_three_paths_through_one_point() -> None:

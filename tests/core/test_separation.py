@@ -9,8 +9,18 @@ import math
 import pytest
 
 from acw.config import ConfigError, parse_planner
+from acw.dialect import mavlink
 from acw.link import codec
-from acw.separation import Clearance, MoveState, Traffic, conflicts, first_blocker, segment_gap_2d
+from acw.separation import (
+    Clearance,
+    HoldReason,
+    MoveState,
+    Traffic,
+    conflicts,
+    first_blocker,
+    segment_gap_2d,
+    spot_taken,
+)
 
 C = Clearance(horizontal=1.0, vertical=0.5)
 
@@ -58,7 +68,7 @@ def test_first_blocker_names_the_vehicle_in_the_way() -> None:
 
 def test_traffic_round_trip_in_messages_of_eight() -> None:
     entries = [codec.TrafficEntry(i + 1, (float(i), -float(i), 3.0 + i), None if i % 2 else (1.0, 2.0, 3.0),
-                                  MoveState(i % 4), i % 4) for i in range(11)]
+                                  MoveState(i % 5), i % 4) for i in range(11)]
     msgs = codec.pack_traffic(entries, (3, 191), 42, echo_seq=7)
     assert [m.count for m in msgs] == [8, 3]
     assert [(m.part, m.parts, m.echo_seq, m.time_usec) for m in msgs] == [(0, 2, 7, 42), (1, 2, 7, 42)]
@@ -70,6 +80,45 @@ def test_traffic_round_trip_in_messages_of_eight() -> None:
     # No traffic is still a picture: one empty message carrying the echo.
     (empty,) = codec.pack_traffic([], (3, 191), echo_seq=5)
     assert (empty.count, empty.parts, empty.echo_seq) == (0, 1, 5) and codec.unpack_traffic(empty) == []
+
+
+PAD = (-10.0, 10.0, 0.0)
+LOWEST_LAYER = 3.5
+
+
+def test_a_vehicle_on_the_ground_blocks_a_descent_onto_it_and_no_cruise() -> None:
+    """Relayed LANDED at its position, no set-point: pads are shared, the ground is below
+    every layer."""
+    landed = Traffic("on the pad", (PAD[0] + 0.4, PAD[1], 0.02), None, MoveState.LANDED, 0, 7)
+    assert first_blocker((PAD[0], PAD[1], 4.1), PAD, [landed], C) is landed  # the landing onto it
+    assert first_blocker((-20, 10, 3.5), (0, 10, 3.5), [landed], C) is None  # the lowest layer, right over it
+    assert first_blocker((PAD[0] + 2.5, PAD[1], 4.1), (PAD[0] + 2.5, PAD[1], 0.0), [landed], C) is None  # beside
+
+
+def test_who_has_a_pad() -> None:
+    """On it, taking off from it or landing on it (low, within the clearance), or going to a
+    set-point over it at any height; not a vehicle cruising across its column at its layer."""
+    def taken(*others: Traffic) -> Traffic | None:
+        return spot_taken(PAD, others, C, LOWEST_LAYER)
+
+    standing = Traffic("a", (PAD[0] + 0.9, PAD[1], 0.0), None, MoveState.LANDED, 0, 2)
+    lifting = Traffic("b", (PAD[0], PAD[1], 1.5), (PAD[0], PAD[1], 3.0), MoveState.MOVING, 0, 3)
+    landing = Traffic("c", (PAD[0] + 2.5, PAD[1], 4.7), (PAD[0], PAD[1], 4.7), MoveState.MOVING, 0, 4)
+    asking = Traffic("d", (PAD[0], PAD[1], 4.7), (PAD[0], PAD[1], 0.0), MoveState.REQUESTING, 0, 5)
+    crossing = Traffic("e", (PAD[0] - 5, PAD[1], 4.1), (PAD[0] + 5, PAD[1], 4.1), MoveState.MOVING, 0, 6)
+    waiting = Traffic("f", (PAD[0] + 2.5, PAD[1], 4.1), (PAD[0] + 2.5, PAD[1], 4.1), MoveState.HOLDING, 0, 8)
+    beside = Traffic("g", (PAD[0] + 1.5, PAD[1], 0.0), None, MoveState.LANDED, 0, 9)
+    for who in (standing, lifting, landing, asking):
+        assert taken(who) is who, who
+    assert taken(crossing, waiting, beside) is None
+    assert taken(crossing, standing) is standing
+
+
+def test_move_states_and_hold_reasons_are_the_dialects() -> None:
+    for v in MoveState:
+        assert getattr(mavlink, f"ACW_MOVE_STATE_{v.name}") == v.value
+    for r in HoldReason:
+        assert getattr(mavlink, f"ACW_BLOCKED_REASON_{r.name}") == r.value
 
 
 def test_a_garbled_traffic_entry_is_dropped_not_believed() -> None:

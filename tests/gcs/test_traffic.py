@@ -3,7 +3,8 @@ gcs/service.py; docs/gcs.md "Traffic relay" and "Blockages"): the real stub's te
 joined with scripted companions' ACW_INTENT by a real `acw gcs` process.
 
 - Every connected companion gets a picture (ACW_TRAFFIC) every beat, empty or not, with the
-  echo of its own last intent seq; never itself, never a landed vehicle.
+  echo of its own last intent seq; never itself. Vehicles standing on the ground are in it as
+  LANDED, at their position, without a set-point (pads are shared).
 - A request is echoed to its companion at once, and every picture built after it shows it to
   the others.
 - An airborne vehicle without a companion stays in the picture as NO_COMPANION, with the last
@@ -20,6 +21,8 @@ import math
 
 import pytest
 
+from acw.dialect import mavlink
+from acw.link import codec
 from acw.link.keys import load_key
 from acw.separation import MoveState
 from sitl_stub.server import Stub, StubConfig
@@ -54,9 +57,15 @@ async def test_relays_every_airborne_vehicle_with_state_priority_and_echo(tmp_pa
             uav_1, uav_2 = comps
             flyer, lone = stub.vehicle("uav_2"), stub.vehicle("uav_3")  # uav_3: no companion
             s1, s2, s3 = (fleet.by_id(a).sysid for a in ("uav_1", "uav_2", "uav_3"))
-            # Everyone on the ground: each companion still gets a picture every beat, empty.
-            await uav_1.wait_for(lambda c: len(c.pictures) >= 3, timeout=20)
-            assert all(p.entries == [] and p.echo == 0 for p in uav_1.pictures)
+            # Everyone on the ground: each companion gets a picture every beat, the others in it
+            # as LANDED where they stand (their pads), companion or not.
+            await uav_1.wait_for(lambda c: len(c.pictures) >= 3 and len(c.pictures[-1].entries) == 2, timeout=20)
+            assert all(p.echo == 0 and s1 not in {e.sysid for e in p.entries} for p in uav_1.pictures)
+            grounded = {e.sysid: e for e in uav_1.pictures[-1].entries}
+            assert sorted(grounded) == [s2, s3]
+            for s, vid in ((s2, "uav_2"), (s3, "uav_3")):
+                assert (grounded[s].state, grounded[s].goal) == (MoveState.LANDED, None)
+                assert math.dist(grounded[s].position, fleet.by_id(vid).start) < 0.2
             await stub.wait_until(lambda: flyer.ready() and lone.ready())  # PX4 refuses arming before
             assert flyer.arm(stub.now()) == 0 and flyer.takeoff(4.0) == 0
             goal = (5.0, 5.0, 4.0)
@@ -69,9 +78,10 @@ async def test_relays_every_airborne_vehicle_with_state_priority_and_echo(tmp_pa
             assert math.dist(e.position[:2], flyer.pos[:2]) < 0.5
             assert e.goal == pytest.approx(goal) and (e.state, e.priority) == (MoveState.MOVING, 2)
             await uav_2.wait_for(lambda c: c.echo_seq == 1)
-            # The flyer is told about nobody: it is not its own traffic, uav_1 and uav_3 are landed.
+            # The flyer is never its own traffic; uav_1 and uav_3 stand on their pads, LANDED.
             await stub.run_for(3)
-            assert all(p.entries == [] for p in uav_2.pictures) and s1 not in uav_1.traffic
+            assert all(s2 not in {e.sysid for e in p.entries} for p in uav_2.pictures) and s1 not in uav_1.traffic
+            assert {s: e.state for s, e in uav_2.traffic.items()} == {s1: MoveState.LANDED, s3: MoveState.LANDED}
 
             # A request is echoed to its companion at once (off the beat); every picture built
             # after it shows it to the others.
@@ -94,9 +104,9 @@ async def test_relays_every_airborne_vehicle_with_state_priority_and_echo(tmp_pa
 
             # A vehicle flying without a companion is relayed as NO_COMPANION.
             assert lone.arm(stub.now()) == 0 and lone.takeoff(3.0) == 0
-            await uav_1.wait_for(lambda c: s3 in c.traffic, timeout=20)
+            for c in (uav_1, uav_2):  # LANDED until it is airborne
+                await c.wait_for(lambda c: c.traffic[s3].state is MoveState.NO_COMPANION, timeout=20)
             assert (uav_1.traffic[s3].state, uav_1.traffic[s3].goal) == (MoveState.NO_COMPANION, None)
-            assert uav_2.traffic[s3].state is MoveState.NO_COMPANION
             # A companion that dies leaves its vehicle in the picture, going where it was last sent.
             await uav_2.stop()
             await uav_1.wait_for(lambda c: s2 in c.traffic and c.traffic[s2].state is MoveState.NO_COMPANION,
@@ -168,6 +178,19 @@ async def test_blocked_is_acknowledged_and_the_plan_goes_around_a_companionless_
             assert ev["goal"] == pytest.approx(list(near))
             await gcs.wait_event("plan", lambda e: "blocked" in e["reasons"], after=mark)
             assert not any(e["event"] == "blocked_unresolved" for e in gcs.events()[mark:])
+
+            # A hold beside an occupied pad says so (ACW_BLOCKED's reason and pad): journaled
+            # with the pad, and handled as a blockage the plan must resolve.
+            mark = gcs.mark()
+            pad = world.charging_pads["charging_station_2"]
+            await uav_1.ep.send_acked(codec.make(
+                "ACW_BLOCKED", target_system=255, target_component=190, task_id="recharge_1", blocker=s2,
+                x=pad[0], y=pad[1], z=pad[2], held=30.5, reason=mavlink.ACW_BLOCKED_REASON_PAD_OCCUPIED,
+                pad="charging_station_2"))
+            ev = await gcs.wait_event("pad_blocked", after=mark)
+            assert (ev["agent"], ev["pad"], ev["reason"], ev["blocker"], ev["task"]) == (
+                "uav_1", "charging_station_2", "pad_occupied", s2, "recharge_1")
+            await gcs.wait_event("blocked", lambda e: e["task"] == "recharge_1", after=mark)
 
             # Once the vehicle has landed, both tasks are planned again, whole.
             mark = gcs.mark()

@@ -50,12 +50,30 @@ def test_a_silent_companion_leaves_its_vehicle_in_the_picture_with_its_last_goal
     assert never == [TrafficEntry(9, (1.0, 2.0, 4.0), None, MoveState.NO_COMPANION, 0)]
 
 
-def test_late_telemetry_stays_landed_vehicles_stay_out_but_a_request_from_the_ground_is_shown():
+def test_late_telemetry_stays_and_a_request_from_the_ground_is_shown():
     b = TrafficBoard()
     assert [e.sysid for e in b.picture([vehicle(3, seen=0.0)], 29.0, live=set())] == [3]  # 29 s late
     assert b.picture([vehicle(3, seen=0.0)], 31.0, live=set()) == []  # 31 s: gone
-    assert b.picture([vehicle(3, pos=(1.0, 2.0, 0.0), landed=ON_GROUND)], 1.0, live={3}) == []
-    assert b.picture([vehicle(3, pos=(1.0, 2.0, 0.3), landed=0)], 1.0, live={3}) == []  # no landed state: too low
     b.on_intent(3, GOAL, MoveState.REQUESTING, 1, 0, now=0.5)
     (e,) = b.picture([vehicle(3, pos=(1.0, 2.0, 0.0), landed=ON_GROUND)], 1.0, live={3})
     assert e.state is MoveState.REQUESTING
+
+
+def test_vehicles_standing_on_the_ground_are_relayed_as_landed():
+    """Pads are shared: who stands on one is in every picture, companion or not, at its
+    position and without a set-point (whatever its companion last announced)."""
+    b = TrafficBoard()
+    on_pad = (-10.0, 10.0, 0.02)
+    landed = TrafficEntry(3, on_pad, None, MoveState.LANDED, 0)
+    assert b.picture([vehicle(3, pos=on_pad, landed=ON_GROUND)], 1.0, live=set()) == [landed]  # no companion
+    b.on_intent(3, (-10.0, 10.0, 0.0), MoveState.MOVING, 4, 0, now=0.5)  # the landing it flew
+    assert b.picture([vehicle(3, pos=on_pad, landed=ON_GROUND)], 1.0, live={3}) == [landed]
+    # Without an EXTENDED_SYS_STATE, a vehicle this low counts as standing on the ground.
+    (e,) = b.picture([vehicle(3, pos=(1.0, 2.0, 0.3), landed=0)], 1.0, live={3})
+    assert e.state is MoveState.LANDED and e.goal is None
+    # Landed, but silent for longer than SEEN_WITHIN: gone from the picture.
+    assert b.picture([vehicle(3, pos=on_pad, landed=ON_GROUND, seen=0.0)], 31.0, live={3}) == []
+    # The same vehicle airborne again is relayed with its intent, as before.
+    b.on_intent(3, GOAL, MoveState.MOVING, 5, 2, now=1.0)
+    (e,) = b.picture([vehicle(3, pos=(-10.0, 10.0, 3.0), landed=IN_AIR, seen=1.0)], 1.5, live={3})
+    assert (e.state, e.goal, e.priority) == (MoveState.MOVING, GOAL, 2)

@@ -7,12 +7,16 @@ import io
 import pytest
 
 from acw.config import PlannerConfig
+from acw.energy import trip_to_pad
+from acw.link.codec import TrafficEntry
+from acw.separation import MoveState
 from acw.simclock import SimClock
 from acw.tasks import AcwType, Assignment, Task, TaskOutcome, TaskType
 from onboard.bt.nodes import conditions
 from onboard.context import AgentContext
-from onboard.emergency import check_battery, check_failsafe, check_planner_beacon, planner_heard
+from onboard.emergency import check_battery, check_failsafe, check_planner_beacon, planner_heard, required_energy
 from onboard.log import AgentLog
+from onboard.pads import REACH_MARGIN, emergency_pad, nearest_free_pad
 
 
 class FakeAutopilot:
@@ -158,3 +162,104 @@ def test_agent_command_builds_acw_agent_argv() -> None:
     argv = agent_command("uav_2", speedup=20, port_offset=300, insecure=True, journal=None)
     assert argv == [sys.executable, "-m", "onboard", "--id", "uav_2", "--speedup", "20", "--port-offset", "300",
                     "--insecure"]
+
+
+def recharge(pad: str, tid: str = "recharge_1") -> Assignment:
+    return Assignment(Task(tid, TaskType.RECHARGE, pad=pad, target_level=0.4), agents=("uav_1",))
+
+
+def test_the_energy_check_counts_on_the_pad_of_the_next_recharge(ctx, world) -> None:
+    """Pads are shared: the check may count on the pad the planner gave this vehicle next (a
+    slot of its own) and its own pad, the nearer; on no other."""
+    wp = (10.0, 12.0, 3.0)  # next to charging_station_3, far from its own charging_station_1
+    inspect = Assignment(Task("t_i", TaskType.INSPECT, waypoints=(wp,)), agents=("uav_1",), waypoints=(wp,))
+    assert ctx.free_pads() == ["charging_station_1"]
+    ctx.set_queue(1, [inspect, recharge("charging_station_3"), recharge("charging_station_5", "recharge_2")])
+    assert ctx.free_pads() == ["charging_station_3", "charging_station_1"]
+    ctx.autopilot.position = (10.0, 13.0, 3.0)
+    near = required_energy(ctx)
+    ctx.set_queue(2, [inspect])
+    far = required_energy(ctx)
+    assert far > near + 0.005  # the flight home costs more than the flight to the pad next door
+    ctx.autopilot.battery = near + 0.002
+    ctx.set_queue(3, [inspect, recharge("charging_station_3")])
+    check_battery(ctx)
+    assert ctx.battery_enough and ctx.queue
+    ctx.set_queue(4, [inspect])  # no recharge planned: only its own pad counts, far away
+    check_battery(ctx)
+    assert not ctx.battery_enough
+
+
+def test_an_emergency_pad_choice_lasts_until_the_planner_namesemergency_pad(ctx) -> None:
+    ctx.pad_choice, ctx.pad_refused = "charging_station_5", "charging_station_3"
+    assert ctx.charging_pad()[0] == "charging_station_5" and ctx.free_pads() == ["charging_station_5"]
+    ctx.set_queue(1, [recharge("charging_station_3")])  # the pad it found taken, again: the choice stands
+    assert ctx.charging_pad()[0] == "charging_station_5"
+    ctx.set_queue(2, [recharge("charging_station_2")])  # another pad: the planner's
+    assert ctx.charging_pad()[0] == "charging_station_2" and (ctx.pad_choice, ctx.pad_refused) == ("", "")
+    ctx.parked_for_pad = "charging_station_2"
+    ctx.set_queue(3, [])
+    assert ctx.parked_for_pad == "" and ctx.charging_pad()[0] == "charging_station_1"
+
+
+def test_an_idle_vehicle_charges_on_the_pad_it_stands_on(ctx) -> None:
+    """A planner Recharge with nothing after it leaves the vehicle on that pad (the planner
+    books it there): idle, it tops up where it stands instead of flying to its own pad."""
+    ctx.set_queue(1, [recharge("charging_station_3")])
+    assert ctx.charging_pad()[0] == "charging_station_3"
+    ctx.landed_on_pad = "charging_station_3"  # Recharge judged the touch-down there
+    ctx.autopilot.position = (10.0 + 1.6, 10.0, 0.0)  # the grounded estimate drifts beyond the pad's area
+    ctx.finish_task(ctx.head(), TaskOutcome.SUCCESS)
+    assert ctx.charging_pad()[0] == "charging_station_3" and ctx.free_pads() == ["charging_station_3"]
+    assert conditions.IsNearChargingPad("IsNearChargingPad", ctx).check()  # on it: Recharge, no flight
+    ctx.autopilot.in_air = True  # taken off: its own pad again
+    assert ctx.charging_pad()[0] == "charging_station_1"
+    # A judgement left over from before a take-off it did not see through, landed elsewhere
+    # since (its parking station): not the pad it stands on, so no Recharge there.
+    ctx.autopilot.in_air, ctx.autopilot.position = False, (-5.0, 5.0, 0.0)
+    assert ctx.charging_pad()[0] == "charging_station_1"
+    assert not conditions.IsNearChargingPad("IsNearChargingPad", ctx).check()
+
+
+def test_an_emergency_takes_only_a_free_pad_the_battery_still_reaches(ctx) -> None:
+    """The nearest pad nobody has in the picture, if the flight down onto it leaves the
+    battery above the autopilot's critical level; else none (the parking station instead)."""
+    ctx.gcs_connected = False  # decide by the last whole picture
+    ctx.picture.add_part(1, 0, 1, 0, [TrafficEntry(7, (10.0, 10.0, 0.0), None, MoveState.LANDED, 0)], 1, 0.0)
+    ctx.autopilot.position, ctx.autopilot.in_air = (7.5, 10.0, 3.5), True  # beside charging_station_3
+    ctx.autopilot.battery = 0.15
+    assert nearest_free_pad(ctx) == "charging_station_5"  # 10 m on; charging_station_3 is taken
+    ctx.autopilot.battery = 0.09  # 2 % above PX4's 7 %: not even that flight
+    assert nearest_free_pad(ctx) is None
+
+
+def test_an_emergency_reaching_no_free_pad_parks_or_waits_for_one_it_reaches(ctx, world) -> None:
+    """No free pad within reach: its parking station if the battery reaches that (None: park
+    there); else the nearest pad it does reach, taken as it is, to wait beside (hold); else
+    the nearest free pad all the same — the best chance it has."""
+    taken = [TrafficEntry(90 + k, world.charging_pads[p], None, MoveState.LANDED, 0)
+             for k, p in enumerate(world.charging_pads) if p != "charging_station_5"]
+    ctx.gcs_connected = False
+    ctx.picture.add_part(1, 0, 1, 0, taken, 1, 0.0)
+    ap = ctx.autopilot
+    ap.position, ap.in_air = (-4.0, 6.0, 3.5), True  # by its parking station, far from charging_station_5
+    model, floor = ctx.planner.energy, ap.critical_level + REACH_MARGIN
+    to_station = trip_to_pad(model, ap.position, world.parking_stations["station_1"])
+    to_near = trip_to_pad(model, ap.position, world.charging_pads["charging_station_1"])  # taken
+    to_free = trip_to_pad(model, ap.position, world.charging_pads["charging_station_5"])
+    assert to_station < to_near < to_free
+    ap.battery = floor + (to_station + to_near) / 2  # the station within reach, no pad
+    assert emergency_pad(ctx) == (None, False)
+    ap.position = (-14.0, 12.0, 3.5)  # beside charging_station_1, far from its station
+    to_station = trip_to_pad(model, ap.position, world.parking_stations["station_1"])
+    to_near = trip_to_pad(model, ap.position, world.charging_pads["charging_station_1"])
+    assert to_near < to_station
+    ap.battery = floor + (to_near + to_station) / 2  # the taken pad next to it within reach, nothing else
+    assert emergency_pad(ctx) == ("charging_station_1", True)
+    ap.battery = floor + to_near / 2  # not even that
+    assert emergency_pad(ctx) == ("charging_station_5", False)
+    # One detour only: the pad it chose itself is taken on arrival — its station, not the next pad.
+    ap.position, ap.battery = (-4.0, 6.0, 3.5), 0.5
+    assert emergency_pad(ctx) == ("charging_station_5", False)
+    ctx.pad_choice = "charging_station_1"  # chosen earlier, taken now
+    assert emergency_pad(ctx) == (None, False)

@@ -258,9 +258,10 @@ async def test_planner_recharge_task(rig) -> None:
     await rig.gcs.send_queue(rig.vehicle.sysid, 1, [task, deliver("task_5")])
     await rig.wait_line("[Recharge] Moving to recharging station")
     await rig.wait_running("RechargeBranch", "Recharge")
-    await rig.wait_line("[Recharge] Charging...")
+    # (The battery set low first makes it charge on its own pad before the queue comes: wait
+    # for the charge on the planner's pad, not for the first "Charging...".)
+    await rig.wait_event("charging", lambda e: e["pad"] == pad, timeout=60)
     await rig.stub.wait_until(lambda: on_pad(rig, pad), timeout=10)
-    assert rig.events("charging")[-1]["pad"] == pad
     await rig.wait_line("[Recharge] RECHARGE FINISHED", timeout=60)
     assert rig.sim.level >= 0.59  # BATTERY_STATUS carries whole percents
     r = await rig.gcs.wait_for("ACW_TASK_RESULT", lambda f: f["task_id"] == "r_1")

@@ -18,6 +18,7 @@ from acw.tasks import AcwType
 from onboard.context import AgentContext
 from onboard.flight import clear_to_fly
 from onboard.log import AgentLog
+from onboard.pads import claim_descent
 from onboard.ports import NullUplink
 
 pytestmark = pytest.mark.timeout(60)
@@ -63,3 +64,19 @@ async def test_without_a_gcs_the_last_picture_stands_however_old(ctx) -> None:
 async def test_without_any_picture_a_companion_flies_on_the_layers(ctx) -> None:
     ctx.gcs_connected = False
     assert await asyncio.wait_for(clear_to_fly(ctx, "test", [THERE]), 10) == pytest.approx(0.0, abs=1.0)
+
+
+async def test_without_a_gcs_a_pad_taken_in_the_last_picture_is_not_landed_on(ctx, world) -> None:
+    """Over a pad, the GCS lost: the last whole picture shows a vehicle standing on the pad,
+    so the descent is refused (the vehicle leaves the column to wait beside it), however old
+    the picture; a last picture with the pad free lets it land."""
+    ctx.gcs_connected = False
+    pad = world.charging_pads["charging_station_3"]
+    ctx.autopilot.position = ctx.setpoint = (pad[0], pad[1], 3.5)
+    ctx.picture.add_part(1, 0, 1, 0, [TrafficEntry(7, (pad[0] + 0.3, pad[1], 0.0), None, MoveState.LANDED, 0)],
+                         1, 0.0)
+    await asyncio.sleep(0.1)  # 20 sim seconds: a picture far older than any fresh one
+    assert not await asyncio.wait_for(claim_descent(ctx, "test", "charging_station_3", pad), 10)
+    assert ctx.move_state is MoveState.HOLDING and ctx.autopilot.gotos[-1] == (pad[0], pad[1], 3.5)
+    ctx.picture.add_part(2, 0, 1, 0, [], 1, ctx.clock.now())
+    assert await asyncio.wait_for(claim_descent(ctx, "test", "charging_station_3", pad), 10)

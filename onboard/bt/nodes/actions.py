@@ -14,7 +14,8 @@ from acw.geometry import Vec3
 from acw.tasks import TaskOutcome, TaskType
 from onboard.bt.nodes.base import AsyncAction
 from onboard.context import FULL_LEVEL, MAX_PAD_LANDINGS
-from onboard.flight import command, ensure_airborne, fly_to, land_here, not_in_failsafe, wait_until
+from onboard.flight import command, fly_to, land_here, not_in_failsafe, wait_until
+from onboard.pads import approach_pad, claim_pad, land_at_station, wait_parked
 from onboard.ports import FlightError
 
 
@@ -69,11 +70,13 @@ class GoNearToolStation(AsyncAction):
 
 
 class GoNearChargingPad(AsyncAction):
-    """Fly over the pad at the take-off altitude; Recharge then lands on it.
+    """Fly over the pad once it is free (onboard.pads: beside it at the transit layer, wait
+    there while another vehicle has it, then over it); Recharge then lands on it.
 
     After Recharge gave up on the pad (it touched down off the charging area MAX_PAD_LANDINGS
     times) the vehicle stays landed where it is: the node waits, RUNNING, without flying, until
-    a new queue or another pad lets it try again — never a climb back in a loop."""
+    a new queue or another pad lets it try again — never a climb back in a loop. Landed at its
+    parking station for want of a free pad, it waits there too (`onboard.pads.wait_parked`)."""
 
     TASK_NODE = False
 
@@ -85,14 +88,10 @@ class GoNearChargingPad(AsyncAction):
             await wait_until(ctx, lambda: ctx.pad_given_up != ctx.charging_pad()[0] or ctx.autopilot.in_air,
                              float("inf"), "pad given up", poll=1.0)
             return False  # tried again from the start (the pad, the vehicle's state) at the next tick
-        await fly_over_pad(ctx, self.tag, pad)
-        return True
-
-
-async def fly_over_pad(ctx, tag: str, pad: Vec3) -> None:
-    alt = ctx.planner.thresholds.takeoff_altitude
-    await fly_to(ctx, tag, (pad[0], pad[1], pad[2] + alt), ctx.planner.thresholds.near_pad / 2,
-                 "Moving to recharging station", horizontal=True)
+        if ctx.parked_for_pad and not ctx.autopilot.in_air:
+            await wait_parked(ctx, self.tag)
+            return False  # a pad is free, or a new queue: from the start at the next tick
+        return await approach_pad(ctx, self.tag)
 
 
 class TakeImage(AsyncAction):
@@ -234,7 +233,8 @@ class Recharge(AsyncAction):
         entry = ctx.head() if ctx.head_is(TaskType.RECHARGE) else None
         if entry is not None:
             ctx.mark_started()
-        await self.land_on_pad()
+        if not await self.land_on_pad():
+            return False  # parked at the station: GoNearChargingPad waits there for a pad
         ctx.log.info(self.tag, "Charging...")
         ctx.log.event("charging", pad=ctx.charging_pad()[0], battery=ctx.battery)
         target = entry.task.target_level if entry is not None else FULL_LEVEL
@@ -246,26 +246,38 @@ class Recharge(AsyncAction):
             ctx.finish_task(entry, TaskOutcome.SUCCESS)
         return True
 
-    async def land_on_pad(self) -> None:
-        """Land, then judge where the vehicle touched down (not during the descent, in which a
-        real autopilot drifts): within the pad's charging area (`thresholds.pad_radius`) it is
-        on the pad. Off it: reported (`pad_missed`), back over the pad and down again, at most
-        MAX_PAD_LANDINGS touch-downs in all; then a BT failure with the reason, the vehicle
-        left landed and disarmed (GoNearChargingPad does not take it up again)."""
+    async def land_on_pad(self) -> bool:
+        """Land on a free pad, then judge where the vehicle touched down (not during the
+        descent, in which a real autopilot drifts): within the pad's charging area
+        (`thresholds.pad_radius`) it is on the pad. Each landing is asked for and cleared on a
+        whole, current picture (onboard.pads.claim_pad: wait beside the pad while another
+        vehicle has it). Off it: reported (`pad_missed`), back over the pad and down again, at
+        most MAX_PAD_LANDINGS touch-downs in all; then a BT failure with the reason, the
+        vehicle left landed and disarmed (GoNearChargingPad does not take it up again).
+        False: no pad to land on, the vehicle landed at its parking station instead."""
         ctx, tag = self.ctx, self.tag
-        name, pad = ctx.charging_pad()
+        ap = ctx.autopilot
         radius = ctx.planner.thresholds.pad_radius
+        name, pad = ctx.charging_pad()
         ctx.pad_landing = name  # IsNearChargingPad leaves the judgement to this node meanwhile
         try:
             for landing in range(1, MAX_PAD_LANDINGS + 1):
-                if landing > 1:
-                    await fly_over_pad(ctx, tag, pad)
+                name, pad = ctx.charging_pad()
+                off = ctx.off_pad(pad)
+                if ap.in_air or off is None or off > radius:  # on the ground on the pad: nothing to claim
+                    got = await claim_pad(ctx, tag)
+                    if got is None:
+                        return False
+                    name, pad = got
+                    ctx.pad_landing = name
                 await land_here(ctx, tag)
                 off = ctx.off_pad(pad)
                 if off is not None and off <= radius:
                     ctx.pad_given_up = ""
                     ctx.landed_on_pad = name
-                    return
+                    if ctx.pad_refused == name:
+                        ctx.pad_refused = ""  # landed on it after all
+                    return True
                 shown = "?" if off is None else f"{off:.1f}"
                 ctx.log.warn(tag, f"Landed {shown} m off {name} (charging area {radius:.1f} m), "
                                   f"landing {landing} of {MAX_PAD_LANDINGS}")
@@ -290,15 +302,5 @@ class BackToStation(AsyncAction):
         ctx = self.ctx
         ctx.log.info(self.tag, "Emptying the Queue...")
         ctx.empty_queue("mission_over")
-        name, station = ctx.parking_station()
-        pos = ctx.position
-        near = ctx.planner.thresholds.near_pad
-        if not (pos is not None and not ctx.autopilot.in_air and abs(pos[0] - station[0]) <= near
-                and abs(pos[1] - station[1]) <= near):
-            await ensure_airborne(ctx, self.tag)
-            alt = ctx.planner.thresholds.takeoff_altitude
-            await fly_to(ctx, self.tag, (station[0], station[1], station[2] + alt), near / 2, "Moving to station",
-                         horizontal=True)
-        await land_here(ctx, self.tag)
-        ctx.log.event("at_station", station=name, position=list(ctx.position or station))
+        await land_at_station(ctx, self.tag)
         return True

@@ -96,7 +96,7 @@ class IsNearChargingPad(ConditionNode):
         name, pad = ctx.charging_pad()
         if ctx.pad_landing == name:
             return True
-        if ctx.landed_on_pad == name and not ctx.autopilot.in_air:
+        if ctx.standing_on() == name:
             return True  # judged at touch-down; the grounded estimate drifts, the vehicle does not
         t = ctx.planner.thresholds
         return horizontal_distance(pos, pad) <= (t.near_pad if ctx.autopilot.in_air else t.pad_radius)
