@@ -21,6 +21,9 @@ from acw.tasks import Assignment, TaskType
 from acw.world import World
 
 _LEG_MEMO = 1 << 15  # legs memoised per model before the memo starts over
+# The companion's "battery at hundred percent" (IsBatteryFull), with a margin for the model:
+# idle time charges to it, and with shared pads a vehicle idle on a pad leaves it there.
+FULL_LEVEL = 0.99
 
 
 @dataclass(frozen=True)

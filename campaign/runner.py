@@ -639,14 +639,16 @@ def chaos_record(sc: Scenario, steps: list[StepResult]) -> list[dict[str, Any]]:
 
 def write_planner(files: commands.RunFiles, sc: Scenario) -> Path:
     """The planner config every process of the run reads: the scenario's planner_config file
-    itself, or, when the header has `flight:`, that file's data with the override merged
-    (checked when the scenario was loaded) written to the run directory as planner.yaml."""
+    itself, or, when the header has `flight:` or `shared_pads:`, that file's data with the
+    override merged (checked when the scenario was loaded) written to the run directory as
+    planner.yaml."""
     if sc.planner_data is None:
         return sc.planner_path
     given = ", ".join(f"{k}: {v}" for k, v in (sc.flight_override or {}).items())
+    what = f"the flight: override of {sc.path} ({given})" if sc.flight_override else f"the header of {sc.path}"
     files.planner.write_text(
         f"# Written by acw campaign for this run: {sc.planner_path}\n"
-        f"# with the flight: override of {sc.path} ({given}).\n"
+        f"# with {what}; shared_pads: {str(sc.planner.shared_pads).lower()}.\n"
         + yaml.safe_dump(sc.planner_data, sort_keys=False))
     return files.planner
 

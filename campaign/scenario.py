@@ -53,7 +53,7 @@ __all__ = [
 
 HEADER_KEYS = {
     "name", "description", "world", "fleet", "vehicles", "synthetic_fleet", "planner_config",
-    "flight", "policy", "speedup", "seed", "time_limit", "agents_start_at", "auto_permit_after",
+    "flight", "shared_pads", "policy", "speedup", "seed", "time_limit", "agents_start_at", "auto_permit_after",
     "invariants", "stub", "timeline", "chaos",
 }
 TRIGGER_KEYS = {"at", "after", "wait_until", "timeout"}
@@ -116,6 +116,8 @@ def _parse(p: Parser, h: LDict, file: Path, seed_override: int | None) -> Scenar
     flight_override = planner_data = None
     if "flight" in h:
         planner, flight_override, planner_data = _flight(p, h, planner_path)
+    if "shared_pads" in h:
+        planner, planner_data = _shared_pads(p, h, planner_path, planner_data)
     p.planner = planner
     if "synthetic_fleet" in h:
         if "fleet" in h or "vehicles" in h:
@@ -228,6 +230,22 @@ def _flight(p: Parser, h: LDict, planner_path: Path) -> tuple[PlannerConfig, dic
             raise p.err(line, f"flight.{sub} (from {planner_path}): {e.problem}") from None
         raise p.err(line, f"flight: {e}") from None
     return planner, override, data
+
+
+def _shared_pads(p: Parser, h: LDict, planner_path: Path,
+                 data: dict[str, Any] | None) -> tuple[PlannerConfig, dict[str, Any]]:
+    """`shared_pads:` in the header: the planner config's shared_pads for this scenario (more
+    vehicles than pads, docs/planner.md "Pads"), merged over the file's data (or over the
+    `flight:` merge)."""
+    line = h.line_of("shared_pads")
+    if not isinstance(h["shared_pads"], bool):
+        raise p.err(line, f"shared_pads: expected true or false, got {h['shared_pads']!r}")
+    raw = data if data is not None else _load_yaml(planner_path)
+    merged = {**(raw if isinstance(raw, dict) else {}), "shared_pads": h["shared_pads"]}
+    try:
+        return parse_planner(merged, planner_path), merged
+    except ConfigError as e:
+        raise p.err(line, f"shared_pads (with {planner_path}): {e}") from None
 
 
 def _invariants(p: Parser, h: LDict, steps: list[ScenarioStep]) -> Invariants:

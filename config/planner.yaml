@@ -43,10 +43,12 @@ recharge: {target: needed, level: 0.95, margin: 0.05}
 # batteries completes (docs/planner.md, "Fragmentation"). false: the route of each
 # inspector must fit one battery (a longer inspection stays pending).
 fragment: true
-# Pads shared in time (docs/planner.md, "Pads"): more vehicles than pads, recharges on the pad
-# nearest a part's end. Off (the default): each vehicle recharges only on a pad of its own,
-# vehicles beyond the pads get no planned recharge — the companion does not yet check that a
-# pad is free before it lands, so a plan never sends one to a pad another vehicle may hold.
+# Pads shared in time (docs/planner.md, "Pads"): more vehicles than pads, recharges booked one
+# vehicle at a time on the pad free soonest; companions land only on a pad the traffic picture
+# shows free, and spend idle time at their parking stations, not on a pad (docs/companion.md,
+# "Pads"). Off (the default, the thesis): each vehicle recharges, and rests, on a pad of its
+# own; vehicles beyond the pads get no planned recharge. A scenario sets it with its own
+# `shared_pads:` (missions/long_inspection.yaml).
 shared_pads: false
 
 # Altitude-layered transit (docs/companion.md, "Flight scheme"): vehicle instance i cruises

@@ -447,11 +447,10 @@ class GcsServer:
         """A companion held longer than max_hold (acknowledged by the link layer, like every
         message with an ack_seq; a retry is acknowledged again and not dispatched).
 
-        A report about a pad (reason PAD_OCCUPIED: it holds beside a pad another vehicle
-        stands on; NO_FREE_PAD: it waits landed at its parking station, not charging) goes to
-        `GcsService.on_pad_blocked(agent, task, pad, reason, blocker, goal, held)` when the
-        service has it — the plan gives the agent another pad or a later slot. Until then it
-        is journaled (`pad_blocked`) and handled as any blockage."""
+        A report about a pad (reason PAD_OCCUPIED: it holds beside, or waits on the ground
+        for, a pad another vehicle stands on; NO_FREE_PAD: it waits landed at its parking
+        station, not charging) goes to `GcsService.on_pad_blocked`: the plan gives the agent
+        another pad or a later slot. A separation hold goes to `GcsService.on_blocked`."""
         a = self._agent_of(msg)
         if a is None or self.svc is None:
             return
@@ -463,13 +462,8 @@ class GcsServer:
         task, blocker = codec.text(msg, "task_id"), int(msg.blocker)
         reason = _BLOCKED_REASONS.get(int(getattr(msg, "reason", 0) or 0), "separation")
         if reason != "separation":
-            pad = codec.text(msg, "pad")
-            on_pad = getattr(self.svc, "on_pad_blocked", None)
-            if on_pad is not None:
-                on_pad(a.id, task, pad, reason, blocker, goal, held)
-                return
-            self.svc.journal.event("pad_blocked", agent=a.id, task=task, pad=pad, reason=reason, blocker=blocker,
-                                   goal=list(goal) if goal is not None else None, held=round(held, 3))
+            self.svc.on_pad_blocked(a.id, task, codec.text(msg, "pad"), reason, blocker, goal, held)
+            return
         self.svc.on_blocked(a.id, task, blocker, goal, held)
 
     def _on_human_pose(self, msg: Any) -> None:

@@ -152,6 +152,9 @@ class GcsService:
         self._replan_reasons: list[str] = []
         self._energy_flagged: dict[str, int] = {}  # agent -> queue version already reported infeasible
         self.blockages: dict[str, Blockage] = {}  # blocked agent -> its last report, while it lasts
+        # agent -> (pad, sysid of the vehicle standing on it): a pad the agent reported taken
+        # (ACW_BLOCKED, PAD_OCCUPIED); the planner may move its recharge elsewhere while it lasts.
+        self.refused_pads: dict[str, tuple[str, int]] = {}
         self.obstacles: tuple[Obstacle, ...] = ()  # as of the last check_obstacles()
         # task id -> {waypoint: sysids of the obstacles near it}: left out of the planner's input.
         self.withheld: dict[str, dict[Vec3, tuple[int, ...]]] = {}
@@ -545,7 +548,11 @@ class GcsService:
     def _standing_on(self, a: Agent) -> str:
         """The pad the vehicle stands on now ("" if none): the planner books it until the vehicle
         takes off (a pad holds one vehicle at a time)."""
-        t = self.registry.telemetry.get(a.sysid)
+        return self._pad_under(a.sysid)
+
+    def _pad_under(self, sysid: int) -> str:
+        """The pad vehicle `sysid` stands on by its telemetry, companion or not ("" if none)."""
+        t = self.registry.telemetry.get(sysid)
         if t is None or t.position is None or t.landed != 1:
             return ""
         for name, p in self.world.charging_pads.items():
@@ -560,7 +567,8 @@ class GcsService:
         list came near it (one pad per vehicle; seen in `stress`: a vehicle at 11 % moved from
         pad to pad until its battery ran out)."""
         q = a.queue or ()
-        if q and q[0].type is TaskType.RECHARGE and q[0].task.pad in self.world.charging_pads:
+        if q and q[0].type is TaskType.RECHARGE and q[0].task.pad in self.world.charging_pads \
+                and not self._refused(a, q[0].task.pad):
             return q[0].task.pad
         return self._standing_on(a)
 
@@ -708,6 +716,34 @@ class GcsService:
             self.log("WARN", f"[blockage] ({agent_id}) cannot be resolved by the plan: {reason}; it keeps holding")
             self.journal.event("blocked_unresolved", agent=agent_id, blocker=blocker, task=task_id, reason=reason)
         self.request_replan("blocked")
+
+    def on_pad_blocked(self, agent_id: str, task_id: str, pad: str, reason: str, blocker: int, goal: Vec3 | None,
+                       held: float) -> None:
+        """A companion that cannot have a pad (ACW_BLOCKED with a pad reason): `pad_occupied`,
+        it holds beside `pad` while vehicle `blocker` has it; `no_free_pad`, in a battery
+        emergency it waits landed at its parking station, not charging, every pad it reaches
+        taken. Either way the plan must give it a pad: the pad it found taken is no longer
+        kept as its own (`_held_pad`) while the blocker stands on it, so the replan books its
+        recharge on the pad free soonest — the same one later, if that is the soonest."""
+        if agent_id not in self.registry.agents:
+            return
+        self.log("WARN", f"[padBlocked] ({agent_id}) {pad or 'its pad'} taken by vehicle {blocker} "
+                         f"({reason.replace('_', ' ')}, {held:.0f} s): replanning its recharge")
+        self.journal.event("pad_blocked", agent=agent_id, task=task_id, pad=pad, reason=reason, blocker=blocker,
+                           goal=list(goal) if goal is not None else None, held=round(held, 3))
+        if pad in self.world.charging_pads:
+            self.refused_pads[agent_id] = (pad, blocker)
+        self.request_replan("pad_blocked")
+
+    def _refused(self, a: Agent, pad: str) -> bool:
+        """Whether `a` reported `pad` taken and the vehicle it named still stands on it."""
+        got = self.refused_pads.get(a.id)
+        if got is None or got[0] != pad:
+            return False
+        if self._pad_under(got[1]) == pad:
+            return True
+        del self.refused_pads[a.id]  # the pad is free again (or the report named nobody on it)
+        return False
 
     def _unresolved(self, agent_id: str, task_id: str, blocker: int, goal: Vec3 | None, t: Telemetry | None,
                     at_point: bool) -> str:

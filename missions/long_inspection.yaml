@@ -27,6 +27,9 @@ description: >
 world: config/world_line.yaml
 fleet: config/fleet_line.yaml
 policy: default
+# Five drones, three pads: the pads are booked in time (docs/planner.md, "Pads"), and idle
+# drones rest at their parking stations.
+shared_pads: true
 # 5x, not 10x: at 10x on two cores a replan of this scene (107 waypoints cut around
 # recharges, 5 agents) took 145 ms wall (median; up to 0.7 s) on the GCS's event loop, up
 # to 7 s sim without beacons against a 5 s time-out, and the agents dropped out and rejoined

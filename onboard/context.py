@@ -13,7 +13,7 @@ import math
 from dataclasses import dataclass, field
 
 from acw.config import PlannerConfig
-from acw.energy import nearest_pad
+from acw.energy import FULL_LEVEL, nearest_pad
 from acw.formations import slot_position
 from acw.geometry import Vec3, horizontal_distance
 from acw.separation import MoveState, Traffic
@@ -28,8 +28,6 @@ from onboard.ports import AutopilotPort, NullUplink, Uplink
 HANDOVER_DISTANCE = 1.0
 # Tools are picked and dropped hovering this high above their station.
 STATION_HOVER = 1.0
-# IsBatteryFull: the thesis's "battery at hundred percent", with a margin for the model.
-FULL_LEVEL = 0.99
 # A task whose flights fail this many times in a row is reported failed and dropped.
 MAX_FLIGHT_FAILURES = 3
 # Sim seconds between a failed flight and the next attempt (no command storm on a refusing vehicle).
@@ -134,11 +132,32 @@ class AgentContext:
             return "emergency"
         if self.queue and self.queue[0].type is not TaskType.RECHARGE:
             return "working"
-        return "idle" if self._resting() else "recharging"
+        return "idle" if self.resting() else "recharging"
 
-    def _resting(self) -> bool:
+    def resting(self) -> bool:
+        """Idle time needs nothing more (IsBatteryFull): full and on the ground. With pads
+        shared in time (planner config `shared_pads`) an idle vehicle never takes a pad for
+        itself — only a planner Recharge, booked, or an emergency lands on one — so on the
+        ground off every pad it rests whatever its charge (the planner adds a recharge before
+        its next task if it needs one); on a pad it charges to full, then leaves it
+        (`leaves_pad`)."""
+        if self.autopilot.in_air:
+            return False
+        if self.idle_on_shared_pads():
+            return not self.pad_under()
         b = self.battery
-        return b is not None and b >= FULL_LEVEL and not self.autopilot.in_air
+        return b is not None and b >= FULL_LEVEL
+
+    def idle_on_shared_pads(self) -> bool:
+        """Idle time (battery enough, no Recharge at the head) with the pads shared in time."""
+        return bool(self.planner.shared_pads) and self.battery_enough and not self.head_is(TaskType.RECHARGE) \
+            and not self.pad_choice
+
+    def leaves_pad(self) -> bool:
+        """Idle on a shared pad and charged full: the pad is for the vehicles the planner books
+        on it, so this one goes to its parking station."""
+        b = self.battery
+        return self.idle_on_shared_pads() and b is not None and b >= FULL_LEVEL
 
     # -- places --------------------------------------------------------------------
 
@@ -274,19 +293,25 @@ class AgentContext:
         """Pads the energy check may count on (the nearer counts): the pad of the next Recharge
         in the queue — the planner books it for this vehicle, on pads other vehicles use at
         other times — and the pad it charges on when idle (`idle_pad`); no other, any other may
-        be taken. The planner budgets the same two (docs/planner.md, "Recharges"). In an
-        emergency, while it flies there, the pad it chose."""
+        be taken. The planner budgets the same two (docs/planner.md, "Recharges"). With pads
+        shared in time, every pad (the nearest counts). In an emergency, while it flies
+        there, the pad it chose."""
         pads = self.world.charging_pads
         if self.pad_choice in pads:
             return [self.pad_choice]
         out = [e.task.pad for e in self.queue if e.type is TaskType.RECHARGE and e.task.pad in pads][:1]
+        if self.planner.shared_pads:
+            # Pads shared in time: no pad is this vehicle's own; the planner books one for
+            # each recharge and, past the last, counts the nearest pad (gcs.planner.sim
+            # companion_checks) — a taken one is the emergency protocol's (onboard.pads).
+            return out + [p for p in pads if p not in out]
         return out + [p for p in (self.idle_pad(),) if p not in out]
 
     def idle_pad(self) -> str:
         """Where the vehicle charges with nothing to do: the pad it stands on (a planner
         Recharge with nothing after it leaves it there, and the planner books the pad to it),
         else its own pad."""
-        return self.standing_on() or self.home_pad
+        return self.pad_under() or self.home_pad
 
     def standing_on(self) -> str:
         """The pad a touch-down was judged on (`landed_on_pad`) while the vehicle is still on
@@ -298,6 +323,18 @@ class AgentContext:
         if off is None or self.autopilot.in_air or off > self.planner.thresholds.pad_radius + LANDED_DRIFT:
             return ""
         return self.landed_on_pad
+
+    def pad_under(self) -> str:
+        """The pad the vehicle stands on: the one a touch-down was judged on (`standing_on`),
+        else — a companion started on the ground — the pad whose charging area it is in."""
+        if self.autopilot.in_air:
+            return ""
+        judged = self.standing_on()
+        pos = self.position
+        if judged or pos is None:
+            return judged
+        r = self.planner.thresholds.pad_radius
+        return next((n for n, p in self.world.charging_pads.items() if horizontal_distance(pos, p) <= r), "")
 
     def forget_pad_choice(self) -> None:
         """The emergency's own pad choice ends (it took off charged, or the planner named

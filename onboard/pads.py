@@ -18,12 +18,14 @@ A hold for a pad is never given up and never ends in landing anyway: after `max_
 reported (ACW_BLOCKED, PAD_OCCUPIED) and again every `max_hold`. What a companion does when
 its pad is taken depends on why it wants a pad:
 - a planner Recharge, battery enough: hold beside the pad (the GCS replans it to another pad
-  or a later slot); the battery check keeps running and counts the hold as no task at all;
+  or a later slot) — or, not yet in the air, wait on the ground where it is (`wait_on_ground`); the battery check keeps running and counts the hold as no task at all;
 - battery not enough (the emergency): the nearest free pad the battery reaches instead, else
   its parking station, where it lands — safe, not charging — and reports it (NO_FREE_PAD)
   every max_hold (reaching neither, it holds beside the nearest pad it reaches); one detour;
 - idle (it wants to top up on its own pad): its parking station, landed, until the pad is
-  free or a new queue comes.
+  free or a new queue comes. With the pads shared in time (planner config `shared_pads`) an
+  idle vehicle takes no pad at all: it rests at its parking station, and one that stands on
+  a pad charges to full there and then leaves for its station (`rest_at_station`).
 Without a GCS the last whole picture stands, as for every move.
 """
 
@@ -180,6 +182,9 @@ async def approach_pad(ctx: AgentContext, tag: str, *, leave: bool = False) -> b
     while True:
         name, pad = ctx.charging_pad()
         why = purpose(ctx)
+        if why == IDLE and ctx.idle_on_shared_pads():
+            await rest_at_station(ctx, tag, name)
+            return False
         if why != RECHARGE:
             who = taken_by(ctx, name)
             # An emergency that began while the vehicle waited for a taken pad: the nearest
@@ -211,6 +216,9 @@ async def approach_pad(ctx: AgentContext, tag: str, *, leave: bool = False) -> b
                     continue
         if over(ctx, pad) and not leave:
             return True
+        if why == RECHARGE and ctx.planner.shared_pads and not ctx.autopilot.in_air and taken_by(ctx, name) is not None:
+            await wait_on_ground(ctx, tag, name)  # the planner books it later: no hover meanwhile
+            continue
         leave = False
         point = waiting_point(ctx, pad)
         pos = ctx.position
@@ -327,6 +335,17 @@ async def land_at_station(ctx: AgentContext, tag: str) -> None:
     ctx.log.event("at_station", station=name, position=list(ctx.position or station))
 
 
+async def rest_at_station(ctx: AgentContext, tag: str, name: str) -> None:
+    """Idle with the pads shared in time: land at the parking station and rest there (no
+    pad taken for idle time, AgentContext.resting); from a pad, once charged full."""
+    station = ctx.parking_station()[0]
+    left = ctx.pad_under()
+    ctx.log.info(tag, f"Idle: leaving {left} for {station}, the pad is for booked recharges" if left
+                 else f"Idle: resting at {station} (pads are booked by the planner)")
+    ctx.log.event("rest_at_station", station=station, pad=left or name, battery=ctx.battery)
+    await land_at_station(ctx, tag)
+
+
 async def park(ctx: AgentContext, tag: str, name: str, who: Traffic | None, state: str) -> None:
     """The pad is taken and the vehicle will not hold for it (idle; an emergency with no pad
     free): land at the parking station — safe, not charging — and wait there (`wait_parked`).
@@ -348,6 +367,33 @@ def _report_parked(ctx: AgentContext, name: str, blocker: int, held: float) -> N
     _, where = ctx.parking_station()
     here = ctx.position or where
     ctx.uplink.blocked("", blocker, here, held, HoldReason.NO_FREE_PAD, name)
+
+
+async def wait_on_ground(ctx: AgentContext, tag: str, name: str) -> None:
+    """A planner Recharge on a pad another vehicle stands on, this one still on the ground:
+    wait there — landed, nothing drained, as the planner's replay counts it — until a recent
+    picture shows the pad free, the pad to land on changes (a new queue) or the purpose does
+    (a battery emergency). Reported to the GCS (ACW_BLOCKED, PAD_OCCUPIED) every max_hold."""
+    start = ctx.clock.now()
+    report_at = start + ctx.planner.flight.max_hold
+    who = taken_by(ctx, name)
+    ctx.log.info(tag, f"{name} taken{_by(who)}: waiting on the ground until it is free")
+    ctx.log.event("pad_wait_ground", pad=name, blocker=who.name if who else "")
+    while not ctx.autopilot.in_air and ctx.charging_pad()[0] == name and purpose(ctx) == RECHARGE:
+        now = ctx.clock.now()
+        fresh = ctx.gcs_connected and ctx.picture.at is not None and now - ctx.picture.at <= TRAFFIC_STALE
+        who = taken_by(ctx, name)
+        if fresh and who is None:
+            ctx.log.info(tag, f"{name} is free: flying there")
+            return
+        if now >= report_at and who is not None:
+            report_at = now + ctx.planner.flight.max_hold
+            head = ctx.head()
+            ctx.log.event("pad_blocked", pad=name, blocker=who.name, held=round(now - start, 1),
+                          task=head.id if head is not None else "")
+            ctx.uplink.blocked(head.id if head is not None else "", who.sysid, ctx.world.charging_pads[name],
+                               now - start, HoldReason.PAD_OCCUPIED, name)
+        await ctx.clock.sleep(PARKED_POLL)
 
 
 async def wait_parked(ctx: AgentContext, tag: str) -> None:

@@ -1,8 +1,8 @@
 """Pads as a scheduled resource: one vehicle per pad at a time, more vehicles than pads.
 
 A pad is a physical landing spot, so a Recharge holds its pad from touch-down until the
-vehicle takes off for its next entry (for ever when nothing follows: an idle vehicle stays
-on it), and a vehicle standing on a pad at replan time holds it until its first entry
+vehicle takes off for its next entry (when nothing follows: for ever, an idle vehicle stays
+on it; with shared pads, until it is charged full and leaves for its parking station), and a vehicle standing on a pad at replan time holds it until its first entry
 starts. `replay` walks every agent's queue together, in time order, and books the pads:
 a vehicle that arrives at a booked pad waits over it (hovering: the wait drains the
 battery) until the vehicle before it leaves — first come, first served, so no two bookings
@@ -20,6 +20,7 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 
+from acw.energy import FULL_LEVEL
 from acw.tasks import Assignment, TaskType
 from gcs.planner.model import PlannedStep, Snapshot
 from gcs.planner.sim import (
@@ -35,6 +36,10 @@ from gcs.planner.sim import (
 )
 
 NEVER = math.inf  # a booking with no end: the vehicle stays on the pad
+# A vehicle at most this high (m) at replan time stands on the ground (stations and pads are at 0).
+GROUND_Z = 0.5
+# Sim seconds a vehicle charged full on a shared pad takes to leave it (take-off and climb out).
+IDLE_TAKEOFF = 15.0
 
 
 @dataclass(frozen=True)
@@ -88,7 +93,7 @@ def replay(ctx: Context, snap: Snapshot, queues: Mapping[str, Sequence[Assignmen
         # recharge on this very pad books it itself.
         q = walks[aid].queue if aid in walks else ()
         if aid in walks and not (q and q[0].type is TaskType.RECHARGE and q[0].task.pad == pad):
-            end = 0.0 if q else NEVER
+            end = 0.0 if q else _idle_end(ctx, aid, 0.0, walks[aid].cur.battery)
             bookings.append(Booking(pad, aid, 0.0, end))
             free_at[pad] = max(free_at[pad], end)
     while True:
@@ -155,11 +160,15 @@ def _recharge(ctx: Context, w: _Walk, entry: Assignment, free_at: dict[str, floa
         wait = max(0.0, free_at[pad] - arrival)
         if wait == math.inf:
             continue
-        hover = model.hover(wait, held)
+        # A vehicle on the ground (a first entry: parked at a station, or landed anywhere)
+        # waits there, not drained, and takes off when the pad will be free on arrival.
+        grounded = not w.entries and cur.pos[2] <= GROUND_Z
+        hover = 0.0 if grounded else model.hover(wait, held)
         level = cur.battery - drain - hover
         # Its own pad, free on arrival: the planner's rule (reaching it is enough: the entry
-        # before checked the reserve). Any wait, or another pad: the reserve must be left.
-        ok = level >= 0.0 if (pad == given and wait == 0.0) else level >= model.reserve - 1e-9
+        # before checked the reserve). Any wait aloft, or another pad: the reserve must be left.
+        own = pad == given and (wait == 0.0 or grounded)
+        ok = level >= 0.0 if own else level >= model.reserve - 1e-9
         if not ok:
             continue
         # A moved recharge charges to the full level: the level lowered for what follows was
@@ -194,9 +203,18 @@ def _recharge(ctx: Context, w: _Walk, entry: Assignment, free_at: dict[str, floa
     w.cur = got
     w.entries.append(entry)
     w.steps.append(_with_landing(as_step(cur.agent, entry, got.trace[-1]), landed))
-    end_time = NEVER if last else finish
+    end_time = _idle_end(ctx, cur.agent, finish, level) if last else finish
     bookings.append(Booking(pad, cur.agent, landed, end_time))
     free_at[pad] = max(free_at[pad], end_time)
+
+
+def _idle_end(ctx: Context, agent: str, since: float, level: float) -> float:
+    """When a vehicle left idle on a pad at `since` with `level` takes off from it: never
+    when pads are not shared (it charges there for ever), else once charged full (the
+    companion then rests at its parking station, docs/companion.md "Pads")."""
+    if not ctx.shared_pads:
+        return NEVER
+    return since + ctx.models[agent].charge_time(level, FULL_LEVEL) + IDLE_TAKEOFF
 
 
 def _safe_after(ctx: Context, cur: Cursor, entry: Assignment, pad: str, following: Assignment,

@@ -413,7 +413,10 @@ def wait_allowance(ctx: Context, agent: str, pad: str) -> float:
 def companion_checks(ctx: Context, agent: str, entries: Sequence[Assignment]) -> list[PadCheck]:
     """The pads the companion's battery check counts on before each entry: its own pad and
     the pad of the next Recharge in its queue (the nearer of them), or only its own when no
-    recharge follows."""
+    recharge follows; with pads shared in time, the nearest pad (onboard AgentContext.free_pads)."""
+    if ctx.shared_pads:
+        every = tuple(ctx.world.charging_pads)
+        return [every] * len(entries)  # no pad is its own: the companion counts the nearest
     home = ctx.home_pads.get(agent)
     out: list[PadCheck] = []
     nxt: str | None = None

@@ -119,3 +119,17 @@ def test_stress_has_one_layer_per_vehicle() -> None:
     sc = load_scenario(paths.MISSIONS_DIR / "stress.yaml")
     assert sc.planner.flight.count >= len(sc.agents) == 20
     assert sc.planner.flight.base == 4.0
+
+
+def test_shared_pads_in_the_header_is_merged_checked_and_written(tmp_path: Path) -> None:
+    base = load_planner(paths.DEFAULT_PLANNER)
+    sc = scenario("name: t\nshared_pads: true\nflight: {count: 20, base: 4.0}\n")
+    assert sc.planner.shared_pads is True and sc.planner.flight.count == 20
+    assert replace(sc.planner, shared_pads=base.shared_pads, flight=base.flight, energy=base.energy) == base
+    files = RunFiles(tmp_path / "run")
+    files.make()
+    loaded = load_planner(write_planner(files, sc))
+    assert loaded.shared_pads is True and loaded.flight.count == 20
+    assert scenario("name: t\nshared_pads: false\n").planner.shared_pads is False
+    e = refuse("name: t\nshared_pads: yes please\n")
+    assert str(e).startswith("bad.yaml:2:") and "shared_pads: expected true or false, got 'yes please'" in str(e)

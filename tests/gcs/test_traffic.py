@@ -180,7 +180,7 @@ async def test_blocked_is_acknowledged_and_the_plan_goes_around_a_companionless_
             assert not any(e["event"] == "blocked_unresolved" for e in gcs.events()[mark:])
 
             # A hold beside an occupied pad says so (ACW_BLOCKED's reason and pad): journaled
-            # with the pad, and handled as a blockage the plan must resolve.
+            # with the pad, and a replan for it at once (GcsService.on_pad_blocked).
             mark = gcs.mark()
             pad = world.charging_pads["charging_station_2"]
             await uav_1.ep.send_acked(codec.make(
@@ -190,7 +190,7 @@ async def test_blocked_is_acknowledged_and_the_plan_goes_around_a_companionless_
             ev = await gcs.wait_event("pad_blocked", after=mark)
             assert (ev["agent"], ev["pad"], ev["reason"], ev["blocker"], ev["task"]) == (
                 "uav_1", "charging_station_2", "pad_occupied", s2, "recharge_1")
-            await gcs.wait_event("blocked", lambda e: e["task"] == "recharge_1", after=mark)
+            await gcs.wait_event("plan", lambda e: "pad_blocked" in e["reasons"], after=mark)
 
             # Once the vehicle has landed, both tasks are planned again, whole.
             mark = gcs.mark()

@@ -81,6 +81,11 @@ class GcsStandIn:
                                     mission_over=int(self.mission_over), session=1), peer)
             self._send_traffic(peer)
 
+    def send_traffic_now(self, sysid: int) -> None:
+        """The picture at once (it goes out every beacon anyway): a frame sent after it — a
+        queue — finds the companion with this picture."""
+        self._send_traffic((sysid, COMPANION_COMPID))
+
     def _send_traffic(self, peer: tuple[int, int]) -> None:
         assert self.ep is not None
         entries = [e if isinstance(e, codec.TrafficEntry) else codec.TrafficEntry(*e) for e in self.traffic]

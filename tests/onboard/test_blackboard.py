@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import io
+from dataclasses import replace
 
 import pytest
 
@@ -188,6 +189,25 @@ def test_the_energy_check_counts_on_the_pad_of_the_next_recharge(ctx, world) -> 
     ctx.set_queue(4, [inspect])  # no recharge planned: only its own pad counts, far away
     check_battery(ctx)
     assert not ctx.battery_enough
+
+
+def test_with_pads_shared_in_time_the_energy_check_counts_the_nearest_pad(ctx, world) -> None:
+    """No pad is a vehicle's own when pads are shared: past its last planned recharge the
+    check counts the nearest pad, as the planner does (gcs.planner.sim.companion_checks), so
+    a last part the planner sized to the pad by its end is not refused for the flight home."""
+    ctx.planner = replace(ctx.planner, shared_pads=True)
+    wp = (10.0, 12.0, 3.0)
+    inspect = Assignment(Task("t_i", TaskType.INSPECT, waypoints=(wp,)), agents=("uav_1",), waypoints=(wp,))
+    ctx.set_queue(1, [inspect])
+    assert sorted(ctx.free_pads()) == sorted(world.charging_pads)
+    ctx.set_queue(2, [inspect, recharge("charging_station_5")])
+    assert ctx.free_pads()[0] == "charging_station_5" and sorted(ctx.free_pads()) == sorted(world.charging_pads)
+    ctx.autopilot.position = (10.0, 13.0, 3.0)
+    ctx.set_queue(3, [inspect])
+    near = required_energy(ctx)
+    ctx.autopilot.battery = near + 0.002
+    check_battery(ctx)
+    assert ctx.battery_enough and ctx.queue  # charging_station_3, next door, counts
 
 
 def test_an_emergency_pad_choice_lasts_until_the_planner_namesemergency_pad(ctx) -> None:

@@ -164,3 +164,80 @@ async def test_an_idle_companion_whose_pad_is_taken_lands_at_its_station(rig, wo
     await rig.wait_line("charging_station_1 is free: flying there", timeout=30)
     charging = await rig.wait_event("charging", timeout=60)
     assert charging["pad"] == "charging_station_1" and stub_pad_events(rig, "charging_station_1")
+
+
+# ---------------------------------------------------------------- pads shared in time
+
+
+def took_off(lines: list[str]) -> bool:
+    return any("Calling take_off" in line for line in lines)
+
+
+def shared(rig) -> None:
+    """The planner config's shared_pads: true (more vehicles than pads, docs/planner.md)."""
+    data = yaml.safe_load(rig.planner_file.read_text())
+    data["shared_pads"] = True
+    data["flight"]["max_hold"] = MAX_HOLD
+    rig.planner_file.write_text(yaml.safe_dump(data))
+
+
+@pytest.mark.parametrize("rig", ["station_1"], indirect=True)
+async def test_idle_with_shared_pads_rests_at_its_station_and_takes_no_pad(rig, world) -> None:
+    """Not full, on the ground at its station, idle: with pads shared it rests there (the
+    planner books pads, idle time takes none). After a task it flies back to its station and
+    lands there, not on its pad."""
+    shared(rig)
+    await rig.start(battery=0.7)
+    await rig.stub.run_for(20)
+    assert not rig.sim.in_air and not rig.events("charging") and not took_off(rig.lines())
+    wp = (-2.0, 0.0, 2.0)
+    task = Assignment(Task("task_1", TaskType.INSPECT, waypoints=(wp,)), agents=("uav_1",), waypoints=(wp,))
+    await rig.gcs.send_queue(rig.vehicle.sysid, 1, [task])
+    await rig.wait_line("[TakeImage] INSPECT TASK FINISHED (true)", timeout=60)
+    rest = await rig.wait_event("rest_at_station", timeout=30)
+    assert rest["station"] == "station_1"
+    await rig.stub.wait_until(lambda: not rig.sim.in_air and not rig.sim.armed, timeout=30)
+    assert horizontal(rig.sim.pos, world.parking_stations["station_1"]) < 1.0
+    await rig.stub.run_for(10)
+    assert not rig.sim.in_air and not rig.events("charging") and not stub_pad_events(rig, "charging_station_1")
+
+
+async def test_idle_on_a_shared_pad_charges_full_then_leaves_it_for_its_station(rig, world) -> None:
+    """Idle on a pad (it starts on its own): it charges to full there, then takes off and
+    rests at its parking station, leaving the pad to the vehicles the planner books on it."""
+    shared(rig)
+    await rig.start(battery=0.4)
+    charging = await rig.wait_event("charging", timeout=60)
+    assert charging["pad"] == "charging_station_1"
+    rest = await rig.wait_event("rest_at_station", timeout=120)
+    assert rest["pad"] == "charging_station_1" and rig.sim.level >= 0.985
+    await rig.stub.wait_until(lambda: rig.sim.in_air, timeout=30)
+    await rig.stub.wait_until(lambda: not rig.sim.in_air and not rig.sim.armed, timeout=30)
+    assert horizontal(rig.sim.pos, world.parking_stations["station_1"]) < 1.0
+    assert [e["pad"] for e in rig.stub.journal.events if e["event"] == "pad_left"] == ["charging_station_1"]
+    mark = rig.mark()
+    await rig.stub.run_for(10)
+    assert not rig.sim.in_air and not took_off(rig.lines_since(mark)) and len(rig.events("charging")) == 1
+
+
+@pytest.mark.parametrize("rig", ["station_1"], indirect=True)
+async def test_a_booked_pad_still_taken_is_waited_for_on_the_ground(rig, world) -> None:
+    """A planner Recharge on a pad another vehicle stands on, this vehicle still landed: it
+    waits on the ground (nothing drained, as the planner's replay counts it), reports the wait
+    every max_hold (ACW_BLOCKED, PAD_OCCUPIED), and flies there once the pad is free."""
+    shared(rig)
+    await rig.start(battery=0.5)
+    rig.gcs.traffic = [landed_on(world, "charging_station_1", 99)]
+    rig.gcs.send_traffic_now(rig.vehicle.sysid)
+    await rig.gcs.send_queue(rig.vehicle.sysid, 1, [recharge("charging_station_1")])
+    wait = await rig.wait_event("pad_wait_ground", timeout=30)
+    assert (wait["pad"], wait["blocker"]) == ("charging_station_1", "vehicle 99")
+    level = rig.sim.level
+    first = await rig.gcs.wait_for("ACW_BLOCKED", timeout=60)
+    assert (first["reason"], first["pad"], first["blocker"], first["task_id"]) == (
+        mavlink.ACW_BLOCKED_REASON_PAD_OCCUPIED, "charging_station_1", 99, "recharge_1")
+    assert first["held"] >= MAX_HOLD
+    assert not rig.sim.in_air and not rig.sim.armed and rig.sim.level >= level - 1e-6  # nothing drained
+    rig.gcs.traffic = []
+    charging = await rig.wait_event("charging", timeout=60)
+    assert charging["pad"] == "charging_station_1" and stub_pad_events(rig, "charging_station_1")

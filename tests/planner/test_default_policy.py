@@ -170,8 +170,8 @@ def test_more_agents_than_pads_share_them_in_time(world, planner_config):
     snap = Snapshot(agents, tasks, world, replace(planner_config, shared_pads=True))
     pads = home_pads(snap)
     assert len(pads) == 8 and set(pads.values()) == set(world.charging_pads)  # shared by the last three
-    # Not shared (the shipped default): the last three get no pad, and no planned recharge.
-    assert len(home_pads(replace(snap, config=planner_config))) == len(world.charging_pads)
+    # Not shared: the last three get no pad, and no planned recharge.
+    assert len(home_pads(replace(snap, config=replace(planner_config, shared_pads=False)))) == len(world.charging_pads)
     p = plan(snap, "default")
     check_plan(snap, p, feasible=True)
     assert not p.pending

@@ -13,10 +13,13 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from acw.config import ConfigError, parse_planner
+from acw.energy import FULL_LEVEL
 from acw.geometry import GeoOrigin
-from acw.tasks import AcwType, Task, TaskType
+from acw.tasks import AcwType, Assignment, Task, TaskType
 from acw.world import World
 from gcs.planner import AgentState, Snapshot, evaluate, plan
+from gcs.planner.pads import IDLE_TAKEOFF, replay
+from gcs.planner.sim import make_context, recharge_task
 
 from .invariants import assert_pad_slots_apart, check_plan
 
@@ -124,7 +127,8 @@ def test_five_vehicles_two_pads_share_them_one_at_a_time(planner_config):
 
 
 def test_a_vehicle_standing_idle_on_a_pad_keeps_it(planner_config):
-    """An idle vehicle on a pad holds it for ever: nobody is planned to land there."""
+    """An idle vehicle on a pad holds it until it is charged full and gone (an empty one: far
+    longer than the line takes): nobody is planned to land there meanwhile."""
     world = line_world(300.0, 2)
     wps = tuple((300.0 * i / 59, 0.0, 10.0) for i in range(60))
     # Its battery empty, it is given nothing (a vehicle out of order, or one the operator keeps).
@@ -181,3 +185,40 @@ def test_pads_not_shared_keep_every_recharge_on_a_pad_of_its_own(planner_config)
         assert all(len(who) == 1 for who in used.values()), used
 
     run()
+
+
+@pytest.mark.parametrize("shared", [True, False])
+def test_an_idle_vehicle_charged_full_leaves_its_pad_and_a_grounded_one_waits_undrained(planner_config, shared):
+    """One pad. uav_9 stands on it idle at 90 %: with shared pads the companion charges it full
+    and flies it to its station (docs/companion.md, "Pads"), so the pad is booked to it only
+    until then, and uav_1 — on the ground at 20 %, below the reserve — is booked after it,
+    waiting where it stands, not drained (it takes off when the pad will be free). Not shared,
+    an idle vehicle keeps its pad for ever: uav_1's recharge cannot be served."""
+    world = line_world(300.0, 1)
+    pad = world.charging_pads["pad_1"]
+    idle = AgentState("uav_9", AcwType.PHYSICAL, pad, battery=0.9, on_pad="pad_1")
+    low = AgentState("uav_1", AcwType.INSPECTION, (20.0, -9.0, 0.0), battery=0.2)
+    snap = Snapshot((idle, low), (), world, replace(planner_config, shared_pads=shared))
+    ctx = make_context(snap)
+    queue = [Assignment(recharge_task(1, "pad_1", 0.95), agents=("uav_1",))]
+    got = replay(ctx, snap, {"uav_1": queue})
+    (step,) = [s for s in got.steps if s.agent == "uav_1"]
+    if not shared:
+        assert step.dropped and not [b for b in got.bookings if b.agent == "uav_1"]
+        return
+    leaves = ctx.models["uav_9"].charge_time(0.9, FULL_LEVEL) + IDLE_TAKEOFF
+    booked = {b.agent: b for b in got.bookings}
+    assert booked["uav_9"].end == pytest.approx(leaves)
+    assert not step.dropped and booked["uav_1"].start >= leaves - 1e-6
+    flight = ctx.models["uav_1"].flight(low.position, pad)[0]
+    assert step.energy == pytest.approx(flight)  # the wait cost nothing: it was on the ground
+    assert_pad_slots_apart_bookings(got.bookings)
+
+
+def assert_pad_slots_apart_bookings(bookings) -> None:
+    by_pad: dict[str, list] = {}
+    for b in bookings:
+        by_pad.setdefault(b.pad, []).append(b)
+    for slots in by_pad.values():
+        slots.sort(key=lambda b: b.start)
+        assert all(a.end <= b.start + 1e-6 for a, b in zip(slots, slots[1:]))

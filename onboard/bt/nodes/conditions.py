@@ -7,7 +7,6 @@ import math
 from acw.geometry import horizontal_distance
 from acw.tasks import TaskType
 from onboard.bt.nodes.base import ConditionNode
-from onboard.context import FULL_LEVEL
 
 
 class MissionOver(ConditionNode):
@@ -30,11 +29,12 @@ class IsBatteryEnough(ConditionNode):
 
 
 class IsBatteryFull(ConditionNode):
-    """Full and resting on the ground: an idle ACW in the air still goes to its pad."""
+    """Full and resting on the ground: an idle ACW in the air still goes to its pad. Pads
+    shared in time: resting on the ground off every pad, whatever the charge
+    (AgentContext.resting)."""
 
     def check(self) -> bool:
-        b = self.ctx.battery
-        return b is not None and b >= FULL_LEVEL and not self.ctx.autopilot.in_air
+        return self.ctx.resting()
 
 
 class _IsTask(ConditionNode):
@@ -96,6 +96,8 @@ class IsNearChargingPad(ConditionNode):
         name, pad = ctx.charging_pad()
         if ctx.pad_landing == name:
             return True
+        if ctx.leaves_pad():
+            return False  # idle and full on a shared pad: not its pad any more (GoNearChargingPad parks it)
         if ctx.standing_on() == name:
             return True  # judged at touch-down; the grounded estimate drifts, the vehicle does not
         t = ctx.planner.thresholds
