@@ -63,3 +63,24 @@ async def test_landing_off_the_pad_is_retried_a_bounded_number_of_times(rig) -> 
     await rig.stub.run_for(20)
     assert not rig.sim.in_air and rig.distance_to(landed_at) < 0.05  # left landed: no climb back
     assert _count(rig, "[Recharge] Calling land") == 3
+
+
+async def test_lifted_while_charging_it_lands_again_instead_of_hovering(rig) -> None:
+    """A take-off commanded just before a node was halted still lifts the vehicle off the pad
+    while Recharge charges (a new queue halted GoNearWP's take-off, seen in long_inspection:
+    540 s hovering "charging"). Recharge must notice and land again, never wait for a charge
+    in the air."""
+    await rig.start(battery=0.2)
+    await rig.wait_event("charging", timeout=60)
+    mark = rig.mark()
+    now = rig.stub.now()
+    assert rig.sim.arm(now) == 0 and rig.sim.takeoff(3.0) == 0  # the stray take-off, as the autopilot gets it
+    await rig.stub.wait_until(lambda: rig.sim.in_air, timeout=20)
+    ev = await rig.wait_event("charging_airborne", timeout=30, since=mark)
+    assert ev["pad"] == PAD
+    await rig.stub.wait_until(lambda: not rig.sim.in_air and not rig.sim.armed, timeout=30)
+    assert rig.distance_to(rig.world.charging_pads[PAD]) <= 1.0
+    level = rig.sim.level
+    await rig.stub.run_for(10)
+    assert not rig.sim.in_air and rig.sim.level > level  # down and charging again
+    assert len(rig.events("charging_airborne")) == 1 and not rig.events("flight_failure")

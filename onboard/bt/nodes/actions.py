@@ -240,6 +240,16 @@ class Recharge(AsyncAction):
         target = entry.task.target_level if entry is not None else FULL_LEVEL
         while (ctx.battery or 0.0) < target:
             not_in_failsafe(ctx, "charging")
+            if ctx.autopilot.in_air:
+                # Lifted while "charging": a take-off that a node halted a moment ago had
+                # already commanded (seen: a new queue halted GoNearWP's take-off from the pad,
+                # this node found the vehicle still down, and it then hovered over the pad
+                # for 540 s). Never wait for a charge in the air: land again.
+                ctx.log.warn(self.tag, "In the air while charging (a take-off already under way): landing again")
+                ctx.log.event("charging_airborne", pad=ctx.charging_pad()[0], position=list(ctx.position or ()))
+                if not await self.land_on_pad():
+                    return False
+                continue
             await asyncio.sleep(max(0.01, ctx.clock.wall(1.0)))
         if entry is not None:
             ctx.log.info(self.tag, "RECHARGE FINISHED")
