@@ -18,10 +18,12 @@ A hold for a pad is never given up and never ends in landing anyway: after `max_
 reported (ACW_BLOCKED, PAD_OCCUPIED) and again every `max_hold`. What a companion does when
 its pad is taken depends on why it wants a pad:
 - a planner Recharge, battery enough: hold beside the pad (the GCS replans it to another pad
-  or a later slot) — or, not yet in the air, wait on the ground where it is (`wait_on_ground`); the battery check keeps running and counts the hold as no task at all;
+  or a later slot) — or, not yet in the air, wait on the ground where it is
+  (`wait_on_ground`); the battery check keeps running and counts the hold as no task at all;
 - battery not enough (the emergency): the nearest free pad the battery reaches instead, else
-  its parking station, where it lands — safe, not charging — and reports it (NO_FREE_PAD)
-  every max_hold (reaching neither, it holds beside the nearest pad it reaches); one detour;
+  its parking station or the ground beside the pad it wanted, the nearer, where it lands —
+  safe, not charging — and reports it (NO_FREE_PAD) every max_hold (reaching neither, it
+  holds beside the nearest pad it reaches); one detour;
 - idle (it wants to top up on its own pad): its parking station, landed, until the pad is
   free or a new queue comes. With the pads shared in time (planner config `shared_pads`) an
   idle vehicle takes no pad at all: it rests at its parking station, and one that stands on
@@ -302,8 +304,10 @@ def emergency_pad(ctx: AgentContext) -> tuple[str | None, bool]:
 
     One detour only: a pad it chose itself that is taken when it gets there sends it to its
     parking station (if it reaches it), not on to yet another pad — pads far apart would have
-    it fly from one taken pad to another until the battery gives out."""
-    station_in_reach = reaches(ctx, ctx.parking_station()[1])
+    it fly from one taken pad to another until the battery gives out. "Its parking station"
+    in an emergency is the nearer landing spot of `emergency_spot`: beside the pad it wanted,
+    when that is nearer than the station."""
+    station_in_reach = reaches(ctx, emergency_spot(ctx, ctx.charging_pad()[0])[1])
     if ctx.pad_choice and taken_by(ctx, ctx.pad_choice) is not None and station_in_reach:
         return None, False
     other = nearest_free_pad(ctx)
@@ -346,26 +350,59 @@ async def rest_at_station(ctx: AgentContext, tag: str, name: str) -> None:
     await land_at_station(ctx, tag)
 
 
+def emergency_spot(ctx: AgentContext, name: str) -> tuple[str, Vec3]:
+    """Where an emergency with no pad free lands to wait, not charging: its parking station,
+    or — when that is nearer — the ground beside pad `name` at the waiting point (out of the
+    clearance of anything on the pad, `wait_distance`). Why beside the pad: the stations
+    are at the vehicles' own pads, and along a line a vehicle may be far from its own; seen
+    in long_inspection, a drone at 17 % flew 350 m to its station, and back when the pad it
+    had left came free, until PX4's critical-battery failsafe landed it in the field."""
+    station_name, station = ctx.parking_station()
+    pad = ctx.world.charging_pads.get(name)
+    pos = ctx.position
+    if pad is None or pos is None:
+        return station_name, station
+    beside = waiting_point(ctx, pad)
+    beside = (beside[0], beside[1], pad[2])
+    if horizontal_distance(pos, beside) < horizontal_distance(pos, station):
+        return f"beside {name}", beside
+    return station_name, station
+
+
+async def land_beside(ctx: AgentContext, tag: str, spot: Vec3) -> None:
+    """Fly to the ground spot `spot` (at the hover height over it) and land there."""
+    near = ctx.planner.thresholds.near_waypoint / 2
+    pos = ctx.position
+    if pos is None or not ctx.autopilot.in_air or horizontal_distance(pos, spot) > near:
+        await ensure_airborne(ctx, tag)
+        await fly_to(ctx, tag, (spot[0], spot[1], hover_height(ctx, spot)), near, "Moving beside the pad")
+    await land_here(ctx, tag)
+
+
 async def park(ctx: AgentContext, tag: str, name: str, who: Traffic | None, state: str) -> None:
     """The pad is taken and the vehicle will not hold for it (idle; an emergency with no pad
-    free): land at the parking station — safe, not charging — and wait there (`wait_parked`).
-    An emergency reports it to the GCS at once (ACW_BLOCKED, NO_FREE_PAD)."""
-    station = ctx.parking_station()[0]
+    free): land at the parking station (an emergency: or beside the pad, the nearer,
+    `emergency_spot`) — safe, not charging — and wait there (`wait_parked`). An emergency
+    reports it to the GCS at once (ACW_BLOCKED, NO_FREE_PAD)."""
     emergency = purpose(ctx) == EMERGENCY
+    station, spot = ctx.parking_station()
     if emergency:
+        station, spot = emergency_spot(ctx, name)
         ctx.log.warn(tag, f"{name} is {state} and no pad is free within reach: landing at {station} (not charging)")
     else:
         ctx.log.info(tag, f"{name} is {state}: landing at {station} until it is free")
     ctx.log.event("parked", station=station, pad=name, blocker=who.name if who else "", emergency=emergency)
-    await land_at_station(ctx, tag)
+    if station == ctx.parking_station()[0]:
+        await land_at_station(ctx, tag)
+    else:
+        await land_beside(ctx, tag, spot)
     ctx.parked_for_pad = name
     if emergency:
         _report_parked(ctx, name, who.sysid if who else 0, 0.0)
 
 
 def _report_parked(ctx: AgentContext, name: str, blocker: int, held: float) -> None:
-    _, where = ctx.parking_station()
-    here = ctx.position or where
+    here = ctx.position or ctx.parking_station()[1]
     ctx.uplink.blocked("", blocker, here, held, HoldReason.NO_FREE_PAD, name)
 
 

@@ -107,7 +107,10 @@ async def test_the_battery_failing_while_holding_goes_to_the_nearest_free_pad(ri
     assert not rig.sim.in_air and rig.sim.standing_pad == "charging_station_5" and rig.sim.charging
 
 
-async def test_no_free_pad_in_an_emergency_lands_at_the_station_and_reports_it(rig, world) -> None:
+async def test_no_free_pad_in_an_emergency_lands_at_the_nearer_spot_and_reports_it(rig, world) -> None:
+    """Every pad taken, the battery not enough: it lands where it waits for a pad, not
+    charging, and reports it (NO_FREE_PAD) at once and every max_hold — beside the pad it
+    wanted (its station is farther), or at its station when that is nearer."""
     short_hold(rig)
     await rig.start(battery=0.6)
     # Every pad taken, the one it starts on too (by the time it has left it).
@@ -119,18 +122,19 @@ async def test_no_free_pad_in_an_emergency_lands_at_the_station_and_reports_it(r
     mark = rig.mark()
     await rig.set_param("SIM_BAT_LEVEL", 0.165)
     parked = await rig.wait_event("parked", timeout=60)
-    assert parked["emergency"] is True and parked["station"] == "station_1"
+    assert parked["emergency"] is True and parked["station"] == "beside charging_station_3"
     report = await rig.gcs.wait_for("ACW_BLOCKED", lambda f: f["reason"] == mavlink.ACW_BLOCKED_REASON_NO_FREE_PAD,
                                     timeout=60)
-    station = world.parking_stations["station_1"]
+    pad = world.charging_pads["charging_station_3"]
     assert report["pad"] == "charging_station_3" and report["task_id"] == ""
-    assert horizontal((report["x"], report["y"]), station) < 1.0
-    # Landed at the station: safe, not charging, reported again every max_hold.
+    # Landed beside the pad, out of its charging area and of the clearance of the vehicle on
+    # it: safe, not charging, reported again every max_hold.
     await rig.stub.wait_until(lambda: not rig.sim.in_air and not rig.sim.armed, timeout=30)
-    assert horizontal(rig.sim.pos, station) < 1.0
+    assert 2.0 < horizontal(rig.sim.pos, pad) < 4.5, rig.sim.pos
     level = rig.sim.level
-    await rig.gcs.wait_for("ACW_BLOCKED", lambda f: f["reason"] == mavlink.ACW_BLOCKED_REASON_NO_FREE_PAD
-                           and f["held"] >= MAX_HOLD, timeout=60)
+    again = await rig.gcs.wait_for("ACW_BLOCKED", lambda f: f["reason"] == mavlink.ACW_BLOCKED_REASON_NO_FREE_PAD
+                                   and f["held"] >= MAX_HOLD, timeout=60)
+    assert horizontal((again["x"], again["y"]), rig.sim.pos) < 1.0
     assert not rig.sim.in_air and rig.sim.level <= level
     assert not [e for e in rig.events()[mark:] if e["event"] == "charging"]
     # A pad comes free: it flies there and charges.
