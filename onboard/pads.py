@@ -388,7 +388,8 @@ async def park(ctx: AgentContext, tag: str, name: str, who: Traffic | None, stat
     station, spot = ctx.parking_station()
     if emergency:
         station, spot = emergency_spot(ctx, name)
-        ctx.log.warn(tag, f"{name} is {state} and no pad is free within reach: landing at {station} (not charging)")
+        where = station if station.startswith("beside ") else f"at {station}"
+        ctx.log.warn(tag, f"{name} is {state} and no pad is free within reach: landing {where} (not charging)")
     else:
         ctx.log.info(tag, f"{name} is {state}: landing at {station} until it is free")
     ctx.log.event("parked", station=station, pad=name, blocker=who.name if who else "", emergency=emergency)
