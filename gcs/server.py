@@ -449,7 +449,7 @@ class GcsServer:
 
         A report about a pad (reason PAD_OCCUPIED: it holds beside, or waits on the ground
         for, a pad another vehicle stands on; NO_FREE_PAD: it waits landed at its parking
-        station, not charging) goes to `GcsService.on_pad_blocked`: the plan gives the agent
+        station or beside the pad, not charging) goes to `GcsService.on_pad_blocked`: the plan gives the agent
         another pad or a later slot. A separation hold goes to `GcsService.on_blocked`."""
         a = self._agent_of(msg)
         if a is None or self.svc is None:

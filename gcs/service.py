@@ -720,9 +720,9 @@ class GcsService:
     def on_pad_blocked(self, agent_id: str, task_id: str, pad: str, reason: str, blocker: int, goal: Vec3 | None,
                        held: float) -> None:
         """A companion that cannot have a pad (ACW_BLOCKED with a pad reason): `pad_occupied`,
-        it holds beside `pad` while vehicle `blocker` has it; `no_free_pad`, in a battery
-        emergency it waits landed at its parking station, not charging, every pad it reaches
-        taken. Either way the plan must give it a pad: the pad it found taken is no longer
+        it holds beside `pad` (or waits on the ground) while vehicle `blocker` has it;
+        `no_free_pad`, in a battery emergency it waits landed — at its parking station or beside
+        the pad — not charging, every pad it reaches taken. Either way the plan must give it a pad: the pad it found taken is no longer
         kept as its own (`_held_pad`) while the blocker stands on it, so the replan books its
         recharge on the pad free soonest — the same one later, if that is the soonest."""
         if agent_id not in self.registry.agents:

@@ -382,12 +382,18 @@ def _route_costs(ctx: Context, agent: str, holding: str, wps: tuple[Vec3, ...]) 
         pads = ctx.world.charging_pads
         legs = [0.0] * len(wps)
         tails = [0.0] * len(wps)
+        # A tail depends on its waypoint alone, and the searches try many routes through the
+        # same waypoints: memoised per point (profiled: most of a 10 x 500 replan's misses).
+        point_tails = ctx.memo.setdefault(("tails", agent, holding), {})
         for k, w in enumerate(wps):
             if k:
                 length, dt = model._leg(wps[k - 1], w)
                 legs[k] = model.per_metre * length + dt * rate + work_e
-            name = nearest_pad(ctx, w, agent)
-            tails[k] = model.flight(w, pads[name], held)[0] + wait_allowance(ctx, agent, name)
+            tail = point_tails.get(w)
+            if tail is None:
+                name = nearest_pad(ctx, w, agent)
+                tail = point_tails[w] = model.flight(w, pads[name], held)[0] + wait_allowance(ctx, agent, name)
+            tails[k] = tail
         got = ctx.memo[key] = (wps, legs, tails)  # the route kept: its id is not reused meanwhile
     return got[1], got[2]
 

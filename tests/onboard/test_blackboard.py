@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import io
+import math
 from dataclasses import replace
 
 import pytest
@@ -17,7 +18,7 @@ from onboard.bt.nodes import conditions
 from onboard.context import AgentContext
 from onboard.emergency import check_battery, check_failsafe, check_planner_beacon, planner_heard, required_energy
 from onboard.log import AgentLog
-from onboard.pads import REACH_MARGIN, emergency_pad, nearest_free_pad
+from onboard.pads import REACH_MARGIN, emergency_pad, emergency_spot, nearest_free_pad
 
 
 class FakeAutopilot:
@@ -254,9 +255,10 @@ def test_an_emergency_takes_only_a_free_pad_the_battery_still_reaches(ctx) -> No
 
 
 def test_an_emergency_reaching_no_free_pad_parks_or_waits_for_one_it_reaches(ctx, world) -> None:
-    """No free pad within reach: its parking station if the battery reaches that (None: park
-    there); else the nearest pad it does reach, taken as it is, to wait beside (hold); else
-    the nearest free pad all the same — the best chance it has."""
+    """No free pad within reach: land to wait if the battery reaches the spot (None: park) —
+    its parking station, or beside the pad it wanted when that is nearer (emergency_spot);
+    else the nearest pad it does reach, taken as it is, to wait beside (hold); else the
+    nearest free pad all the same — the best chance it has."""
     taken = [TrafficEntry(90 + k, world.charging_pads[p], None, MoveState.LANDED, 0)
              for k, p in enumerate(world.charging_pads) if p != "charging_station_5"]
     ctx.gcs_connected = False
@@ -274,8 +276,12 @@ def test_an_emergency_reaching_no_free_pad_parks_or_waits_for_one_it_reaches(ctx
     to_station = trip_to_pad(model, ap.position, world.parking_stations["station_1"])
     to_near = trip_to_pad(model, ap.position, world.charging_pads["charging_station_1"])
     assert to_near < to_station
-    ap.battery = floor + (to_near + to_station) / 2  # the taken pad next to it within reach, nothing else
-    assert emergency_pad(ctx) == ("charging_station_1", True)
+    ap.battery = floor + (to_near + to_station) / 2  # the taken pad next to it within reach, not the station
+    # Beside the pad it wanted is nearer than its station: it lands there to wait, not hovering.
+    spot = emergency_spot(ctx, "charging_station_1")
+    assert spot[0] == "beside charging_station_1" and spot[1][2] == 0.0
+    assert 2.0 < math.dist(spot[1], world.charging_pads["charging_station_1"]) < 4.5
+    assert emergency_pad(ctx) == (None, False)
     ap.battery = floor + to_near / 2  # not even that
     assert emergency_pad(ctx) == ("charging_station_5", False)
     # One detour only: the pad it chose itself is taken on arrival — its station, not the next pad.
