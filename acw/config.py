@@ -418,6 +418,10 @@ class FlightLayers:
         return self.base + max(0, self.count - 1) * self.spacing
 
 
+# Metres beyond a pad's charging area and the horizontal clearance at which a vehicle waits.
+PAD_WAIT_MARGIN = 0.5
+
+
 @dataclass(frozen=True)
 class PlannerConfig:
     policy: str = "default"
@@ -441,6 +445,13 @@ class PlannerConfig:
     shared_pads: bool = False
     source: str = "<memory>"
     flight: FlightLayers = field(default_factory=FlightLayers)
+
+    @property
+    def pad_wait_distance(self) -> float:
+        """How far beside a pad (m) a vehicle waits for it, in the air or landed: beyond the
+        clearance of every vehicle in the pad's charging area, so the one standing there can
+        always climb out (the companion flies it, the planner's replay counts the hop from it)."""
+        return self.thresholds.pad_radius + self.flight.clear_horizontal + PAD_WAIT_MARGIN
 
     def __post_init__(self) -> None:
         # The one place flight layers reach the energy model, so planner, companion and the

@@ -52,8 +52,6 @@ from onboard.flight import (
 )
 from onboard.ports import FlightError
 
-# Metres beyond the pad's charging area and the horizontal clearance at which a vehicle waits.
-WAIT_MARGIN = 0.5
 # Sim seconds between looks at the picture while parked for want of a pad.
 PARKED_POLL = 1.0
 # Battery fraction an emergency flight to a free pad must leave above the critical level (the
@@ -74,7 +72,7 @@ def purpose(ctx: AgentContext) -> str:
 def wait_distance(ctx: AgentContext) -> float:
     """How far beside a pad a vehicle waits for it: beyond the clearance of every vehicle in
     the pad's charging area, so the one standing there can always climb out."""
-    return ctx.planner.thresholds.pad_radius + ctx.planner.flight.clear_horizontal + WAIT_MARGIN
+    return ctx.planner.pad_wait_distance
 
 
 def hover_height(ctx: AgentContext, pad: Vec3) -> float:

@@ -633,11 +633,26 @@ class Builder:
         if not any(e.type is TaskType.RECHARGE for c in out.values() for e in c.entries):
             return out, []
         # Targets first (the shortest bookings), then the pads: a recharge moved to another pad
-        # charges to the full level there (gcs.planner.pads).
-        out = {aid: retarget(self.ctx, self.agents[self.index[aid]], c) for aid, c in out.items()}
+        # charges to the full level there (gcs.planner.pads). Lowered targets end the work no
+        # later when no vehicle waits for a pad; when some do, a shorter charge can bring a
+        # vehicle to a pad just after another has taken it: the full levels are booked too and
+        # the better plan kept (the objective of the replay, a cut task as unserved).
+        lowered = {aid: retarget(self.ctx, self.agents[self.index[aid]], c) for aid, c in out.items()}
+        got, cut, value, waited = self._booked(lowered)
+        if waited and any(lowered[a] is not out[a] for a in out):
+            full = self._booked(out)
+            if full[2] < value - 1e-9:
+                got, cut = full[0], full[1]
+        return got, cut
+
+    def _booked(self, out: dict[str, Cursor]) -> tuple[dict[str, Cursor], list[str], float, bool]:
+        """finish() for one set of queues: the pads chosen by the joint replay, each queue cut
+        before the first entry the replay cannot fly; also the replay's objective (a cut task
+        counted unserved) and whether any vehicle waits for a pad or is cut."""
         booked = replay(self.ctx, self.snap, {aid: c.entries for aid, c in out.items()}, choose=True)
         out = {aid: c._replace(entries=booked.queues[aid]) for aid, c in out.items()}
-        flown = replay(self.ctx, self.snap, {aid: c.entries for aid, c in out.items()})
+        queues = {aid: c.entries for aid, c in out.items()}
+        flown = replay(self.ctx, self.snap, queues)
         first_drop: dict[str, int] = {}
         seen: dict[str, int] = {}  # a replay has one step per queue entry, in queue order
         for s in flown.steps:
@@ -652,7 +667,9 @@ class Builder:
             while kept and kept[-1].type is TaskType.RECHARGE and len(kept) > 1:
                 kept = kept[:-1]  # a recharge that nothing follows any more: idle, it charges anyway
             out[aid] = out[aid]._replace(entries=kept)
-        return out, [t.id for t in self.tasks if t.id in cut]
+        value = objective(self.snap, queues, flown.steps)[0] + sum(
+            WEIGHTS[t.type] * PENDING_S for t in self.tasks if t.id in cut)
+        return out, [t.id for t in self.tasks if t.id in cut], value, bool(flown.waited or cut)
 
     def total(self, outcome: Outcome) -> float:
         """The plan's objective, a task cut by finish() counted as unserved (the replay sees

@@ -28,6 +28,7 @@ from gcs.planner.sim import (
     Cursor,
     PadCheck,
     as_step,
+    pad_wait,
     payload,
     recharge_number,
     recharge_task,
@@ -62,6 +63,7 @@ class _Walk:
     steps: list[PlannedStep] = field(default_factory=list)
     i: int = 0
     dropped: str = ""
+    waited: float = 0.0  # seconds spent waiting for taken pads
 
 
 @dataclass
@@ -72,6 +74,7 @@ class Schedule:
     steps: list[PlannedStep]  # agent by agent, in queue order (as sim.timeline)
     bookings: list[Booking]
     queues: dict[str, tuple[Assignment, ...]]  # as flown: choose=True may have moved recharges
+    waited: float = 0.0  # seconds the vehicles spent waiting for taken pads, in all
 
 
 def replay(ctx: Context, snap: Snapshot, queues: Mapping[str, Sequence[Assignment]], *,
@@ -122,7 +125,8 @@ def replay(ctx: Context, snap: Snapshot, queues: Mapping[str, Sequence[Assignmen
         w.entries.append(entry)
         w.steps.append(as_step(w.cur.agent, entry, got.trace[-1]))
     return Schedule({aid: w.cur for aid, w in walks.items()}, [s for w in walks.values() for s in w.steps],
-                    bookings, {aid: tuple(w.entries) if choose else w.queue for aid, w in walks.items()})
+                    bookings, {aid: tuple(w.entries) if choose else w.queue for aid, w in walks.items()},
+                    sum(w.waited for w in walks.values()))
 
 
 def _event_time(ctx: Context, w: _Walk) -> float:
@@ -150,7 +154,7 @@ def _recharge(ctx: Context, w: _Walk, entry: Assignment, free_at: dict[str, floa
     held = payload(ctx, cur.holding)
     candidates = [given] + (sorted(p for p in ctx.world.charging_pads if p != given)
                             if choose and ctx.shared_pads else [])
-    best: tuple[float, str, float, float] | None = None  # (departure, pad, wait, wait drain)
+    best: tuple[float, str, float, float] | None = None  # (departure, pad, wait, what the wait drains)
     for pad in candidates:
         at = ctx.world.charging_pads.get(pad)
         if at is None:
@@ -160,17 +164,20 @@ def _recharge(ctx: Context, w: _Walk, entry: Assignment, free_at: dict[str, floa
         wait = max(0.0, free_at[pad] - arrival)
         if wait == math.inf:
             continue
-        # A vehicle on the ground (a first entry: parked at a station, or landed anywhere)
-        # waits there, not drained, and takes off when the pad will be free on arrival.
-        grounded = not w.entries and cur.pos[2] <= GROUND_Z
-        hover = 0.0 if grounded else model.hover(wait, held)
-        level = cur.battery - drain - hover
-        # Its own pad, free on arrival: the planner's rule (reaching it is enough: the entry
-        # before checked the reserve). Any wait aloft, or another pad: the reserve must be left.
-        own = pad == given and (wait == 0.0 or grounded)
-        ok = level >= 0.0 if own else level >= model.reserve - 1e-9
-        if not ok:
+        arrive = cur.battery - drain
+        # Its own pad: the planner's rule (reaching it is enough: the entry before checked the
+        # reserve). Another pad: the reserve must be left on arrival.
+        if arrive < (0.0 if pad == given else model.reserve - 1e-9):
             continue
+        # A vehicle on the ground (a first entry: parked at a station, or landed anywhere)
+        # waits there, not drained, and takes off when the pad will be free on arrival; one in
+        # the air holds beside the pad, or lands beside it (sim.pad_wait).
+        grounded = not w.entries and cur.pos[2] <= GROUND_Z
+        waits = pad_wait(ctx, cur.agent, pad, arrive, wait, held, grounded=grounded)
+        if waits is None:
+            continue
+        hover, wait = waits
+        level = arrive - hover
         # A moved recharge charges to the full level: the level lowered for what follows was
         # counted from its own pad (retarget), and the part after it now starts elsewhere.
         target = entry.task.target_level if pad == given else ctx.recharge_target
@@ -187,6 +194,7 @@ def _recharge(ctx: Context, w: _Walk, entry: Assignment, free_at: dict[str, floa
         _drop(w, entry)
         return
     _, pad, wait, hover = best
+    w.waited += wait
     if pad != given:
         entry = Assignment(recharge_task(recharge_number(entry.id), pad, ctx.recharge_target), agents=entry.agents)
     waited = cur if wait == 0.0 else cur._replace(time=cur.time + wait, battery=cur.battery - hover,

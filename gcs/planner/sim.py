@@ -72,6 +72,8 @@ class Context:
     # end at them, unless they are the agent's own.
     idle_pads: frozenset[str] = frozenset()
     shared_pads: bool = False  # False: every recharge on the agent's own pad, pads never shared
+    pad_wait: float = 0.0  # how far beside a pad a vehicle waits for it (m, PlannerConfig.pad_wait_distance)
+    hop_height: float = 0.0  # the height a hop from beside a pad onto it climbs to (m above the pad)
     # Energy estimates memoised within one plan() call: (id(entry), agent, start, holding,
     # battery for recharges) -> (entry, estimate, the trip to the pad by pad check), and the
     # recharge entries add_recharge makes. Searches retry the same entry from the same
@@ -89,7 +91,8 @@ def make_context(snap: Snapshot) -> Context:
     standing = {a.id: a.on_pad for a in snap.agents if a.on_pad in snap.world.charging_pads}
     idle = frozenset(a.on_pad for a in snap.agents if a.id in standing and not a.queue)
     return Context(snap.world, snap.human_positions(), models, pads, cfg.recharge_target, at, cfg.fragment,
-                   cfg.recharge_mode, cfg.recharge_margin, standing, idle, cfg.shared_pads)
+                   cfg.recharge_mode, cfg.recharge_margin, standing, idle, cfg.shared_pads,
+                   cfg.pad_wait_distance, cfg.flight.high if cfg.flight.enabled else cfg.thresholds.takeoff_altitude)
 
 
 def home_pads(snap: Snapshot) -> dict[str, str]:
@@ -316,7 +319,7 @@ def charge_at(ctx: Context, cur: Cursor, busy: Busy | None, names: Sequence[str]
     model = ctx.models[cur.agent]
     pads = ctx.world.charging_pads
     held = payload(ctx, cur.holding)
-    best: tuple[float, str, float, float] | None = None  # (charged at, pad, wait, its hover)
+    best: tuple[float, str, float, float] | None = None  # (charged at, pad, wait, what it drains)
     for name in names:
         drain, flight = model.flight(cur.pos, pads[name], held)
         level = cur.battery - drain
@@ -325,12 +328,15 @@ def charge_at(ctx: Context, cur: Cursor, busy: Busy | None, names: Sequence[str]
             if a < free + model.charge_time(level, ctx.recharge_target) and b > free:
                 free = b
         wait = free - arrival
-        hover = model.hover(wait, held)
         if wait == 0.0 and name == first:
             return add_recharge(ctx, cur, first)  # reaching it is enough: the entry before kept the reserve
-        if level - hover < model.reserve - 1e-9:
+        if level < (0.0 if name == first else model.reserve - 1e-9):
             continue
-        done = free + model.charge_time(level - hover, ctx.recharge_target)
+        waits = pad_wait(ctx, cur.agent, name, level, wait, held)
+        if waits is None:
+            continue
+        hover, wait = waits
+        done = arrival + wait + model.charge_time(level - hover, ctx.recharge_target)
         if best is None or done < best[0] - 1e-9:
             best = (done, name, wait, hover)
     if best is None:
@@ -342,6 +348,42 @@ def charge_at(ctx: Context, cur: Cursor, busy: Busy | None, names: Sequence[str]
         return None
     start, served, finish, lvl, drained, end = got.trace[-1]
     return got._replace(trace=got.trace[:-1] + ((cur.time, served, finish, lvl, drained + hover, end),))
+
+
+def pad_wait(ctx: Context, agent: str, pad: str, arrive: float, wait: float, held: float, *,
+             grounded: bool = False) -> tuple[float, float] | None:
+    """What waiting `wait` seconds for a taken `pad` costs a vehicle that reaches it with the
+    battery `arrive`: (drain, seconds from its arrival until it can land on the pad), None
+    when it cannot wait at all. On the ground (`grounded`) a wait drains nothing. In the air
+    it holds beside the pad while the battery keeps the reserve (docs/companion.md, "Pads");
+    when the hold would take it below, the companion's battery emergency with no pad free
+    lands it beside the pad to wait on the ground: the hold drains down to the reserve at
+    most, and the hop onto the pad once it is free costs a take-off and a landing (pad_hop)."""
+    if wait <= 0.0 or grounded:
+        return 0.0, max(0.0, wait)
+    model = ctx.models[agent]
+    hover = model.hover(wait, held)
+    if arrive - hover >= model.reserve - 1e-9:
+        return hover, wait
+    hop_e, hop_t = pad_hop(ctx, agent, pad, held)
+    drain = max(0.0, arrive - model.reserve) + hop_e
+    if arrive - drain < 0.0:
+        return None
+    return drain, wait + hop_t
+
+
+def pad_hop(ctx: Context, agent: str, pad: str, held: float) -> tuple[float, float]:
+    """(energy, seconds) from the ground beside `pad` (`pad_wait` metres) onto it: up to the
+    hop height, across and down, as the companion flies it (onboard.pads.approach_pad)."""
+    key = ("hop", agent, pad, held)
+    got = ctx.memo.get(key)
+    if got is None:
+        model, at = ctx.models[agent], ctx.world.charging_pads[pad]
+        ground = (at[0] + ctx.pad_wait, at[1], at[2])
+        up = (ground[0], ground[1], at[2] + ctx.hop_height)
+        (e1, t1), (e2, t2) = model.flight(ground, up, held), model.flight(up, at, held)
+        got = ctx.memo[key] = (e1 + e2, t1 + t2)
+    return got
 
 
 def _longest_run(ctx: Context, cur: Cursor, wps: tuple[Vec3, ...], i: int) -> int:
@@ -407,7 +449,7 @@ def wait_allowance(ctx: Context, agent: str, pad: str) -> float:
     key = ("wait_allowance", agent, pad)
     got = ctx.memo.get(key)
     if got is None:
-        if ctx.home_pads.get(agent) == pad and sum(1 for p in ctx.home_pads.values() if p == pad) == 1:
+        if not ctx.shared_pads and ctx.home_pads.get(agent) == pad and sum(1 for p in ctx.home_pads.values() if p == pad) == 1:
             got = 0.0
         else:
             model = ctx.models[agent]

@@ -163,8 +163,10 @@ def test_an_unvalidated_bad_task_is_pending_not_raised(world, planner_config):
 
 
 def test_more_agents_than_pads_share_them_in_time(world, planner_config):
-    """8 vehicles at 22 %, 5 pads: every one recharges before its task, pads booked one vehicle
-    at a time (a vehicle waits for, or is sent to, a pad that is free when it arrives)."""
+    """8 vehicles at 22 %, 5 pads: every vehicle given a task recharges before it, more of them
+    than there are pads, the pads booked one vehicle at a time (a vehicle waits for, or is sent
+    to, a pad that is free when it arrives). Whether all 8 fly or some take two tasks is the
+    objective's choice."""
     agents = tuple(AgentState(f"a{i}", AcwType.SAFETY, (float(i), 0.0, 5.0), battery=0.22) for i in range(8))
     tasks = tuple(Task(f"i{j}", TaskType.INSPECT, waypoints=((float(j), 30.0, 5.0),)) for j in range(8))
     snap = Snapshot(agents, tasks, world, replace(planner_config, shared_pads=True))
@@ -176,7 +178,8 @@ def test_more_agents_than_pads_share_them_in_time(world, planner_config):
     check_plan(snap, p, feasible=True)
     assert not p.pending
     used = [(aid, e.task.pad) for aid, q in p.queues.items() for e in q if e.type is TaskType.RECHARGE]
-    assert len(used) == 8
+    assert all(q[0].type is TaskType.RECHARGE for q in p.queues.values() if q)
+    assert len(used) == sum(1 for q in p.queues.values() if q) > len(world.charging_pads)
     assert_pad_slots_apart(p)
     # Three vehicles had to wait for a pad or take another: some charge later than others.
     charged = sorted(s.finish for s in p.timeline if s.type is TaskType.RECHARGE)

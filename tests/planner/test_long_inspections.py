@@ -19,7 +19,7 @@ from acw.tasks import AcwType, Assignment, Task, TaskType
 from acw.world import World
 from gcs.planner import AgentState, Snapshot, evaluate, plan
 from gcs.planner.pads import IDLE_TAKEOFF, replay
-from gcs.planner.sim import make_context, recharge_task
+from gcs.planner.sim import make_context, pad_hop, recharge_task
 
 from .invariants import assert_pad_slots_apart, check_plan
 
@@ -222,3 +222,37 @@ def assert_pad_slots_apart_bookings(bookings) -> None:
     for slots in by_pad.values():
         slots.sort(key=lambda b: b.start)
         assert all(a.end <= b.start + 1e-6 for a, b in zip(slots, slots[1:]))
+
+
+@pytest.mark.parametrize("battery", [0.2, 0.4])
+def test_a_vehicle_that_cannot_hold_for_a_taken_pad_waits_landed_beside_it(planner_config, battery):
+    """One pad, uav_9 charging on it (idle at 20 %: booked until full and gone). uav_1 flies in
+    at 10 m: at 40 % it holds beside the pad for the whole wait; at 20 % the hold would take it
+    below the reserve, so — as the companion's battery emergency does with no pad free — it
+    holds down to the reserve, lands beside the pad, waits on the ground and hops on once the
+    pad is free. Either way its recharge is served, never dropped, and no slot overlaps."""
+    world = line_world(300.0, 1)
+    pad = world.charging_pads["pad_1"]
+    occupant = AgentState("uav_9", AcwType.PHYSICAL, pad, battery=0.2, on_pad="pad_1")
+    low = AgentState("uav_1", AcwType.INSPECTION, (20.0, -9.0, 10.0), battery=battery)
+    snap = Snapshot((occupant, low), (), world, replace(planner_config, shared_pads=True))
+    ctx = make_context(snap)
+    queue = [Assignment(recharge_task(1, "pad_1", 0.95), agents=("uav_1",))]
+    got = replay(ctx, snap, {"uav_1": queue})
+    (step,) = [s for s in got.steps if s.agent == "uav_1"]
+    model = ctx.models["uav_1"]
+    flight, flight_t = model.flight(low.position, pad)
+    free = ctx.models["uav_9"].charge_time(0.2, FULL_LEVEL) + IDLE_TAKEOFF
+    wait = free - flight_t
+    assert not step.dropped
+    booked = {b.agent: b for b in got.bookings}
+    assert_pad_slots_apart_bookings(got.bookings)
+    if battery == 0.4:
+        assert step.energy == pytest.approx(flight + model.hover(wait))
+        assert booked["uav_1"].start == pytest.approx(free)
+        return
+    assert battery - flight - model.hover(wait) < model.reserve  # it could not hold that long
+    hop_e, hop_t = pad_hop(ctx, "uav_1", "pad_1", 0.0)
+    assert hop_e > 0 and hop_t > 0
+    assert step.energy == pytest.approx(battery - model.reserve + hop_e)
+    assert booked["uav_1"].start == pytest.approx(free + hop_t)
