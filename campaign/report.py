@@ -204,11 +204,18 @@ def _markdown(r: RunResult, sc: Scenario, obs: Any, plots: list[str]) -> str:
     images = getattr(obs, "images", None)
     inspections = images.summary() if images is not None else {}
     if inspections:
+        # Done as the GCS's last status counts it (what the expectations judge), and the most
+        # the image reports' journal lines showed: a GCS killed between storing an image and
+        # journaling it, or a task that succeeded before its last report, leaves them apart.
+        tasks = getattr(obs, "tasks", {})
         lines += ["", "## Inspections", "",
-                  "| task | waypoints done | pictures taken | reports | reported again | re-takes |", "|---|---|---|---|---|---|"]
+                  "| task | waypoints done (GCS status) | done in image reports | pictures taken | reports "
+                  "| reported again | re-takes |", "|---|---|---|---|---|---|---|"]
         for task, s in inspections.items():
             total = "?" if s["waypoints_total"] is None else s["waypoints_total"]
-            lines.append(f"| {task} | {s['waypoints_done']}/{total} | {s['pictures']} | {s['reports']} "
+            tv = tasks.get(task)
+            status = f"{tv.waypoints_done}/{tv.waypoints_total}" if tv is not None and tv.waypoints_total else "–"
+            lines.append(f"| {task} | {status} | {s['waypoints_done']}/{total} | {s['pictures']} | {s['reports']} "
                          f"| {s['reported_again']} | {s['retakes']} |")
     lines += ["", "## Processes", "", "| process | starts | exit codes | log |", "|---|---|---|---|"]
     for p in r.processes:

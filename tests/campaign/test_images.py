@@ -20,7 +20,7 @@ from acw.journal import JournalFile
 from campaign.conditions import check
 from campaign.logs import JsonTail
 from campaign.model import Scenario
-from campaign.observe import Interval, Observation
+from campaign.observe import Interval, Observation, ObservedTask
 from campaign.report import RunResult, StepResult, write_report
 from campaign.scenario import ScenarioError, parse_scenario
 from campaign.telemetry import Telemetry
@@ -301,6 +301,8 @@ def test_report_draws_images_and_pads(tmp_path: Path) -> None:
     j.write("stub", 115.0, proc="sitl", event="takeoff", vehicle="uav_2", pos=[0, 20, 0.3], altitude=3.0)
     j.follow(30.0)
     obs.intervals.append(Interval("uav_1", "recharge_1", "recharge", 25.0, 32.0, "success"))
+    # The GCS's last status, which the table shows beside the image reports' count.
+    obs.tasks["task_1"] = ObservedTask("task_1", "inspect", "succeeded", waypoints_total=3, waypoints_done=3)
     obs.close(40.0)
     r = RunResult("images", "images.yaml", "", "default", 10, 0, 0, "now", verdict="fail",
                   steps=[StepResult(0, 3, "add", "action", 0.0, 1.0, "pass")])
@@ -316,7 +318,7 @@ def test_report_draws_images_and_pads(tmp_path: Path) -> None:
                                                                     ("uav_2", "charging_station_2")]
     assert data["charging"] == [{"t": 30.0, "agent": "uav_1", "pad": "charging_station_1"}]
     md = (tmp_path / "report.md").read_text()
-    assert "| task_1 | 3/3 | 4 | 4 | 1 | 1 |" in md and "![images.png](images.png)" in md
+    assert "| task_1 | 3/3 | 3/3 | 4 | 4 | 1 | 1 |" in md and "![images.png](images.png)" in md
     assert "no waypoint imaged again once the GCS had it done: checked" in md
 
 
