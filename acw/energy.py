@@ -15,6 +15,8 @@ import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, replace
 
+import numpy as np
+
 from acw.formations import slot_position
 from acw.geometry import Vec3, distance
 from acw.tasks import Assignment, TaskType
@@ -119,6 +121,24 @@ class EnergyModel:
                 out.append((hit if hit is not None else self._leg(a, p))[1])
         except TypeError:  # unhashable points: computed
             return [self._leg_uncached(a, p)[1] for p in points]
+        return out
+
+    def flight_time_row(self, a: Vec3, points: np.ndarray) -> list[float]:
+        """The flight time from `a` to each row of `points` (an N x 3 array), vectorised: the
+        formula of _leg_uncached, without the memo. Rows of an inspection's waypoints are asked
+        for from every new cursor (a long inspection's ranking and splits); equal to
+        flight_time() within a rounding (numpy's hypot), so only estimates and splits use it,
+        never the battery checks."""
+        dx, dy, z = points[:, 0] - a[0], points[:, 1] - a[1], points[:, 2]
+        horiz = np.hypot(dx, dy)
+        direct = np.maximum(horiz / self.cruise_speed, np.abs(z - a[2]) / self.climb_speed)
+        low, high = self.transit_low, self.transit_high
+        if low is None or high is None:
+            return [float(t) for t in direct]
+        climb_a = max(abs(low - a[2]), abs(high - a[2]))
+        climb_b = np.maximum(np.abs(low - z), np.abs(high - z))
+        layered = horiz / self.cruise_speed + (climb_a + climb_b) / self.climb_speed
+        out: list[float] = np.where(horiz > self.transit_direct_within, layered, direct).tolist()
         return out
 
     def hover(self, seconds: float, payload_kg: float = 0.0) -> float:

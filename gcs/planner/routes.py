@@ -16,10 +16,16 @@ import itertools
 import math
 from collections.abc import Callable, Iterator, Sequence
 
+import numpy as np
+
 from acw.energy import EnergyModel
 from acw.geometry import Vec3  # distances: acw.geometry.distance / path_length; the hot loops
 
 # below call math.dist inline (the same arithmetic, one call less per pair)
+
+# Tours of at least this many points get their flight-time rows vectorised (numpy): a row
+# per new cursor was a tenth of a 10 x 500 replan, leg by leg.
+VECTOR_ROWS = 32
 
 
 def round_robin(waypoints: Sequence[Vec3], k: int) -> list[tuple[Vec3, ...]]:
@@ -95,6 +101,7 @@ class Tour:
         self._flying: list[float] | None = None
         self._nearest: dict[Vec3, float] = {}
         self._legs: list[float] | None = None  # leg flight times, shortest first
+        self._array: np.ndarray | None = None  # the points as an array, for rows (VECTOR_ROWS)
 
     def prefix(self) -> list[float]:
         """prefix[j] - prefix[i]: flying points[i..j] and imaging all but the first."""
@@ -112,7 +119,13 @@ class Tour:
         except TypeError:  # an unhashable position (a list): not memoised
             return [self.model.flight_time(pos, p) for p in self.points]
         if row is None:
-            row = self._flights[pos] = self.model.flight_times(pos, self.points)
+            if len(self.points) >= VECTOR_ROWS:
+                if self._array is None:
+                    self._array = np.asarray(self.points, dtype=float)
+                row = self.model.flight_time_row(pos, self._array)
+            else:
+                row = self.model.flight_times(pos, self.points)
+            self._flights[pos] = row
         return row
 
     def nearest(self, pos: Vec3) -> float:
