@@ -339,13 +339,35 @@ async def land_at_station(ctx: AgentContext, tag: str) -> None:
 
 async def rest_at_station(ctx: AgentContext, tag: str, name: str) -> None:
     """Idle with the pads shared in time: land at the parking station and rest there (no
-    pad taken for idle time, AgentContext.resting); from a pad, once charged full."""
-    station = ctx.parking_station()[0]
+    pad taken for idle time, AgentContext.resting); from a pad, once charged full. A station
+    the battery does not reach with the reserve left (`rest_spot`) is no place to rest: the
+    ground beside the nearest pad is."""
+    station, spot = rest_spot(ctx)
     left = ctx.pad_under()
     ctx.log.info(tag, f"Idle: leaving {left} for {station}, the pad is for booked recharges" if left
                  else f"Idle: resting at {station} (pads are booked by the planner)")
     ctx.log.event("rest_at_station", station=station, pad=left or name, battery=ctx.battery)
-    await land_at_station(ctx, tag)
+    if station == ctx.parking_station()[0]:
+        await land_at_station(ctx, tag)
+    else:
+        await land_beside(ctx, tag, spot)
+
+
+def rest_spot(ctx: AgentContext) -> tuple[str, Vec3]:
+    """Where an idle vehicle rests with the pads shared: its parking station, when the flight
+    there leaves the reserve; else the nearer of that station and the ground beside the pad
+    nearest to it (`emergency_spot`). Why: along a line the stations are at the vehicles' own
+    pads, and an idle vehicle may be far from its own — seen in long_inspection, drones at
+    37-41 % flew 300-500 m towards their stations and PX4's critical-battery failsafe landed
+    them in the field."""
+    name, station = ctx.parking_station()
+    pos, battery = ctx.position, ctx.battery
+    if pos is None or battery is None:
+        return name, station
+    if battery - trip_to_pad(ctx.planner.energy, pos, station) >= ctx.planner.energy.reserve:
+        return name, station
+    found = nearest_pad(ctx.world, pos)
+    return emergency_spot(ctx, found[0]) if found is not None else (name, station)
 
 
 def emergency_spot(ctx: AgentContext, name: str) -> tuple[str, Vec3]:
@@ -368,9 +390,16 @@ def emergency_spot(ctx: AgentContext, name: str) -> tuple[str, Vec3]:
 
 
 async def land_beside(ctx: AgentContext, tag: str, spot: Vec3) -> None:
-    """Fly to the ground spot `spot` (at the hover height over it) and land there."""
+    """Fly to the ground spot `spot` (at the hover height over it) and land there. Landed
+    within `pad_wait_distance` of it already, it stays: a take-off to move a few metres is a
+    climb into the column other vehicles hold in beside the pad (seen: a drone parked beside a
+    pad in an emergency took off again when a new queue came, was held under a vehicle
+    waiting above it for 230 s and reached the critical battery level in the air)."""
     near = ctx.planner.thresholds.near_waypoint / 2
     pos = ctx.position
+    if pos is not None and not ctx.autopilot.in_air and horizontal_distance(pos, spot) <= ctx.planner.pad_wait_distance:
+        await land_here(ctx, tag)  # disarmed, if it is not yet
+        return
     if pos is None or not ctx.autopilot.in_air or horizontal_distance(pos, spot) > near:
         await ensure_airborne(ctx, tag)
         await fly_to(ctx, tag, (spot[0], spot[1], hover_height(ctx, spot)), near, "Moving beside the pad")

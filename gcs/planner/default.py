@@ -620,15 +620,24 @@ class Builder:
 
     def finish(self, cursors: dict[str, Cursor]) -> tuple[dict[str, Cursor], list[str]]:
         """The queues as sent: a leading recharge that no task follows dropped (an idle
-        companion charges anyway), recharge targets lowered to what follows (retarget), the
+        companion charges anyway; with shared pads, the recharge it is executing kept),
+        recharge targets lowered to what follows (retarget), the
         recharges given the pads where they are charged soonest (gcs.planner.pads). A queue the
         joint replay cannot fly whole (a pad not free before the battery falls to the reserve)
         is cut before the entry it cannot: never sent an entry it would fly unsafely, its task
         waits for a later plan. Also the ids of the tasks so cut, in arrival order."""
         out = {}
         for aid, cur in cursors.items():
+            agent = self.agents[self.index[aid]]
             if cur.entries and all(e.type is TaskType.RECHARGE for e in cur.entries):
-                cur = start_cursor(self.agents[self.index[aid]])
+                cur = start_cursor(agent)
+            run = self.running.get(aid)
+            if not cur.entries and self.ctx.shared_pads and run is not None and run.type is TaskType.RECHARGE:
+                # With shared pads an idle companion rests at its parking station uncharged
+                # (docs/companion.md, "Pads"), which may be far along a line: a recharge under
+                # way is finished, not broken off (seen: a drone at 37 % sent from its pad to a
+                # station 300 m away, landed short by the battery failsafe).
+                cur = step(self.ctx, cur, run) or cur
             out[aid] = cur
         if not any(e.type is TaskType.RECHARGE for c in out.values() for e in c.entries):
             return out, []

@@ -289,3 +289,21 @@ def test_an_emergency_reaching_no_free_pad_parks_or_waits_for_one_it_reaches(ctx
     assert emergency_pad(ctx) == ("charging_station_5", False)
     ctx.pad_choice = "charging_station_1"  # chosen earlier, taken now
     assert emergency_pad(ctx) == (None, False)
+
+
+def test_an_idle_vehicle_rests_at_its_station_only_if_it_reaches_it_with_the_reserve(ctx, world) -> None:
+    """Shared pads, idle: its parking station when the flight there leaves the reserve; else
+    the nearer of the station and the ground beside the pad nearest to it (rest_spot)."""
+    from onboard.pads import rest_spot
+
+    ap = ctx.autopilot
+    ap.position, ap.in_air = (60.0, 20.0, 5.0), True  # far east of station_1 (-5, 5)
+    model = ctx.planner.energy
+    station = world.parking_stations["station_1"]
+    to_station = trip_to_pad(model, ap.position, station)
+    ap.battery = model.reserve + to_station + 0.01
+    assert rest_spot(ctx) == ("station_1", station)
+    ap.battery = model.reserve + to_station - 0.01  # it would reach it only below the reserve
+    name, spot = rest_spot(ctx)
+    assert name == "beside charging_station_5" and spot[2] == 0.0  # (10, 20): the pad nearest to it
+    assert math.dist(spot, world.charging_pads["charging_station_5"]) < 4.5

@@ -137,6 +137,16 @@ async def test_no_free_pad_in_an_emergency_lands_at_the_nearer_spot_and_reports_
     assert horizontal((again["x"], again["y"]), rig.sim.pos) < 1.0
     assert not rig.sim.in_air and rig.sim.level <= level
     assert not [e for e in rig.events()[mark:] if e["event"] == "charging"]
+    # A new queue while it stands there (the same pad, still taken): it parks where it stands,
+    # no take-off to move a few metres (a climb into the column others hold in beside a pad).
+    takeoffs = sum(1 for e in rig.stub.journal.events if e["event"] == "takeoff")
+    again_mark, frames = rig.mark(), len(rig.gcs.received)
+    await rig.gcs.send_queue(rig.vehicle.sysid, 2, [recharge("charging_station_3")])
+    await rig.wait_event("parked", timeout=60, since=again_mark)
+    await rig.gcs.wait_for("ACW_BLOCKED", lambda f: f["reason"] == mavlink.ACW_BLOCKED_REASON_NO_FREE_PAD,
+                           timeout=60, start=frames)
+    assert sum(1 for e in rig.stub.journal.events if e["event"] == "takeoff") == takeoffs
+    assert not rig.sim.in_air
     # A pad comes free: it flies there and charges.
     rig.gcs.traffic = [e for e in everyone if e[0] != 91]  # charging_station_2
     await rig.wait_line("charging_station_2 is free: flying there", timeout=30)

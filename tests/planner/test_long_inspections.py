@@ -256,3 +256,22 @@ def test_a_vehicle_that_cannot_hold_for_a_taken_pad_waits_landed_beside_it(plann
     assert hop_e > 0 and hop_t > 0
     assert step.energy == pytest.approx(battery - model.reserve + hop_e)
     assert booked["uav_1"].start == pytest.approx(free + hop_t)
+
+
+@pytest.mark.parametrize("shared", [True, False])
+def test_a_recharge_under_way_is_kept_when_nothing_follows_it_with_shared_pads(planner_config, shared):
+    """uav_1 flies to pad_2 at 37 % for a recharge, its inspection part given to another: with
+    shared pads an idle companion rests at its station uncharged, perhaps far along the line,
+    so the recharge under way stays in its queue (booked as any other); with pads of its own
+    it is dropped (an idle companion charges on its own pad anyway)."""
+    world = line_world(600.0, 2)
+    run = Assignment(recharge_task(1, "pad_2", 0.95), agents=("uav_1",))
+    flying = AgentState("uav_1", AcwType.INSPECTION, (450.0, 0.0, 10.0), battery=0.37, queue=(run,),
+                        running=run.id)
+    snap = Snapshot((flying,), (), world, replace(planner_config, shared_pads=shared))
+    p = plan(snap)
+    check_plan(snap, p, feasible=True)
+    if shared:
+        assert [(e.type, e.task.pad) for e in p.queues["uav_1"]] == [(TaskType.RECHARGE, "pad_2")]
+    else:
+        assert p.queues["uav_1"] == ()
