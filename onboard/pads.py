@@ -371,22 +371,28 @@ def rest_spot(ctx: AgentContext) -> tuple[str, Vec3]:
 
 
 def emergency_spot(ctx: AgentContext, name: str) -> tuple[str, Vec3]:
-    """Where an emergency with no pad free lands to wait, not charging: its parking station,
-    or — when that is nearer — the ground beside pad `name` at the waiting point (out of the
-    clearance of anything on the pad, `wait_distance`). Why beside the pad: the stations
-    are at the vehicles' own pads, and along a line a vehicle may be far from its own; seen
-    in long_inspection, a drone at 17 % flew 350 m to its station, and back when the pad it
-    had left came free, until PX4's critical-battery failsafe landed it in the field."""
+    """Where an emergency with no pad free lands to wait, not charging: the nearest of its
+    parking station, the ground beside pad `name` and the ground beside the pad nearest to
+    the vehicle, each beside spot at the pad's waiting point (out of the clearance of
+    anything on the pad, `wait_distance`). Why beside a pad: the stations are at the
+    vehicles' own pads, and along a line a vehicle may be far from its own; seen in
+    long_inspection, a drone at 17 % flew 350 m to its station, and back when the pad it had
+    left came free, until PX4's critical-battery failsafe landed it in the field. Why the
+    nearest pad too: `name` is the pad it waited for, which may be far from the pad it
+    turned to (seen: a drone at pad 1 flew 525 m towards pad 2 to land beside it)."""
     station_name, station = ctx.parking_station()
-    pad = ctx.world.charging_pads.get(name)
     pos = ctx.position
-    if pad is None or pos is None:
+    if pos is None:
         return station_name, station
-    beside = waiting_point(ctx, pad)
-    beside = (beside[0], beside[1], pad[2])
-    if horizontal_distance(pos, beside) < horizontal_distance(pos, station):
-        return f"beside {name}", beside
-    return station_name, station
+    spots = [(station_name, station)]
+    found = nearest_pad(ctx.world, pos)
+    for pad_name in dict.fromkeys([name] + ([found[0]] if found is not None else [])):
+        pad = ctx.world.charging_pads.get(pad_name)
+        if pad is not None:
+            beside = waiting_point(ctx, pad)
+            spots.append((f"beside {pad_name}", (beside[0], beside[1], pad[2])))
+    # The station wins a tie: it is the vehicle's own landing spot.
+    return min(spots, key=lambda s: horizontal_distance(pos, s[1]))
 
 
 async def land_beside(ctx: AgentContext, tag: str, spot: Vec3) -> None:

@@ -307,3 +307,14 @@ def test_an_idle_vehicle_rests_at_its_station_only_if_it_reaches_it_with_the_res
     name, spot = rest_spot(ctx)
     assert name == "beside charging_station_5" and spot[2] == 0.0  # (10, 20): the pad nearest to it
     assert math.dist(spot, world.charging_pads["charging_station_5"]) < 4.5
+
+
+def test_an_emergency_lands_beside_the_pad_it_is_at_not_the_far_one_it_waited_for(ctx, world) -> None:
+    """It waited for charging_station_1, turned to charging_station_5 and found that one taken
+    too: the spot to land at is beside charging_station_5, where it is, not back beside the
+    pad it waited for."""
+    ap = ctx.autopilot
+    pad5 = world.charging_pads["charging_station_5"]
+    ap.position, ap.in_air = (pad5[0] + 2.5, pad5[1], 3.5), True
+    name, spot = emergency_spot(ctx, "charging_station_1")
+    assert name == "beside charging_station_5" and math.dist(spot, pad5) < 4.5
