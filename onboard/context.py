@@ -149,9 +149,23 @@ class AgentContext:
         return b is not None and b >= FULL_LEVEL
 
     def idle_on_shared_pads(self) -> bool:
-        """Idle time (battery enough, no Recharge at the head) with the pads shared in time."""
+        """Idle time (battery enough, no Recharge at the head) with the pads shared in time,
+        the vehicle's station within reach (`far_from_home`)."""
         return bool(self.planner.shared_pads) and self.battery_enough and not self.head_is(TaskType.RECHARGE) \
-            and not self.pad_choice
+            and not self.pad_choice and not self.far_from_home()
+
+    def far_from_home(self) -> bool:
+        """With the pads shared: not full, and the flight to its parking station would leave
+        less than the reserve. Such a vehicle is idle as with pads of its own — it tops up on
+        a pad (the one nearest to it, `idle_pad`), landing nearby while that is taken — and
+        then flies home. Why: along a line the stations are at the vehicles' own pads, and an
+        idle drone may be far from its own (seen: one at 36 %, 350 m from its station, landed
+        beside a pad to rest and was still there when the mission ended)."""
+        pos, b = self.position, self.battery
+        if not self.planner.shared_pads or pos is None or b is None or b >= FULL_LEVEL:
+            return False
+        station = self.parking_station()[1]
+        return b - self.planner.energy.flight(pos, station)[0] < self.planner.energy.reserve
 
     def leaves_pad(self) -> bool:
         """Idle on a shared pad and charged full: the pad is for the vehicles the planner books
@@ -310,8 +324,15 @@ class AgentContext:
     def idle_pad(self) -> str:
         """Where the vehicle charges with nothing to do: the pad it stands on (a planner
         Recharge with nothing after it leaves it there, and the planner books the pad to it),
-        else its own pad."""
-        return self.pad_under() or self.home_pad
+        else its own pad — or, far from home with the pads shared, the pad nearest to it."""
+        under = self.pad_under()
+        if under:
+            return under
+        if self.far_from_home() and self.position is not None:
+            found = nearest_pad(self.world, self.position)
+            if found is not None:
+                return found[0]
+        return self.home_pad
 
     def standing_on(self) -> str:
         """The pad a touch-down was judged on (`landed_on_pad`) while the vehicle is still on

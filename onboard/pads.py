@@ -414,17 +414,17 @@ async def land_beside(ctx: AgentContext, tag: str, spot: Vec3) -> None:
 
 async def park(ctx: AgentContext, tag: str, name: str, who: Traffic | None, state: str) -> None:
     """The pad is taken and the vehicle will not hold for it (idle; an emergency with no pad
-    free): land at the parking station (an emergency: or beside the pad, the nearer,
-    `emergency_spot`) — safe, not charging — and wait there (`wait_parked`). An emergency
-    reports it to the GCS at once (ACW_BLOCKED, NO_FREE_PAD)."""
+    free): land at the parking station (an emergency: or beside a pad, the nearest,
+    `emergency_spot`; idle, beside the nearest pad when the station is out of reach,
+    `rest_spot`) — safe, not charging — and wait there (`wait_parked`). An emergency reports
+    it to the GCS at once (ACW_BLOCKED, NO_FREE_PAD)."""
     emergency = purpose(ctx) == EMERGENCY
-    station, spot = ctx.parking_station()
+    station, spot = emergency_spot(ctx, name) if emergency else rest_spot(ctx)
+    where = station if station.startswith("beside ") else f"at {station}"
     if emergency:
-        station, spot = emergency_spot(ctx, name)
-        where = station if station.startswith("beside ") else f"at {station}"
         ctx.log.warn(tag, f"{name} is {state} and no pad is free within reach: landing {where} (not charging)")
     else:
-        ctx.log.info(tag, f"{name} is {state}: landing at {station} until it is free")
+        ctx.log.info(tag, f"{name} is {state}: landing {where} until it is free")
     ctx.log.event("parked", station=station, pad=name, blocker=who.name if who else "", emergency=emergency)
     if station == ctx.parking_station()[0]:
         await land_at_station(ctx, tag)

@@ -14,6 +14,7 @@ import math
 import pytest
 import yaml
 
+from acw.config import load_planner
 from acw.dialect import mavlink
 from acw.separation import MoveState
 from acw.tasks import Assignment, Task, TaskType
@@ -214,6 +215,36 @@ async def test_idle_with_shared_pads_rests_at_its_station_and_takes_no_pad(rig, 
     assert horizontal(rig.sim.pos, world.parking_stations["station_1"]) < 1.0
     await rig.stub.run_for(10)
     assert not rig.sim.in_air and not rig.events("charging") and not stub_pad_events(rig, "charging_station_1")
+
+
+@pytest.mark.parametrize("rig", ["station_1"], indirect=True)
+async def test_idle_far_from_its_station_tops_up_on_the_nearest_pad_then_flies_home(rig, world) -> None:
+    """Idle after a task by charging_station_5, with too little battery to fly back to its
+    station keeping the reserve (enough for the nearest pad): it does not rest out there
+    (`far_from_home`) — it tops up on the pad nearest to it, to full, then flies home."""
+    shared(rig)
+    wp = (10.0, 22.0, 3.0)  # 2 m from charging_station_5 (10, 20), 22 m from station_1 (-5, 5)
+    model = load_planner(rig.planner_file).energy
+    home = model.flight(wp, world.parking_stations["station_1"])[0]
+    near = model.flight(wp, world.charging_pads["charging_station_5"])[0]
+    assert near + 0.02 < home
+    await rig.start(battery=0.8)
+    task = Assignment(Task("task_1", TaskType.INSPECT, waypoints=(wp,)), agents=("uav_1",), waypoints=(wp,))
+    await rig.gcs.send_queue(rig.vehicle.sysid, 1, [task])
+    # While it images: short of the flight home with the reserve, enough for the image and
+    # the nearest pad; nothing drained from then on, so the level it decides on is this one.
+    await rig.wait_line("[TakeImage] Calling Lower-level controllers", timeout=60)
+    await rig.set_param("SIM_BAT_SCALE", 0.0)
+    await rig.set_param("SIM_BAT_LEVEL", model.reserve + (home + near) / 2 + 0.005)
+    await rig.wait_line("[TakeImage] INSPECT TASK FINISHED (true)", timeout=60)
+    charging = await rig.wait_event("charging", timeout=60)
+    assert charging["pad"] == "charging_station_5"
+    assert not rig.events("rest_at_station")
+    rest = await rig.wait_event("rest_at_station", timeout=240)
+    assert rest["pad"] == "charging_station_5" and rest["station"] == "station_1" and rig.sim.level >= 0.985
+    await rig.stub.wait_until(lambda: rig.sim.in_air, timeout=30)
+    await rig.stub.wait_until(lambda: not rig.sim.in_air and not rig.sim.armed, timeout=60)
+    assert horizontal(rig.sim.pos, world.parking_stations["station_1"]) < 1.0
 
 
 async def test_idle_on_a_shared_pad_charges_full_then_leaves_it_for_its_station(rig, world) -> None:
