@@ -52,6 +52,8 @@ from onboard.flight import (
 )
 from onboard.ports import FlightError
 
+# Ground spots tried round a pad (beside_spot), BESIDE_STEP radians apart, on each of two rings.
+BESIDE_SPOTS, BESIDE_STEP = 6, math.pi / 3
 # Sim seconds between looks at the picture while parked for want of a pad.
 PARKED_POLL = 1.0
 # Battery fraction an emergency flight to a free pad must leave above the critical level (the
@@ -350,7 +352,7 @@ async def rest_at_station(ctx: AgentContext, tag: str, name: str) -> None:
     if station == ctx.parking_station()[0]:
         await land_at_station(ctx, tag)
     else:
-        await land_beside(ctx, tag, spot)
+        await land_beside(ctx, tag, spot, ctx.world.charging_pads.get(station.removeprefix("beside ")))
 
 
 def rest_spot(ctx: AgentContext) -> tuple[str, Vec3]:
@@ -389,26 +391,57 @@ def emergency_spot(ctx: AgentContext, name: str) -> tuple[str, Vec3]:
     for pad_name in dict.fromkeys([name] + ([found[0]] if found is not None else [])):
         pad = ctx.world.charging_pads.get(pad_name)
         if pad is not None:
-            beside = waiting_point(ctx, pad)
-            spots.append((f"beside {pad_name}", (beside[0], beside[1], pad[2])))
+            spots.append((f"beside {pad_name}", beside_spot(ctx, pad)))
     # The station wins a tie: it is the vehicle's own landing spot.
     return min(spots, key=lambda s: horizontal_distance(pos, s[1]))
 
 
-async def land_beside(ctx: AgentContext, tag: str, spot: Vec3) -> None:
-    """Fly to the ground spot `spot` (at the hover height over it) and land there. Landed
-    within `pad_wait_distance` of it already, it stays: a take-off to move a few metres is a
-    climb into the column other vehicles hold in beside the pad (seen: a drone parked beside a
-    pad in an emergency took off again when a new queue came, was held under a vehicle
-    waiting above it for 230 s and reached the critical battery level in the air)."""
+def beside_spot(ctx: AgentContext, pad: Vec3) -> Vec3:
+    """A ground spot beside `pad` to land at and wait: `wait_distance` from it on the side
+    the vehicle comes from (below the waiting point), else — that spot taken in the picture
+    (a vehicle standing there, landing or holding over it, acw.separation.spot_taken) — the
+    first free one turning round the pad by BESIDE_STEP, then as many again twice as far.
+    All taken: the first, whose descent is then asked for like any other (`land_beside`).
+    Why: every vehicle coming from one side has the same waiting point; seen in
+    long_inspection, two drones landed beside a pad 0.24 m apart."""
+    first = waiting_point(ctx, pad)
+    base = math.atan2(first[1] - pad[1], first[0] - pad[0])
+    others = ctx.known_others()
+    d = wait_distance(ctx)
+    for ring in (1, 2):
+        for k in range(BESIDE_SPOTS):
+            turn = (k + 1) // 2 * BESIDE_STEP * (1 if k % 2 else -1)
+            spot = (pad[0] + ring * d * math.cos(base + turn), pad[1] + ring * d * math.sin(base + turn), pad[2])
+            if spot_taken(spot, others, ctx.planner.flight.clearance, _low(ctx)) is None:
+                return spot
+    return (first[0], first[1], pad[2])
+
+
+async def land_beside(ctx: AgentContext, tag: str, spot: Vec3, pad: Vec3 | None = None) -> None:
+    """Fly to the ground spot `spot` (at the hover height over it) and land there, the
+    descent asked for as onto a pad (`claim_descent`); taken meanwhile, the next free spot
+    beside `pad` (`beside_spot`), and after BESIDE_SPOTS tries a hold over the last one until
+    its column is clear (escalated as every hold). Landed within `pad_wait_distance` of it
+    already, it stays: a take-off to move a few metres is a climb into the column other
+    vehicles hold in beside the pad (seen: a drone parked beside a pad in an emergency took
+    off again when a new queue came, was held under a vehicle waiting above it for 230 s and
+    reached the critical battery level in the air)."""
     near = ctx.planner.thresholds.near_waypoint / 2
     pos = ctx.position
     if pos is not None and not ctx.autopilot.in_air and horizontal_distance(pos, spot) <= ctx.planner.pad_wait_distance:
         await land_here(ctx, tag)  # disarmed, if it is not yet
         return
-    if pos is None or not ctx.autopilot.in_air or horizontal_distance(pos, spot) > near:
-        await ensure_airborne(ctx, tag)
-        await fly_to(ctx, tag, (spot[0], spot[1], hover_height(ctx, spot)), near, "Moving beside the pad")
+    for attempt in range(BESIDE_SPOTS + 1):
+        pos = ctx.position
+        if pos is None or not ctx.autopilot.in_air or horizontal_distance(pos, spot) > near:
+            await ensure_airborne(ctx, tag)
+            await fly_to(ctx, tag, (spot[0], spot[1], hover_height(ctx, spot)), near, "Moving beside the pad")
+        if attempt == BESIDE_SPOTS or pad is None:
+            await clear_to_fly(ctx, tag, [spot])  # holds, escalating, until the column is clear
+            break
+        if await claim_descent(ctx, tag, "the ground beside the pad", spot):
+            break
+        spot = beside_spot(ctx, pad)
     await land_here(ctx, tag)
 
 
@@ -429,7 +462,7 @@ async def park(ctx: AgentContext, tag: str, name: str, who: Traffic | None, stat
     if station == ctx.parking_station()[0]:
         await land_at_station(ctx, tag)
     else:
-        await land_beside(ctx, tag, spot)
+        await land_beside(ctx, tag, spot, ctx.world.charging_pads.get(station.removeprefix("beside ")))
     ctx.parked_for_pad = name
     if emergency:
         _report_parked(ctx, name, who.sysid if who else 0, 0.0)

@@ -318,3 +318,21 @@ def test_an_emergency_lands_beside_the_pad_it_is_at_not_the_far_one_it_waited_fo
     ap.position, ap.in_air = (pad5[0] + 2.5, pad5[1], 3.5), True
     name, spot = emergency_spot(ctx, "charging_station_1")
     assert name == "beside charging_station_5" and math.dist(spot, pad5) < 4.5
+
+
+def test_the_spot_beside_a_pad_is_one_no_vehicle_stands_on(ctx, world) -> None:
+    """Every vehicle coming from one side has the same waiting point: the ground spot below it
+    taken (a vehicle landed there), the next free one round the pad, out of the clearance of
+    the one standing there and as far from the pad (beside_spot)."""
+    from onboard.pads import beside_spot, wait_distance
+
+    pad = world.charging_pads["charging_station_5"]
+    ap = ctx.autopilot
+    ap.position, ap.in_air = (pad[0] - 10.0, pad[1], 3.5), True  # coming from the west
+    first = beside_spot(ctx, pad)
+    assert first[0] == pytest.approx(pad[0] - wait_distance(ctx)) and first[1] == pytest.approx(pad[1])
+    ctx.gcs_connected = False
+    ctx.picture.add_part(1, 0, 1, 0, [TrafficEntry(90, (first[0], first[1], 0.02), None, MoveState.LANDED, 0)], 1, 0.0)
+    other = beside_spot(ctx, pad)
+    assert math.dist(other, first) >= ctx.planner.flight.clearance.horizontal
+    assert math.dist(other, pad) == pytest.approx(wait_distance(ctx)) and other[2] == pad[2]
